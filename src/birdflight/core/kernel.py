@@ -321,10 +321,20 @@ def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, ang, work, pose, wv
     Fills ``ang`` (12,), ``pose`` (J, N_POSE) and ``wv`` (N_WING,).  Depends on the bird's state
     only through the sweep control (zc, dzc), which only the sweep model uses.
     """
-    p = km_p
-    flap, stroke = wing_angles(t, beat, phases, int(p[P_MODEL]) == MODEL_SWEEP, zc, dzc, ang, work)
-    wing_pose(ang, stations, shoulder, pose)
+    flap, stroke = wing_angles(
+        t, beat, phases, int(km_p[P_MODEL]) == MODEL_SWEEP, zc, dzc, ang, work
+    )
     cd0, _ = blended(phases, t, PH_CD0)
+    wv[W_FLAP], wv[W_STROKE], wv[W_CD0], wv[W_PHASE] = flap, stroke, cd0, phase_index(phases, t)
+    wing_body(km_p, stations, shoulder, ang, pose, wv)
+
+
+@njit(cache=True, fastmath=True)
+def wing_body(km_p, stations, shoulder, ang, pose, wv):
+    """The part of wing() that follows from the angles ``ang``: section poses, cg and pitch
+    inertia (fills ``pose`` and ``wv`` from W_XCG on)."""
+    p = km_p
+    wing_pose(ang, stations, shoulder, pose)
     # Centre of gravity and pitch inertia (body frame) with the wings where they are now.
     m = p[P_MASS]
     xcg = p[P_MBH] * p[P_XBH]
@@ -346,7 +356,6 @@ def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, ang, work, pose, wv
     for j in range(n_st):
         mj = 2.0 * stations[j, ST_MASS]
         inertia += mj * ((pose[j, 17] - xcg) ** 2 + (pose[j, 18] - ycg) ** 2)
-    wv[W_FLAP], wv[W_STROKE], wv[W_CD0], wv[W_PHASE] = flap, stroke, cd0, phase_index(phases, t)
     wv[W_XCG], wv[W_YCG], wv[W_INERTIA] = xcg, ycg, inertia
     wv[W_CBS], wv[W_CBP] = math.cos(ang[0]), math.cos(ang[1])
     wv[W_CZS], wv[W_CZP] = math.cos(ang[2]), math.cos(ang[3])
@@ -506,6 +515,39 @@ def wing_table(km_p, beat, stations, phases, shoulder, t0, dt, n_steps):
 
 
 @njit(cache=True, fastmath=True)
+def angle_table(beat, phases, t0, dt, n_steps):
+    """The sweep model's shared part of wing(): the wing angles and rates at t0, t0 + dt, ...
+    with the sweep control at 0, and the flap weight, stroke, Cd0 and phase (``wv`` columns
+    W_FLAP to W_PHASE).  The angles are affine in the control: a bird's zeta_s and zeta_p are
+    the table's plus zc, their rates the table's plus dzc (``kinematics.wing_angles``)."""
+    n_t = n_steps + 1
+    ang_tab = np.zeros((n_t, 12))
+    wv_tab = np.zeros((n_t, N_WING))
+    work = np.empty(12)
+    for i in range(n_t):
+        t = t0 + i * dt
+        flap, stroke = wing_angles(t, beat, phases, True, 0.0, 0.0, ang_tab[i], work)
+        cd0, _ = blended(phases, t, PH_CD0)
+        wv_tab[i, W_FLAP], wv_tab[i, W_STROKE] = flap, stroke
+        wv_tab[i, W_CD0], wv_tab[i, W_PHASE] = cd0, phase_index(phases, t)
+    return ang_tab, wv_tab
+
+
+@njit(cache=True, fastmath=True)
+def sweep_wing(km_p, stations, shoulder, ang_row, wv_row, zc, dzc, ang, pose, wv):
+    """wing() of one bird of the sweep model from the shared ``angle_table`` row."""
+    for q in range(12):
+        ang[q] = ang_row[q]
+    ang[2] += zc
+    ang[3] += zc
+    ang[8] += dzc
+    ang[9] += dzc
+    for q in range(W_XCG):
+        wv[q] = wv_row[q]
+    wing_body(km_p, stations, shoulder, ang, pose, wv)
+
+
+@njit(cache=True, fastmath=True)
 def simulate_bird(
     km_p,
     beat,
@@ -527,8 +569,9 @@ def simulate_bird(
 ):
     """Advance one bird's state ``s`` (8,) in place; returns (status, failing step).
 
-    ``ang_tab``/``pose_tab``/``wv_tab`` come from ``wing_table`` (ignored in the sweep model,
-    whose wing motion depends on the bird's own sweep control).  ``rec`` is (R, N_REC).
+    ``ang_tab``/``pose_tab``/``wv_tab`` come from ``wing_tables``: the whole wing motion, or
+    in the sweep model, whose wing depends on the bird's own sweep control, the angle table
+    (``angle_table``; ``pose_tab`` unused).  ``rec`` is (R, N_REC).
     """
     n_st = stations.shape[0]
     model = int(km_p[P_MODEL])
@@ -538,7 +581,6 @@ def simulate_bird(
     k1 = np.empty(N_STATE)
     tmp = np.empty(N_STATE)
     ang = np.empty(12)
-    work = np.empty(12)
     pose = np.empty((n_st, N_POSE))
     wv = np.empty(N_WING)
     diag = np.empty(N_DIAG)
@@ -551,7 +593,9 @@ def simulate_bird(
                 km_p, stations, keys, turb, s, setpoint, t, ang_tab[i], pose_tab[i], wv_tab[i], diag
             )
         else:
-            wing(km_p, beat, stations, phases, shoulder, t, s[S_ZC], s[S_DZC], ang, work, pose, wv)
+            sweep_wing(
+                km_p, stations, shoulder, ang_tab[i], wv_tab[i], s[S_ZC], s[S_DZC], ang, pose, wv
+            )
             r = derivatives(km_p, stations, keys, turb, s, setpoint, t, ang, pose, wv, diag)
         if (i % rec_every == 0 or i == n_steps) and row < n_rows:
             if i == n_steps:
@@ -583,17 +627,15 @@ def simulate_bird(
                 diag2,
             )
         else:
-            wing(
+            sweep_wing(
                 km_p,
-                beat,
                 stations,
-                phases,
                 shoulder,
-                t + dt,
+                ang_tab[i + 1],
+                wv_tab[i + 1],
                 tmp[S_ZC],
                 tmp[S_DZC],
                 ang,
-                work,
                 pose,
                 wv,
             )
@@ -719,11 +761,12 @@ WingTables = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def wing_tables(km: KernelModel, t0: float, dt: float, n_steps: int) -> WingTables:
-    """The shared wing motion over an interval (``wing_table``), or empty tables for the sweep
-    model, whose wing motion each bird computes itself."""
+    """The shared wing motion over an interval (``wing_table``), or for the sweep model, whose
+    wing geometry each bird computes from its own sweep control, the shared angles
+    (``angle_table``) with an empty pose table."""
     if int(km.p[P_MODEL]) == MODEL_SWEEP:
-        n_st = km.stations.shape[0]
-        return np.zeros((1, 12)), np.zeros((1, n_st, N_POSE)), np.zeros((1, N_WING))
+        ang_tab, wv_tab = angle_table(km.beat, km.phases, t0, dt, n_steps)
+        return ang_tab, np.zeros((1, km.stations.shape[0], N_POSE)), wv_tab
     return wing_table(km.p, km.beat, km.stations, km.phases, km.shoulder, t0, dt, n_steps)
 
 
