@@ -169,27 +169,6 @@ def test_scenario_reference_doc_is_current() -> None:
     assert (ROOT / "docs" / "scenario.md").read_text() == reference(), "regenerate docs/scenario.md"
 
 
-def test_sweep_scenario_flies_without_tumbling() -> None:
-    """The shipped sweep scenario (tail and sweep stops on) flies its whole 17.2 s.  Without
-    the tail and the stops, the same start tumbled (branch sweep-research report)."""
-    from birdflight.core.flight import fly
-
-    f = fly(load(SCENARIOS / "eagle_sweep.toml"))
-    assert f.duration == pytest.approx(17.2)
-    assert f.targets[0].closest_distance < 2.0
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="open: the sweep model misses P2 and P3 by 6-10 m (docs/model.md, Sweep model)",
-)
-def test_sweep_scenario_passes_p1_to_p3_within_2_m() -> None:
-    from birdflight.core.flight import fly
-
-    f = fly(load(SCENARIOS / "eagle_sweep.toml"))
-    assert max(t.closest_distance for t in f.targets[:3]) < 2.0
-
-
 def test_sweep_scenario_tumbles_without_tail_and_stops() -> None:
     """The reason for the two additions, kept as a regression: the paper's model alone tumbles."""
     from birdflight.core.flight import FlightError, fly

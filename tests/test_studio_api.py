@@ -281,6 +281,12 @@ def test_size_and_time_are_bounded(
     heavy["control"].update(cycle_time=10.0, max_iterations=200)
     err = client.post("/api/simulate", json={"scenario": heavy}).json()["error"]
     assert err["kind"] == "limit" and "control cycle" in err["message"]
+    wide = copy.deepcopy(moment)
+    wide["simulation"] = {"dt": 0.0002, "duration": 4.0}
+    wide["control"].update(search="closest", horizon=10.0, search_trials=64)
+    err = client.post("/api/simulate", json={"scenario": wide}).json()["error"]
+    assert err["kind"] == "limit" and "50000 steps of horizon x 64 trials" in err["message"]
+    assert {p["key"] for p in err["problems"]} == {"control.horizon", "control.search_trials"}
     many = copy.deepcopy(moment)
     many["targets"] = [[-10.0 * i, 30.0] for i in range(1, 100)]
     assert (

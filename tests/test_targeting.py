@@ -70,9 +70,14 @@ def test_interpolation_and_line_distance() -> None:
     assert line_distance((0, 0), (10, 0), (5, -2)) == pytest.approx(-2.0)
 
 
+def line_search(name: str) -> Scenario:
+    """A shipped scenario with the paper's line search instead of the one it ships with."""
+    return with_(load(SCENARIOS / name), control={"search": "line"})
+
+
 def test_fallback_is_taken_when_the_bracket_holds_no_root() -> None:
     """A target far above: no body angle in the bracket ends one cycle on the line to it."""
-    scn = load(SCENARIOS / "eagle_moment.toml")
+    scn = line_search("eagle_moment.toml")
     km = K.pack(scn)
     steer = Steering(scn, km)
     stats = SearchStats()
@@ -84,7 +89,7 @@ def test_fallback_is_taken_when_the_bracket_holds_no_root() -> None:
 
 
 def test_one_cycle_ends_on_the_line_to_a_reachable_target() -> None:
-    scn = load(SCENARIOS / "eagle_moment.toml")
+    scn = line_search("eagle_moment.toml")
     km = K.pack(scn)
     steer = Steering(scn, km)
     stats = SearchStats()
@@ -162,24 +167,119 @@ def test_dt_halving_moment_model_converges() -> None:
 
 
 def test_path_limit_keeps_the_servo_from_turning_the_bird_across_its_path() -> None:
-    """Started at 18 m/s the moment eagle tumbles (it needs the whole +-45 deg bracket to zoom
-    up to P2); with the desired body angle kept within 40 deg of the path it flies the whole
-    sequence, at the price of missing the steep targets."""
+    """Without the shipped 35 deg path limit the moment eagle tumbles (the bisection drives the
+    servo to the ends of its +-45 deg bracket on the zoom up to P2); with it the whole sequence
+    is flown, and each new set-point lies within the limit of the path angle at its cycle's
+    start."""
     from birdflight.core.flight import FlightError
 
     scn = load(SCENARIOS / "eagle_moment.toml")
-    slow = scn.model_copy(update={"initial": scn.initial.model_copy(update={"speed": 18.0})})
+    limit = scn.control.path_limit
+    assert limit is not None
     with pytest.raises(FlightError, match="tumbled"):
-        fly(slow)
-    limit = math.radians(40)
-    guarded = slow.model_copy(
-        update={"control": slow.control.model_copy(update={"path_limit": limit})}
-    )
-    f = fly(guarded)
+        fly(with_(scn, control={"path_limit": None}))
+    f = fly(scn)
     assert f.duration == pytest.approx(scn.simulation.duration)
     climb = f.climb_angle
-    starts = np.flatnonzero(np.diff(f.setpoint) != 0) + 1
-    for (
-        i
-    ) in starts:  # each new set-point lies within the limit of the path angle at its cycle's start
+    for i in np.flatnonzero(np.diff(f.setpoint) != 0) + 1:
         assert abs(f.setpoint[i] - climb[i]) <= limit + 1e-9
+
+
+def test_next_target_is_taken_the_moment_one_is_reached(moment_flight) -> None:
+    """The steering switches to the next target at the first step within the radius, not at
+    the end of the control cycle."""
+    f = moment_flight
+    r = f.scenario.control.target_radius
+    for k, (tx, ty) in enumerate(f.scenario.targets[:3]):
+        rows = np.flatnonzero(f.target == k)
+        d = np.hypot(f.x[rows] - tx, f.y[rows] - ty)
+        assert np.all(d[:-1] > r)  # steered to k until ...
+        after = rows[-1] + 1  # ... the row where the bird is within the radius
+        assert math.hypot(f.x[after] - tx, f.y[after] - ty) <= r
+        assert f.target[after] == (k + 1 if k + 1 < len(f.scenario.targets) else -1)
+
+
+def closest_search(name: str, trials: int = 7) -> Scenario:
+    """A shipped scenario with the closest search over its whole bracket."""
+    control = {"search": "closest", "search_trials": trials, "path_limit": None}
+    return with_(load(SCENARIOS / name), control=control)
+
+
+@pytest.mark.parametrize("name", ["eagle_moment.toml", "eagle_sweep.toml"])
+def test_closest_search_takes_the_trial_that_passes_closest(name: str) -> None:
+    """Cross-check of the batch search: every trial value flown on its own over the horizon;
+    the search's choice is the one whose path came closest to the target."""
+    from birdflight.core.targeting import HORIZON_MARGIN
+
+    scn = closest_search(name)
+    km = K.pack(scn)
+    steer = Steering(scn, km)
+    start = K.initial_state(scn)[0]
+    target = (start[0] - 30.0, start[1] + 6.0)
+    n = round(scn.control.cycle_time / scn.simulation.dt)
+    u = steer.choose(start.copy(), 0.0, n, target, stats := SearchStats(method="closest"))
+    assert stats.trial_runs == 7 and stats.fallbacks == 0
+    seconds = HORIZON_MARGIN * math.hypot(30.0, 6.0) / math.hypot(start[2], start[3])
+    m = round(min(max(seconds, scn.control.cycle_time), scn.control.horizon) / scn.simulation.dt)
+    dist = []
+    for v in np.linspace(*scn.control.bracket, 7):
+        rec, status, _ = run_segment(km, start[None, :].copy(), np.array([v]), 0.0, 0.02, m)
+        assert status[0] == K.STATUS_OK
+        dist.append(np.hypot(rec[0, :, 1] - target[0], rec[0, :, 2] - target[1]).min())
+    best = int(np.argmin(dist))
+    assert u == pytest.approx(np.linspace(*scn.control.bracket, 7)[best], abs=1e-12)
+    assert max(dist) - min(dist) > 0.5  # the trial values do differ: a real choice was made
+
+
+def test_closest_search_recovers_a_value_whose_path_hits_the_target() -> None:
+    """A target placed on the path of one trial value, within the horizon: that value is
+    chosen, and no other."""
+    scn = closest_search("eagle_moment.toml")
+    km = K.pack(scn)
+    start = K.initial_state(scn)[0]
+    values = np.linspace(*scn.control.bracket, 7)
+    rec, _, _ = run_segment(km, start[None, :].copy(), values[5:6], 0.0, 0.02, 40)
+    target = (float(rec[0, 40, 1]), float(rec[0, 40, 2]))  # where value 5 is after 0.8 s
+    u = Steering(scn, km).choose(start.copy(), 0.0, 50, target, SearchStats(method="closest"))
+    assert u == pytest.approx(values[5], abs=1e-12)
+
+
+@pytest.fixture(scope="module")
+def sweep_flight():
+    return fly(load(SCENARIOS / "eagle_sweep.toml"))
+
+
+def test_sweep_scenario_passes_p1_to_p3_within_2_m(sweep_flight) -> None:
+    f = sweep_flight
+    assert f.duration == pytest.approx(f.scenario.simulation.duration)
+    assert [r.reached for r in f.targets[:3]] == [True, True, True]
+    assert max(r.closest_distance for r in f.targets[:3]) <= 2.0
+    assert 5.0 <= f.speed.min() and f.speed.max() <= 25.0
+    assert f.search["method"] == "closest"
+
+
+def test_sweep_steering_is_visible_in_the_wing(sweep_flight) -> None:
+    """The controlled sweep of the secondaries swings through tens of degrees while the bird
+    steers through P1-P3, and follows the set-points the search picks."""
+    f = sweep_flight
+    steering = f.target >= 0
+    zc = f.rec[steering, 1 + K.S_ZC]
+    assert np.degrees(np.ptp(zc)) > 20.0
+    low = int(np.argmin(zc))
+    assert np.degrees(zc[low:].max() - zc[low]) > 10.0  # forward for the climb, then back
+    assert len(np.unique(f.setpoint[steering])) >= 3
+    lo, hi = f.scenario.control.sweep_limits or (-np.inf, np.inf)
+    assert np.all((zc >= lo - 1e-12) & (zc <= hi + 1e-12))
+
+
+def test_the_paper_line_search_does_not_steer_the_sweep_eagle() -> None:
+    """Why the sweep scenario uses the closest search: with the paper's one-cycle line search,
+    from the same start, the bird tumbles or misses P2 (docs/model.md, "Sweep model")."""
+    from birdflight.core.flight import FlightError
+
+    try:
+        f = fly(line_search("eagle_sweep.toml"))
+    except FlightError as e:
+        assert "blew up" in str(e)
+    else:
+        assert not f.targets[1].reached

@@ -392,6 +392,24 @@ class Control(Frozen):
     cycle_time: float = _f(
         0.5, "s", "Interval between re-choices of the desired value", gt=0, le=10
     )
+    search: Literal["line", "closest"] = Field(
+        "line",
+        description="How each cycle's desired value is chosen: bisection so the cycle ends on the line to the target (line, the paper's), or the trial value whose path over the horizon passes closest to the target (closest)",
+    )
+    search_trials: int = Field(
+        10,
+        ge=2,
+        le=64,
+        description="Closest search: trial values spread evenly over the bracket, run as one batch",
+        json_schema_extra={"unit": "1"},
+    )
+    horizon: float = _f(
+        2.0,
+        "s",
+        "Closest search: longest look-ahead of a trial run (at least one cycle)",
+        gt=0,
+        le=10,
+    )
     tolerance: float = _f(0.05, "m", "Bisection tolerance on the distance to the line", gt=0)
     max_iterations: int = Field(
         30, ge=1, le=200, description="Bisection iteration limit", json_schema_extra={"unit": "1"}

@@ -10,6 +10,11 @@ does not, when a trial run blows up, or when the iteration limit is hit before t
 the paper's linear interpolation between two trial values +-u_trial is used instead.
 
 The trial runs use the flight kernel itself; the two ends of the bracket run as one batch.
+
+``control.search = "closest"`` replaces the one-cycle line objective with a receding horizon
+(docs/model.md, "Targeting"): a batch of trial values spread over the bracket, each held for up
+to ``control.horizon`` seconds, and the value whose path comes closest to the target is taken
+for the next cycle.
 """
 
 from __future__ import annotations
@@ -27,10 +32,14 @@ from .params import Control, Scenario
 
 #: With no target left, "level" flight steers toward a point this far ahead at a fixed altitude.
 LEVEL_LOOKAHEAD = 60.0  # m: about four seconds of flight, far enough not to force a sharp turn
+#: The "closest" search's trial runs last this many times the straight-line time to the target
+#: (the path curves and the bird slows when it climbs), within [cycle_time, control.horizon].
+HORIZON_MARGIN = 1.2
 
 
 @dataclass
 class SearchStats:
+    method: str = "line"
     cycles: int = 0
     iterations: list[int] = field(default_factory=list)
     fallbacks: int = 0
@@ -40,6 +49,7 @@ class SearchStats:
     def to_dict(self) -> dict[str, object]:
         it = np.array(self.iterations) if self.iterations else np.zeros(1)
         return {
+            "method": self.method,
             "cycles": self.cycles,
             "searched_cycles": len(self.iterations),
             "iterations_mean": float(it.mean()),
@@ -133,14 +143,68 @@ class Steering:
         return states[:, :2].copy(), status
 
     def tables(self, t0: float, n: int) -> K.WingTables:
-        """The wing tables of the cycle [t0, t0 + n dt], computed once for all its runs."""
-        if self._tabs_key != (t0, n):
+        """The wing tables of [t0, t0 + n dt], computed once for all the runs that start at t0
+        (a longer table computed before serves a shorter interval as its first rows)."""
+        key = self._tabs_key
+        if key is None or key[0] != t0 or key[1] < n:
             self._tabs_key, self._tabs = (t0, n), K.wing_tables(self.km, t0, self.dt, n)
-        return self._tabs
+            return self._tabs
+        ang, pose, wv = self._tabs
+        return ang[: n + 1], pose[: n + 1], wv[: n + 1]
+
+    def bracket(self, start: np.ndarray) -> tuple[float, float]:
+        """The bracket of desired values for a cycle starting from ``start``."""
+        c = self.scn.control
+        lo, hi = c.bracket
+        if c.path_limit is not None and c.model == "moment":
+            # Never ask the body to point further from the path than the limit: beyond it the
+            # wing stalls and the servo's overshoot can turn the bird across its own path.
+            nu0 = math.atan2(start[K.S_VY], self.h * start[K.S_VX])
+            lo, hi = max(lo, nu0 - c.path_limit), min(hi, nu0 + c.path_limit)
+            if lo >= hi:  # the path lies outside the bracket: hold the nearest bracket end
+                lo = hi = min(max(nu0, c.bracket[0]), c.bracket[1])
+        return lo, hi
 
     def choose(
         self, start: np.ndarray, t0: float, n: int, target: tuple[float, float], stats: SearchStats
     ) -> float:
+        """The desired value for the cycle of ``n`` steps from ``start`` at ``t0``."""
+        if self.scn.control.search == "closest":
+            return self.choose_closest(start, t0, n, target, stats)
+        return self.choose_line(start, t0, n, target, stats)
+
+    def choose_closest(
+        self, start: np.ndarray, t0: float, n: int, target: tuple[float, float], stats: SearchStats
+    ) -> float:
+        """Receding horizon: of ``search_trials`` values spread evenly over the bracket, each
+        held from ``start`` over the horizon, the one whose path passes closest to the target."""
+        c = self.scn.control
+        lo, hi = self.bracket(start)
+        values = np.linspace(lo, hi, c.search_trials) if hi > lo else np.array([lo])
+        dist = math.hypot(target[0] - start[K.S_X], target[1] - start[K.S_Y])
+        speed = max(math.hypot(start[K.S_VX], start[K.S_VY]), 1.0)
+        seconds = min(max(HORIZON_MARGIN * dist / speed, n * self.dt), max(c.horizon, n * self.dt))
+        m = max(n, int(round(seconds / self.dt)))
+        states = np.repeat(start[None, :], len(values), axis=0)
+        rec, status, _ = run_segment(
+            self.km, states, values, t0, self.dt, m, tabs=self.tables(t0, m)
+        )
+        stats.trial_runs += len(values)
+        stats.iterations.append(1)
+        d = np.hypot(rec[:, :, 1 + K.S_X] - target[0], rec[:, :, 1 + K.S_Y] - target[1]).min(axis=1)
+        d[status != K.STATUS_OK] = np.inf
+        if not np.isfinite(d).any():
+            stats.fallbacks += 1
+            why = "every trial run blew up"
+            stats.fallback_reasons[why] = stats.fallback_reasons.get(why, 0) + 1
+            return float(values[len(values) // 2])
+        return float(values[int(np.argmin(d))])
+
+    def choose_line(
+        self, start: np.ndarray, t0: float, n: int, target: tuple[float, float], stats: SearchStats
+    ) -> float:
+        """The paper's search: bisection so the cycle ends on the line start -> target, else
+        the linear interpolation of Fig. 4."""
         c = self.scn.control
         s0 = (float(start[K.S_X]), float(start[K.S_Y]))
 
@@ -150,14 +214,7 @@ class Steering:
                 for e, st in zip(ends, status, strict=True)
             ]
 
-        lo, hi = c.bracket
-        if c.path_limit is not None and c.model == "moment":
-            # Never ask the body to point further from the path than the limit: beyond it the
-            # wing stalls and the servo's overshoot can turn the bird across its own path.
-            nu0 = math.atan2(start[K.S_VY], self.h * start[K.S_VX])
-            lo, hi = max(lo, nu0 - c.path_limit), min(hi, nu0 + c.path_limit)
-            if lo >= hi:  # the path lies outside the bracket: hold the nearest bracket end
-                lo = hi = min(max(nu0, c.bracket[0]), c.bracket[1])
+        lo, hi = self.bracket(start)
         ends, status = self.trial_ends(start, t0, n, np.array([lo, hi]))
         stats.trial_runs += 2
         f_lo, f_hi = objective(ends, status)
@@ -227,6 +284,15 @@ def _miss_cause(
     return "the flight ended before the bird got there"
 
 
+def _first_event(rec: np.ndarray, target: tuple[float, float], heading: int, radius: float) -> int:
+    """The first record row after the start where the bird is within ``radius`` of the target
+    or more than ``radius`` past it along the heading; the last row when neither happens."""
+    x, y = rec[1:, 1 + K.S_X], rec[1:, 1 + K.S_Y]
+    hit = (np.hypot(x - target[0], y - target[1]) <= radius) | (heading * (x - target[0]) > radius)
+    i = np.flatnonzero(hit)
+    return int(i[0]) + 1 if len(i) else len(rec) - 1
+
+
 def _too_steep(state: np.ndarray, target: tuple[float, float], heading: int, c: Control) -> bool:
     """The target lies more than ``give_up_elevation`` above or below the horizon as seen from
     the bird, and not within a few target radii (close by, any direction is a near miss)."""
@@ -256,7 +322,7 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
     taken_at: np.ndarray | None = None
     best = [(math.inf, 0.0) for _ in targets]
     reports: list[TargetReport | None] = [None] * len(targets)
-    stats = SearchStats()
+    stats = SearchStats(method=c.search)
     parts, tgt_parts, sp_parts = [], [], []
     cpu = 0.0
     done = 0
@@ -281,6 +347,14 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         )
         cpu += time.process_time() - c0
         _check(status, fail, state, t0, dt)
+        if k < len(targets):
+            # The next target is taken the moment this one is reached or passed, not at the end
+            # of the cycle: at 20 m/s a 1 s cycle would carry the bird 20 m on toward the old
+            # target first.  The cycle is cut there and the next one starts from that state.
+            m = _first_event(rec[0], targets[k], h, c.target_radius)
+            if m < n:
+                rec, n = rec[:, : m + 1], m
+                state[0] = rec[0, m, 1 : 1 + K.N_STATE]
         rows, landed = clip_at_floor(scn, rec[0] if done + n >= n_total else rec[0, :-1])
         if taken_at is None:
             taken_at = rows[0]

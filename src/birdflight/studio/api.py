@@ -138,6 +138,7 @@ class TargetOut(Message):
 class SearchOut(Message):
     """``flight.search``: statistics of the targeting search (moment and sweep models)."""
 
+    method: str
     cycles: int
     searched_cycles: int
     iterations_mean: float

@@ -5,8 +5,8 @@ worker thread.  Bounds (``LIMITS``) keep one request from holding the machine:
 
 - the number of steps (duration / dt) and of targets, phases and keyframes;
 - the trial steps one control cycle of the targeting search may run (cycle steps times the
-  bisection iterations): the search reports progress once per cycle, so this bounds the time
-  between two checks of the deadline;
+  bisection iterations, or horizon steps times the trials of the closest search): the search
+  reports progress once per cycle, so this bounds the time between two checks of the deadline;
 - the wall time of the simulation: the progress callback raises once the deadline passed.
 
 A ``ScenarioError`` becomes an ``ApiError`` whose problems name the file-form key of each bad
@@ -206,17 +206,22 @@ def check_limits(scn: Scenario, limits: Limits = LIMITS) -> None:
         ]
     if c.model != "handcrafted":
         cycle = max(1, int(round(c.cycle_time / sim.dt)))
-        trial = cycle * (c.max_iterations + 4)
+        if c.search == "closest":
+            horizon = max(cycle, int(round(c.horizon / sim.dt)))
+            trial = horizon * c.search_trials
+            how = f"{horizon} steps of horizon x {c.search_trials} trials"
+            keys = ["control.horizon", "control.search_trials"]
+        else:
+            trial = cycle * (c.max_iterations + 4)
+            how = f"{cycle} steps x ({c.max_iterations} + 4) trials"
+            keys = ["control.cycle_time", "control.max_iterations"]
         if trial > limits.max_cycle_trial_steps:
             msg = (
-                f"one control cycle may run {cycle} steps x ({c.max_iterations} + 4) trials = "
-                f"{trial} steps; the studio allows {limits.max_cycle_trial_steps} (shorten "
-                f"cycle_time, lower max_iterations or raise dt)"
+                f"one control cycle may run {how} = {trial} steps; the studio allows "
+                f"{limits.max_cycle_trial_steps} (shorten {keys[0].split('.')[1]}, lower "
+                f"{keys[1].split('.')[1]} or raise dt)"
             )
-            found += [
-                Problem(key="control.cycle_time", message=msg),
-                Problem(key="control.max_iterations", message=msg),
-            ]
+            found += [Problem(key=k, message=msg) for k in keys]
     for key, n, most in (
         ("targets", len(scn.targets), limits.max_targets),
         ("phases", len(scn.phases), limits.max_phases),

@@ -153,7 +153,8 @@ export class TargetsPanel {
       dl.append(el("dt", "", k), el("dd", "", v));
     };
     row("control cycles", `${s.cycles} (${s.searched_cycles} searched)`);
-    row("bisection iterations", `mean ${fmt(s.iterations_mean, 3)}, max ${s.iterations_max}`);
+    if (s.method === "closest") row("search", "closest approach over the horizon, one batch per cycle");
+    else row("bisection iterations", `mean ${fmt(s.iterations_mean, 3)}, max ${s.iterations_max}`);
     row("fallbacks", String(s.fallbacks));
     for (const [why, n] of Object.entries(s.fallback_reasons)) row(`\u2003${why}`, `\u00d7${n}`);
     row("trial runs", String(s.trial_runs));

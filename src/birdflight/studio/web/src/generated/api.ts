@@ -166,6 +166,7 @@ export interface ScenarioOut {
 
 /** ``flight.search``: statistics of the targeting search (moment and sweep models). */
 export interface SearchOut {
+  method: string;
   cycles: number;
   searched_cycles: number;
   iterations_mean: number;
