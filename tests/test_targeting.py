@@ -152,6 +152,9 @@ def test_fly_moment_scenario_summary(tmp_path: Path) -> None:
         ("[control]\nmodel = 'moment'\nbracket_deg = [10, -10]\n", "bracket must be (low, high)"),
         ("[control]\nmodel = 'moment'\ntarget_radius = -1\n", "control.target_radius = -1"),
         ("[control]\nmodel = 'sweep'\n", "needs cg_shift_limit"),
+        ("[control]\nmodel = 'moment'\nsearch = 'nearest'\n", "control.search = 'nearest'"),
+        ("[control]\nmodel = 'moment'\nsearch_trials = 1\n", "control.search_trials = 1"),
+        ("[control]\nmodel = 'moment'\nhorizon = 0\n", "control.horizon = 0 s"),
     ],
 )
 def test_bad_control_settings_fail_at_load_time(text: str, pattern: str) -> None:

@@ -102,21 +102,23 @@ def _differ_after_p2(flights: dict[str, Flight | None]) -> Claim:
         return Claim(
             "The two steering models' trajectories differ after P2.", "a flight is missing", None
         )
-    p2x = m.scenario.targets[1][0]
-    xs = np.linspace(p2x, m.scenario.targets[3][0], 50)
+    tx = [t[0] for t in m.scenario.targets]
+    h = m.scenario.initial.heading
+    # From P2 on to where the shorter of the two flights ends (the paper's figure runs on
+    # past P4), beside P1 -> P2 for scale.
+    end = max(m.x.min(), s.x.min()) if h < 0 else min(m.x.max(), s.x.max())
 
-    def y_at(f: Flight) -> np.ndarray:
-        order = np.argsort(f.x)
-        return np.interp(xs, f.x[order], f.y[order])
+    def gap(a: float, b: float, n: int) -> float:
+        xs = np.linspace(a, b, n)
+        return float(np.abs(np.interp(xs, *_sorted(m)) - np.interp(xs, *_sorted(s))).max())
 
-    gap = np.abs(y_at(m) - y_at(s))
-    before = np.linspace(m.scenario.targets[0][0], p2x, 30)
-    gb = np.abs(np.interp(before, *_sorted(m)) - np.interp(before, *_sorted(s)))
+    before, to_p4, after = gap(tx[0], tx[1], 30), gap(tx[1], tx[3], 50), gap(tx[1], end, 200)
     return Claim(
         "The moment and sweep trajectories are quite different after the second target.",
-        f"height difference between the two paths: up to {gap.max():.1f} m between P2 and P4, "
-        f"{gb.max():.1f} m between P1 and P2.",
-        bool(gap.max() > 2.0),
+        f"largest height difference between the two paths: {before:.1f} m from P1 to P2, "
+        f"{to_p4:.1f} m from P2 to P4 (both steer through P3), {after:.1f} m from P2 to the end "
+        f"of the shorter flight.",
+        bool(after > max(2.0, 2.0 * before)),
     )
 
 
