@@ -140,15 +140,25 @@ def test_kernel_agrees_with_jit_disabled() -> None:
     np.testing.assert_allclose(out["0"], out["1"], rtol=1e-9, atol=1e-9)
 
 
-def test_batch_of_birds_equals_birds_run_one_by_one(handcrafted: Scenario) -> None:
-    km = K.pack(handcrafted)
-    states = K.initial_state(handcrafted, 3)
-    states[:, K.S_VX] = [9.0, 11.0, 13.0]
+@pytest.mark.parametrize("name", ["eagle_handcrafted.toml", "eagle_sweep.toml"])
+@pytest.mark.parametrize("n", [3, K.PARALLEL_MIN_BIRDS + 2])
+def test_batch_of_birds_equals_birds_run_one_by_one(name: str, n: int) -> None:
+    """Bit for bit, serial and parallel batches alike; in the sweep model each bird has its
+    own set-point and so its own wing."""
+    from birdflight.scenario import load
+
+    from .conftest import SCENARIOS
+
+    scn = load(SCENARIOS / name)
+    km = K.pack(scn)
+    states = K.initial_state(scn, n)
+    states[:, K.S_VX] = scn.initial.heading * np.linspace(9.0, 13.0, n)
+    setpoints = np.linspace(0.0, 0.5, n)
     batch = states.copy()
-    rec_b, _, _ = run_segment(km, batch, np.zeros(3), 0.0, 0.02, 100)
-    for i in range(3):
+    rec_b, _, _ = run_segment(km, batch, setpoints, 0.0, 0.02, 100)
+    for i in range(n):
         one = states[i : i + 1].copy()
-        rec_1, _, _ = run_segment(km, one, np.zeros(1), 0.0, 0.02, 100)
+        rec_1, _, _ = run_segment(km, one, setpoints[i : i + 1], 0.0, 0.02, 100)
         np.testing.assert_array_equal(rec_1[0], rec_b[i])
 
 
