@@ -196,10 +196,26 @@ def test_next_target_is_taken_the_moment_one_is_reached(moment_flight) -> None:
     for k, (tx, ty) in enumerate(f.scenario.targets[:3]):
         rows = np.flatnonzero(f.target == k)
         d = np.hypot(f.x[rows] - tx, f.y[rows] - ty)
-        assert np.all(d[:-1] > r)  # steered to k until ...
+        assert np.all(d > r)  # steered to k until ...
         after = rows[-1] + 1  # ... the row where the bird is within the radius
         assert math.hypot(f.x[after] - tx, f.y[after] - ty) <= r
         assert f.target[after] == (k + 1 if k + 1 < len(f.scenario.targets) else -1)
+
+
+@pytest.mark.parametrize("fixture", ["moment_flight", "sweep_flight"])
+def test_reported_closest_approach_is_that_of_the_whole_flight(
+    fixture: str, request: pytest.FixtureRequest
+) -> None:
+    """Cross-check: each target's closest approach and its time, recomputed from the record;
+    for a reached target it lies inside the radius (the bird goes on closing in after the
+    switch to the next target)."""
+    f = request.getfixturevalue(fixture)
+    for r in f.targets:
+        d = np.hypot(f.x - r.position[0], f.y - r.position[1])
+        assert r.closest_distance == pytest.approx(d.min(), abs=1e-12)
+        assert r.closest_time == pytest.approx(f.t[int(np.argmin(d))], abs=1e-12)
+        if r.reached:
+            assert r.closest_distance <= f.scenario.control.target_radius
 
 
 def closest_search(name: str, trials: int = 7) -> Scenario:
@@ -228,7 +244,7 @@ def test_closest_search_takes_the_trial_that_passes_closest(name: str) -> None:
     for v in np.linspace(*scn.control.bracket, 7):
         rec, status, _ = run_segment(km, start[None, :].copy(), np.array([v]), 0.0, 0.02, m)
         assert status[0] == K.STATUS_OK
-        dist.append(np.hypot(rec[0, :, 1] - target[0], rec[0, :, 2] - target[1]).min())
+        dist.append(np.hypot(rec[0, 1:, 1] - target[0], rec[0, 1:, 2] - target[1]).min())
     best = int(np.argmin(dist))
     assert u == pytest.approx(np.linspace(*scn.control.bracket, 7)[best], abs=1e-12)
     assert max(dist) - min(dist) > 0.5  # the trial values do differ: a real choice was made
@@ -263,7 +279,8 @@ def test_sweep_scenario_passes_p1_to_p3_within_2_m(sweep_flight) -> None:
 
 def test_sweep_steering_is_visible_in_the_wing(sweep_flight) -> None:
     """The controlled sweep of the secondaries swings through tens of degrees while the bird
-    steers through P1-P3, and follows the set-points the search picks."""
+    steers through P1-P3, forward for the climb and back again, as the search picks at least
+    three different set-points; it stays within its joint stops."""
     f = sweep_flight
     steering = f.target >= 0
     zc = f.rec[steering, 1 + K.S_ZC]
@@ -277,12 +294,25 @@ def test_sweep_steering_is_visible_in_the_wing(sweep_flight) -> None:
 
 def test_the_paper_line_search_does_not_steer_the_sweep_eagle() -> None:
     """Why the sweep scenario uses the closest search: with the paper's one-cycle line search,
-    from the same start, the bird tumbles or misses P2 (docs/model.md, "Sweep model")."""
-    from birdflight.core.flight import FlightError
+    from the same start, the bird misses P2 and P3 by metres (docs/model.md, "Targeting").  The
+    flight is cut to 8 s, before that bird tumbles in its glide."""
+    f = fly(with_(line_search("eagle_sweep.toml"), simulation={"duration": 8.0}))
+    assert f.duration == pytest.approx(8.0)
+    assert not f.targets[1].reached and not f.targets[2].reached
+    assert min(f.targets[1].closest_distance, f.targets[2].closest_distance) > 4.0
 
-    try:
-        f = fly(line_search("eagle_sweep.toml"))
-    except FlightError as e:
-        assert "blew up" in str(e)
-    else:
-        assert not f.targets[1].reached
+
+def test_the_floor_ends_a_targeted_flight_before_a_target_below_it() -> None:
+    """A target beneath simulation.min_altitude: the flight ends at the first step below the
+    floor, the target is not reached, and nothing after the floor is kept or counted."""
+    scn = load(SCENARIOS / "eagle_moment.toml")
+    x0, y0 = scn.initial.position
+    scn = with_(scn, simulation={"min_altitude": y0 - 8.0})
+    scn = scn.model_copy(update={"targets": [(x0 - 40.0, y0 - 20.0)]})
+    f = fly(scn)
+    assert f.y[-1] < y0 - 8.0 and np.all(f.y[:-1] >= y0 - 8.0)
+    assert f.duration < scn.simulation.duration
+    rep = f.targets[0]
+    assert not rep.reached
+    d = np.hypot(f.x - rep.position[0], f.y - rep.position[1])
+    assert rep.closest_distance == pytest.approx(d.min()) and d.min() > scn.control.target_radius

@@ -205,16 +205,20 @@ def passive_reports(scn: Scenario, rec: np.ndarray) -> list[TargetReport]:
     return out
 
 
+def floor_row(scn: Scenario, rows: np.ndarray) -> int | None:
+    """Index of the first record row below ``simulation.min_altitude``; None if none is."""
+    floor = scn.simulation.min_altitude
+    if floor is None:
+        return None
+    below = np.flatnonzero(rows[:, 1 + K.S_Y] < floor)
+    return int(below[0]) if len(below) else None
+
+
 def clip_at_floor(scn: Scenario, rows: np.ndarray) -> tuple[np.ndarray, bool]:
     """The rows up to and including the first below ``simulation.min_altitude``, and whether
     the floor was reached (the flight ends there)."""
-    floor = scn.simulation.min_altitude
-    if floor is None:
-        return rows, False
-    below = np.flatnonzero(rows[:, 1 + K.S_Y] < floor)
-    if len(below) == 0:
-        return rows, False
-    return rows[: below[0] + 1], True
+    i = floor_row(scn, rows)
+    return (rows, False) if i is None else (rows[: i + 1], True)
 
 
 def warm_up(km: K.KernelModel) -> float:

@@ -416,7 +416,7 @@ class Control(Frozen):
     )
     bracket: tuple[float, float] = Field(
         (-30 * DEG, 30 * DEG),
-        description="Bisection bracket of the desired value",
+        description="Range of the desired value: the bisection bracket (line search), the span of the trial values (closest search)",
         json_schema_extra={"unit": "rad"},
     )
     fallback_trial: float = _a(

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import kernel as K
-from .flight import Flight, TargetReport, _check, clip_at_floor, run_segment, warm_up
+from .flight import Flight, TargetReport, _check, floor_row, run_segment, warm_up
 from .params import Control, Scenario
 
 #: With no target left, "level" flight steers toward a point this far ahead at a fixed altitude.
@@ -191,7 +191,10 @@ class Steering:
         )
         stats.trial_runs += len(values)
         stats.iterations.append(1)
-        d = np.hypot(rec[:, :, 1 + K.S_X] - target[0], rec[:, :, 1 + K.S_Y] - target[1]).min(axis=1)
+        ahead = rec[:, 1:]  # the start row is the same for every trial
+        d = np.hypot(ahead[:, :, 1 + K.S_X] - target[0], ahead[:, :, 1 + K.S_Y] - target[1]).min(
+            axis=1
+        )
         d[status != K.STATUS_OK] = np.inf
         if not np.isfinite(d).any():
             stats.fallbacks += 1
@@ -347,15 +350,19 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         )
         cpu += time.process_time() - c0
         _check(status, fail, state, t0, dt)
+        # The cycle ends early at the floor of simulation.min_altitude (the flight ends there),
+        # or when the current target is reached or passed: the next target is taken that very
+        # step, not at the end of the cycle (at 20 m/s a 1 s cycle would carry the bird 20 m on
+        # toward the old target first).  The next cycle starts from that state.
+        r0 = rec[0]
+        floor = floor_row(scn, r0)
+        end = n if floor is None else floor
         if k < len(targets):
-            # The next target is taken the moment this one is reached or passed, not at the end
-            # of the cycle: at 20 m/s a 1 s cycle would carry the bird 20 m on toward the old
-            # target first.  The cycle is cut there and the next one starts from that state.
-            m = _first_event(rec[0], targets[k], h, c.target_radius)
-            if m < n:
-                rec, n = rec[:, : m + 1], m
-                state[0] = rec[0, m, 1 : 1 + K.N_STATE]
-        rows, landed = clip_at_floor(scn, rec[0] if done + n >= n_total else rec[0, :-1])
+            end = _first_event(r0[: end + 1], targets[k], h, c.target_radius)
+        landed = floor is not None and floor <= end
+        r0, n = r0[: end + 1], end
+        state[0] = r0[end, 1 : 1 + K.N_STATE]
+        rows = r0 if landed or done + n >= n_total else r0[:-1]
         if taken_at is None:
             taken_at = rows[0]
         parts.append(rows)
@@ -363,10 +370,10 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         sp_parts.append(np.full(len(rows), setpoint))
         # Distances to every target (closest approach is reported for all of them).
         for j, (tx, ty) in enumerate(targets):
-            d = np.hypot(rec[0, :, 1 + K.S_X] - tx, rec[0, :, 1 + K.S_Y] - ty)
+            d = np.hypot(r0[:, 1 + K.S_X] - tx, r0[:, 1 + K.S_Y] - ty)
             i = int(np.argmin(d))
             if d[i] < best[j][0]:
-                best[j] = (float(d[i]), float(rec[0, i, 0]))
+                best[j] = (float(d[i]), float(r0[i, 0]))
         done += n
         if progress is not None:
             progress(done * dt)
@@ -394,20 +401,17 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         if landed:  # the floor of simulation.min_altitude ends the flight
             break
         if stop:
-            parts[-1] = rec[0]
-            tgt_parts[-1] = np.full(len(rec[0]), k - 1)
-            sp_parts[-1] = np.full(len(rec[0]), setpoint)
+            parts[-1] = r0
+            tgt_parts[-1] = np.full(len(r0), k - 1)
+            sp_parts[-1] = np.full(len(r0), setpoint)
             break
-    for j in range(len(targets)):
-        if reports[j] is None:
-            reports[j] = TargetReport(
-                j,
-                targets[j],
-                False,
-                best[j][0],
-                best[j][1],
-                "the flight ended before the bird steered to it",
-            )
+    final: list[TargetReport] = []
+    for j, r in enumerate(reports):
+        # Reached or missed is decided while the target is current; the closest approach and
+        # its time are those of the whole flight (the bird goes on closing in after the switch).
+        reached = r is not None and r.reached
+        cause = "the flight ended before the bird steered to it" if r is None else r.cause
+        final.append(TargetReport(j, targets[j], reached, best[j][0], best[j][1], cause))
     allrec = np.concatenate(parts)
     return Flight(
         scn,
@@ -415,7 +419,7 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         np.concatenate(tgt_parts),
         np.concatenate(sp_parts),
         cpu,
-        [r for r in reports if r is not None],
+        final,
         stats.to_dict(),
     )
 
