@@ -139,9 +139,9 @@ def test_eps_longer_than_stroke_is_rejected() -> None:
 def test_sweep_model_shared_angle_table_equals_its_own_wing(
     t: float, zc: float, dzc: float
 ) -> None:
-    """The sweep model shares one angle table per batch and adds each bird's control: that
-    must give the same wing (angles, section poses, cg, inertia) as wing() with the control,
-    through the flapping, glide and landing phases and their blends."""
+    """The sweep model shares one table of angles and twists per batch and adds each bird's
+    control: that must give the same wing (angles, section poses, cg, inertia) as wing() with
+    the control, through the flapping, glide and landing phases and their blends."""
     from birdflight.scenario import load
 
     from .conftest import SCENARIOS
@@ -151,9 +151,9 @@ def test_sweep_model_shared_angle_table_equals_its_own_wing(
     n_st = stations.shape[0]
     ang, pose, wv = np.empty(12), np.empty((n_st, K.N_POSE)), np.empty(K.N_WING)
     K.wing(p, beat, stations, phases, shoulder, t, zc, dzc, ang, np.empty(12), pose, wv)
-    ang_tab, wv_tab = K.angle_table(beat, phases, t, 0.02, 0)
+    ang_tab, tw_tab, wv_tab = K.angle_table(beat, phases, stations, shoulder, t, 0.02, 0)
     ang2, pose2, wv2 = np.empty(12), np.empty((n_st, K.N_POSE)), np.empty(K.N_WING)
-    K.sweep_wing(p, stations, shoulder, ang_tab[0], wv_tab[0], zc, dzc, ang2, pose2, wv2)
+    K.sweep_wing(p, stations, shoulder, ang_tab[0], tw_tab[0], wv_tab[0], zc, dzc, ang2, pose2, wv2)
     np.testing.assert_allclose(ang2, ang, rtol=0, atol=1e-12)
     np.testing.assert_allclose(pose2, pose, rtol=0, atol=1e-12)
     np.testing.assert_allclose(wv2, wv, rtol=0, atol=1e-12)

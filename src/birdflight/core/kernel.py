@@ -326,15 +326,26 @@ def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, ang, work, pose, wv
     )
     cd0, _ = blended(phases, t, PH_CD0)
     wv[W_FLAP], wv[W_STROKE], wv[W_CD0], wv[W_PHASE] = flap, stroke, cd0, phase_index(phases, t)
-    wing_body(km_p, stations, shoulder, ang, pose, wv)
+    wing_body(km_p, stations, shoulder, ang, pose, wv, np.empty((stations.shape[0], 2)), True)
 
 
 @njit(cache=True, fastmath=True)
-def wing_body(km_p, stations, shoulder, ang, pose, wv):
+def twist_trig(pose, out):
+    """cos and sin of each station's twist (pose[:, 15]) into ``out`` (J, 2)."""
+    for j in range(pose.shape[0]):
+        out[j, 0], out[j, 1] = math.cos(pose[j, 15]), math.sin(pose[j, 15])
+
+
+@njit(cache=True, fastmath=True)
+def wing_body(km_p, stations, shoulder, ang, pose, wv, twist, own_twist):
     """The part of wing() that follows from the angles ``ang``: section poses, cg and pitch
-    inertia (fills ``pose`` and ``wv`` from W_XCG on)."""
+    inertia (fills ``pose`` and ``wv`` from W_XCG on).  ``twist`` (J, 2) holds the cos and sin
+    of each station's twist: computed here when ``own_twist``, else given (the sweep model's
+    shared table: the twist does not depend on the sweep control)."""
     p = km_p
     wing_pose(ang, stations, shoulder, pose)
+    if own_twist:
+        twist_trig(pose, twist)
     # Centre of gravity and pitch inertia (body frame) with the wings where they are now.
     m = p[P_MASS]
     xcg = p[P_MBH] * p[P_XBH]
@@ -344,7 +355,7 @@ def wing_body(km_p, stations, shoulder, ang, pose, wv):
     # point along the twisted chord c cos(theta) + n sin(theta).  Kept in pose[:, 17:19].
     for j in range(n_st):
         mj = 2.0 * stations[j, ST_MASS]
-        ct, st = math.cos(pose[j, 15]), math.sin(pose[j, 15])
+        ct, st = twist[j, 0], twist[j, 1]
         xm = pose[j, 0] - 0.25 * pose[j, 16] * (pose[j, 12] * ct + pose[j, 9] * st)
         ym = pose[j, 1] - 0.25 * pose[j, 16] * (pose[j, 13] * ct + pose[j, 10] * st)
         pose[j, 17], pose[j, 18] = xm, ym
@@ -515,27 +526,33 @@ def wing_table(km_p, beat, stations, phases, shoulder, t0, dt, n_steps):
 
 
 @njit(cache=True, fastmath=True)
-def angle_table(beat, phases, t0, dt, n_steps):
-    """The sweep model's shared part of wing(): the wing angles and rates at t0, t0 + dt, ...
-    with the sweep control at 0, and the flap weight, stroke, Cd0 and phase (``wv`` columns
-    W_FLAP to W_PHASE).  The angles are affine in the control: a bird's zeta_s and zeta_p are
-    the table's plus zc, their rates the table's plus dzc (``kinematics.wing_angles``)."""
+def angle_table(beat, phases, stations, shoulder, t0, dt, n_steps):
+    """The sweep model's shared part of wing() at t0, t0 + dt, ...: the wing angles and rates
+    with the sweep control at 0; the cos and sin of each station's twist (J, 2); and the flap
+    weight, stroke, Cd0 and phase (``wv`` columns W_FLAP to W_PHASE).  The angles are affine in
+    the control: a bird's zeta_s and zeta_p are the table's plus zc, their rates the table's
+    plus dzc (``kinematics.wing_angles``); the twist does not depend on it."""
     n_t = n_steps + 1
+    n_st = stations.shape[0]
     ang_tab = np.zeros((n_t, 12))
+    tw_tab = np.zeros((n_t, n_st, 2))
     wv_tab = np.zeros((n_t, N_WING))
     work = np.empty(12)
+    pose = np.empty((n_st, N_POSE))
     for i in range(n_t):
         t = t0 + i * dt
         flap, stroke = wing_angles(t, beat, phases, True, 0.0, 0.0, ang_tab[i], work)
+        wing_pose(ang_tab[i], stations, shoulder, pose)
+        twist_trig(pose, tw_tab[i])
         cd0, _ = blended(phases, t, PH_CD0)
         wv_tab[i, W_FLAP], wv_tab[i, W_STROKE] = flap, stroke
         wv_tab[i, W_CD0], wv_tab[i, W_PHASE] = cd0, phase_index(phases, t)
-    return ang_tab, wv_tab
+    return ang_tab, tw_tab, wv_tab
 
 
 @njit(cache=True, fastmath=True)
-def sweep_wing(km_p, stations, shoulder, ang_row, wv_row, zc, dzc, ang, pose, wv):
-    """wing() of one bird of the sweep model from the shared ``angle_table`` row."""
+def sweep_wing(km_p, stations, shoulder, ang_row, tw_row, wv_row, zc, dzc, ang, pose, wv):
+    """wing() of one bird of the sweep model from the shared ``angle_table`` rows."""
     for q in range(12):
         ang[q] = ang_row[q]
     ang[2] += zc
@@ -544,7 +561,7 @@ def sweep_wing(km_p, stations, shoulder, ang_row, wv_row, zc, dzc, ang, pose, wv
     ang[9] += dzc
     for q in range(W_XCG):
         wv[q] = wv_row[q]
-    wing_body(km_p, stations, shoulder, ang, pose, wv)
+    wing_body(km_p, stations, shoulder, ang, pose, wv, tw_row, False)
 
 
 @njit(cache=True, fastmath=True)
@@ -571,7 +588,8 @@ def simulate_bird(
 
     ``ang_tab``/``pose_tab``/``wv_tab`` come from ``wing_tables``: the whole wing motion, or
     in the sweep model, whose wing depends on the bird's own sweep control, the angle table
-    (``angle_table``; ``pose_tab`` unused).  ``rec`` is (R, N_REC).
+    (``angle_table``; ``pose_tab`` then holds each station's twist cos and sin).  ``rec`` is
+    (R, N_REC).
     """
     n_st = stations.shape[0]
     model = int(km_p[P_MODEL])
@@ -594,7 +612,17 @@ def simulate_bird(
             )
         else:
             sweep_wing(
-                km_p, stations, shoulder, ang_tab[i], wv_tab[i], s[S_ZC], s[S_DZC], ang, pose, wv
+                km_p,
+                stations,
+                shoulder,
+                ang_tab[i],
+                pose_tab[i],
+                wv_tab[i],
+                s[S_ZC],
+                s[S_DZC],
+                ang,
+                pose,
+                wv,
             )
             r = derivatives(km_p, stations, keys, turb, s, setpoint, t, ang, pose, wv, diag)
         if (i % rec_every == 0 or i == n_steps) and row < n_rows:
@@ -632,6 +660,7 @@ def simulate_bird(
                 stations,
                 shoulder,
                 ang_tab[i + 1],
+                pose_tab[i + 1],
                 wv_tab[i + 1],
                 tmp[S_ZC],
                 tmp[S_DZC],
@@ -762,11 +791,10 @@ WingTables = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 def wing_tables(km: KernelModel, t0: float, dt: float, n_steps: int) -> WingTables:
     """The shared wing motion over an interval (``wing_table``), or for the sweep model, whose
-    wing geometry each bird computes from its own sweep control, the shared angles
-    (``angle_table``) with an empty pose table."""
+    wing geometry each bird computes from its own sweep control, the shared angles and twists
+    (``angle_table``; the twists' cos and sin take the pose table's place)."""
     if int(km.p[P_MODEL]) == MODEL_SWEEP:
-        ang_tab, wv_tab = angle_table(km.beat, km.phases, t0, dt, n_steps)
-        return ang_tab, np.zeros((1, km.stations.shape[0], N_POSE)), wv_tab
+        return angle_table(km.beat, km.phases, km.stations, km.shoulder, t0, dt, n_steps)
     return wing_table(km.p, km.beat, km.stations, km.phases, km.shoulder, t0, dt, n_steps)
 
 
