@@ -100,6 +100,41 @@ def test_blow_up_leaves_no_files(tmp_path: Path) -> None:
     assert not out.exists() or not any(out.iterdir())
 
 
+def test_glb_without_the_render_extra_fails_before_writing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A core install has no glTF writer: `fly --glb` says which extra to install, exit 2,
+    before simulating, and leaves no output folder behind."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pygltflib", None)  # import pygltflib -> ImportError
+    out = tmp_path / "new" / "moment"
+    res = CliRunner().invoke(
+        app, ["fly", str(SCENARIOS / "eagle_moment.toml"), "--out", str(out), "--glb"]
+    )
+    assert res.exit_code == 2
+    assert "--glb needs the 'render' extra" in res.output and "setup.sh full" in res.output
+    assert not (tmp_path / "new").exists()
+
+
+def test_a_failed_write_removes_the_folders_it_created(tmp_path: Path) -> None:
+    from birdflight.export.atomic import atomic_dir
+
+    target = tmp_path / "a" / "b"
+    with pytest.raises(RuntimeError), atomic_dir(target) as stage:
+        (stage / "half.csv").write_text("x")
+        raise RuntimeError("disk full")
+    assert not (tmp_path / "a").exists()
+    kept = tmp_path / "kept"
+    (kept / "old.csv").parent.mkdir()
+    (kept / "old.csv").write_text("old")
+    with pytest.raises(RuntimeError), atomic_dir(kept) as stage:
+        (stage / "old.csv").write_text("new, half")
+        raise RuntimeError("disk full")
+    assert sorted(p.name for p in kept.iterdir()) == ["old.csv"]
+    assert (kept / "old.csv").read_text() == "old"
+
+
 def test_fly_writes_the_flight_folder(tmp_path: Path) -> None:
     import csv
     import json

@@ -29,6 +29,17 @@ def _fail(msg: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
+def _need_gltf(what: str) -> None:
+    """Fail before anything is simulated or written when the glTF writer is not installed."""
+    try:
+        import pygltflib  # noqa: F401
+    except ImportError as err:
+        _fail(
+            f"{what} needs the 'render' extra ({err}): bash scripts/setup.sh full, or "
+            f".venv/bin/pip install -e '.[render]'"
+        )
+
+
 def _load(path: Path):
     try:
         return load(path)
@@ -49,6 +60,8 @@ def fly(
     from .export.atomic import atomic_dir
 
     scn = _load(scenario)
+    if glb:
+        _need_gltf("--glb")
     t_wall = time.perf_counter()
     with Progress(
         TextColumn("[bold]{task.description}"),
@@ -96,6 +109,7 @@ def export_cmd(
 
     if not glb:
         _fail("nothing to export: pass --glb")
+    _need_gltf("export --glb")
     try:
         flight = flightdir.read(flight_dir)
     except flightdir.FlightDirError as err:
@@ -204,6 +218,13 @@ def reproduce(
     """Run the paper's three eagle sequences; write OUT/report.html beside the paper's results."""
     from .export.report import reproduce as run
 
+    if video:
+        from .export.video import RenderError, check_backends
+
+        try:
+            check_backends()
+        except RenderError as err:
+            _fail(f"{err}; or pass --no-video")
     try:
         run(
             out,
@@ -326,7 +347,10 @@ def studio(
     try:
         from .studio.server import serve
     except ImportError as err:
-        _fail(f"the studio needs the 'studio' extra (pip install -e '.[studio]'): {err}")
+        _fail(
+            f"the studio needs the 'studio' extra ({err}): bash scripts/setup.sh full, or "
+            f".venv/bin/pip install -e '.[studio]'"
+        )
     if scenario is not None:
         _load(scenario)  # a bad file fails here, with the usual message
     try:

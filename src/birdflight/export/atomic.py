@@ -40,14 +40,22 @@ def atomic_dir(target: str | Path) -> Iterator[Path]:
     """Yield a fresh staging folder beside ``target``; on success move its files into ``target``.
 
     Files are moved one by one with ``os.replace`` (atomic per file) only after everything was
-    written, so a failure while writing leaves ``target`` untouched.
+    written, so a failure while writing leaves ``target`` untouched, and a ``target`` folder
+    this call had to create is removed again.
     """
     target = Path(target)
+    created = [p for p in (target, *target.parents) if not p.exists()]
     target.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=target))
     try:
         yield stage
         for item in stage.iterdir():
             os.replace(item, target / item.name)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        for folder in created:  # innermost first; only folders left empty
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        raise
     finally:
         shutil.rmtree(stage, ignore_errors=True)

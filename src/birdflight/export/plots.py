@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -14,9 +15,55 @@ from ..core import kernel as K  # noqa: E402
 from ..core.flight import Flight  # noqa: E402
 from ..core.tunnel import TunnelResult  # noqa: E402
 
+TARGET_STYLE = {"ms": 10, "mec": "darkgoldenrod", "mew": 1.5}
+
+
+def draw_targets(ax: plt.Axes, flights: list[Flight]) -> None:
+    """The targets of the first flight: filled where every flight reached it, hollow where
+    none did, half filled where some did (those that missed it are named beside it)."""
+    names = [f.scenario.control.model for f in flights]
+    for k, (tx, ty) in enumerate(flights[0].scenario.targets):
+        missed = [
+            n
+            for n, f in zip(names, flights, strict=True)
+            if k < len(f.targets) and not f.targets[k].reached
+        ]
+        if not missed:
+            style = {"mfc": "gold"}
+        elif len(missed) == len(flights):
+            style = {"mfc": "white"}
+        else:
+            style = {"mfc": "gold", "fillstyle": "left", "mfcalt": "white"}
+        ax.plot(tx, ty, "o", zorder=5, **TARGET_STYLE, **style)  # type: ignore[arg-type]
+        ax.annotate(f"P{k + 1}", (tx, ty), textcoords="offset points", xytext=(6, 6))
+        if missed and len(flights) > 1:
+            ax.annotate(
+                f"missed by {', '.join(missed)}",
+                (tx, ty),
+                textcoords="offset points",
+                xytext=(0, -18),
+                ha="center",
+                fontsize="small",
+            )
+
+
+def target_legend(ax: plt.Axes, **kw: Any) -> None:
+    """The legend, with what a filled and a hollow target marker mean."""
+    handles, labels = ax.get_legend_handles_labels()
+    for face, text in (("gold", "target reached"), ("white", "target missed")):
+        (h,) = ax.plot([], [], "o", mfc=face, **TARGET_STYLE)  # type: ignore[arg-type]
+        handles.append(h)
+        labels.append(text)
+    ax.legend(handles, labels, **kw)
+
 
 def draw_trajectory(
-    ax: plt.Axes, flight: Flight, label: str | None = None, color: str = "C0", ticks: float = 0.5
+    ax: plt.Axes,
+    flight: Flight,
+    label: str | None = None,
+    color: str = "C0",
+    ticks: float = 0.5,
+    targets: bool = True,
 ) -> None:
     """Flight path, the bird's body axis drawn every ``ticks`` seconds, and the targets."""
     ax.plot(flight.x, flight.y, color=color, lw=1.6, label=label or flight.scenario.control.model)
@@ -35,11 +82,8 @@ def draw_trajectory(
             lw=1.2,
         )
         ax.plot(flight.x[i] + dx, flight.y[i] + dy, "o", color="k", ms=2.0)
-    for k, (tx, ty) in enumerate(flight.scenario.targets):
-        rep = flight.targets[k] if k < len(flight.targets) else None
-        face = "gold" if rep is None or rep.reached else "white"
-        ax.plot(tx, ty, "o", ms=10, mfc=face, mec="darkgoldenrod", mew=1.5, zorder=5)
-        ax.annotate(f"P{k + 1}", (tx, ty), textcoords="offset points", xytext=(6, 6))
+    if targets and flight.scenario.targets:
+        draw_targets(ax, [flight])
 
 
 def trajectory_png(flight: Flight, path: str | Path) -> None:
@@ -55,8 +99,8 @@ def trajectory_png(flight: Flight, path: str | Path) -> None:
         f"{flight.scenario.name}: {model} model, {flight.duration:.1f} s "
         f"(body axis every 0.5 s, dot = head)"
     )
-    if flight.scenario.initial.heading < 0 and not ax.xaxis_inverted():
-        pass
+    if flight.scenario.targets:
+        target_legend(ax, loc="lower left", fontsize="small")
     fig.tight_layout()
     fig.savefig(path, format="png")
     plt.close(fig)

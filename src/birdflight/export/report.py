@@ -150,18 +150,19 @@ def _fig11(flights: dict[str, Flight | None], path: Path) -> None:
     plt = plots.plt
     fig, ax = plt.subplots(figsize=(10, 5.5), dpi=120)
     colors = {"moment": "C0", "sweep": "C3"}
-    drawn = False
+    shown = []
     for model, color in colors.items():
         f = flights.get(model)
         if f is not None:
-            plots.draw_trajectory(ax, f, label=f"{model} model", color=color)
-            drawn = True
+            plots.draw_trajectory(ax, f, label=f"{model} model", color=color, targets=False)
+            shown.append(f)
     ax.set_xlabel("X (m)")
     ax.set_ylabel("Y (m)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
-    if drawn:
-        ax.legend(loc="lower left")
+    if shown:
+        plots.draw_targets(ax, shown)
+        plots.target_legend(ax, loc="lower left")
     ax.set_title(
         "Fig. 11 reproduced: moment and sweep models through P1-P4 (body axis every 0.5 s)"
     )
