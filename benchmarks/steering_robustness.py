@@ -4,11 +4,11 @@
         [--dy -2 -1 0 1 2] [--dv -1 -0.5 0 0.5 1] [--search line closest] [--set KEY=VALUE ...]
 
 Every combination of start height offset (m), start speed offset (m/s) and search is flown
-with the real targeting loop (``core.targeting``).  A run passes when it does not blow up, comes
-within the target radius of every target but the last (the issue asks P1-P3 of four), and
-keeps its speed within 5-25 m/s.  ``--set`` overrides file-form keys first, e.g.
-``--set control.cycle_time=0.5``.  Prints one line per run and the pass count per search, and
-writes out/benchmarks/steering_robustness.json.
+with the real targeting loop (``core.targeting``).  A run passes when it does not blow up,
+reaches every target but the last (for the paper's four: P1-P3; the paper itself expects P4
+may be missed) and keeps its speed within 5-25 m/s, the goal of the targeting scenarios.
+``--set`` overrides file-form keys first, e.g. ``--set control.cycle_time=0.5``.  Prints one
+line per run and the pass count per search, and writes out/benchmarks/steering_robustness.json.
 """
 
 from __future__ import annotations
