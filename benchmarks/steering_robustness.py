@@ -53,7 +53,8 @@ def _run(job: tuple[dict[str, Any], float, float, str]) -> dict[str, Any]:
     speed = (round(float(f.speed.min()), 2), round(float(f.speed.max()), 2))
     reached = all(r.reached for r in f.targets[:-1]) if len(f.targets) > 1 else True
     ok = reached and SPEED_RANGE[0] <= speed[0] and speed[1] <= SPEED_RANGE[1]
-    return row | {"closest_m": closest, "speed_mps": speed, "passed": ok}
+    every = all(r.reached for r in f.targets)
+    return row | {"closest_m": closest, "speed_mps": speed, "passed": ok, "all_reached": every}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -81,11 +82,15 @@ def main(argv: list[str] | None = None) -> int:
             "runs": sum(r["search"] == s for r in rows),
             "passed": sum(r["search"] == s and r["passed"] for r in rows),
             "blew_up": sum(r["search"] == s and "blew_up" in r for r in rows),
+            "all_reached": sum(r["search"] == s and r.get("all_reached", False) for r in rows),
         }
         for s in args.search
     }
     for s, v in summary.items():
-        print(f"{s}: {v['passed']} of {v['runs']} passed, {v['blew_up']} blew up")
+        print(
+            f"{s}: {v['passed']} of {v['runs']} passed, {v['blew_up']} blew up, "
+            f"{v['all_reached']} reached every target"
+        )
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(
         json.dumps(
