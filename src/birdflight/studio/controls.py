@@ -110,6 +110,9 @@ PAIR_LABELS = {"bracket_deg": ["low", "high"], "sweep_limits_deg": ["low", "high
 LABELS = {
     "initial.heading": "Heading (+1: toward +X, -1: toward -X)",
     "control.model": "Control model",
+    "control.search": "Search (line: the paper's bisection; closest)",
+    "control.search_trials": "Closest search: trial values per cycle",
+    "control.horizon": "Closest search: longest look-ahead",
 }
 #: Longest label; the full description is the control's tooltip.
 LABEL_CHARS = 48
