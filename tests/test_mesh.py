@@ -147,23 +147,8 @@ def test_body_and_head_give_the_cores_mass_properties(handcrafted: Scenario) -> 
     uniform density, have the centre of mass and pitch inertia of
     geometry.body_mass_properties; the error is the polyhedral discretisation's, O(h^2)."""
     b = handcrafted.bird
-    m_wing, m_head = b.wing_mass_fraction * b.mass, b.head_mass_fraction * b.mass
-    m_body = b.mass - 2 * m_wing - m_head
-    hx, hy, _ = M.head_centre(handcrafted)
-    ref = np.array(
-        G.body_mass_properties(
-            b.body.front,
-            b.body.rear,
-            b.body.top,
-            b.body.bottom,
-            b.head.length,
-            b.head.height,
-            hx,
-            hy,
-            m_body,
-            m_head,
-        )
-    )
+    m_body, m_head = b.body_mass, b.head_mass
+    ref = np.array(G.bird_body_mass_properties(b))
     np.testing.assert_allclose(
         ref[:2], K.pack(handcrafted).p[[K.P_XBH, K.P_YBH]]
     )  # what the kernel uses

@@ -17,9 +17,13 @@ of the secondaries, so they move with them (O3).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+
+if TYPE_CHECKING:
+    from .params import Bird
 
 # Columns of the station table (one row a spanwise aerofoil section of one wing).
 ST_SEG, ST_R, ST_FRAC, ST_CHORD, ST_WEIGHT, ST_MASS = 0, 1, 2, 3, 4, 5
@@ -169,3 +173,21 @@ def body_mass_properties(
     inertia += head_mass * ((head_length**2 + head_height**2) / 5 + head_x**2 + head_y**2)
     inertia -= m_tot * (x_c**2 + y_c**2)  # parallel-axis shift to the body+head centre of mass
     return x_c, y_c, inertia
+
+
+def bird_body_mass_properties(b: Bird) -> tuple[float, float, float]:
+    """``body_mass_properties`` of a bird's body and head, with its mass split and its head
+    where the bird places it."""
+    hx, hy = b.head_centre
+    return body_mass_properties(
+        b.body.front,
+        b.body.rear,
+        b.body.top,
+        b.body.bottom,
+        b.head.length,
+        b.head.height,
+        hx,
+        hy,
+        b.body_mass,
+        b.head_mass,
+    )

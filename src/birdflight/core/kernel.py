@@ -31,7 +31,7 @@ from .control import (
     keyframe_table,
     pd_servo,
 )
-from .geometry import ST_MASS, ST_WEIGHT, body_mass_properties, station_table, wing_pose
+from .geometry import ST_MASS, ST_WEIGHT, bird_body_mass_properties, station_table, wing_pose
 from .kinematics import (
     PH_CD0,
     PH_CLOCK,
@@ -177,7 +177,7 @@ def wing_stations(b: Bird, w: Wing) -> tuple[np.ndarray, np.ndarray]:
         w.semispan_primaries,
         w.sections_secondaries,
         w.sections_primaries,
-        b.wing_mass_fraction * b.mass,
+        b.wing_mass,
     )
     stations.setflags(write=False)
     shoulder = np.array([b.shoulder_x, b.shoulder_y, b.shoulder_z])
@@ -189,22 +189,7 @@ def pack(scn: Scenario) -> KernelModel:
     """Pack a validated scenario into kernel arrays (the only bridge from params to kernel)."""
     b, w, a, bt, c = scn.bird, scn.wing, scn.aero, scn.beat, scn.control
     m = b.mass
-    m_wing = b.wing_mass_fraction * m
-    m_head = b.head_mass_fraction * m
-    m_body = m - 2 * m_wing - m_head
-    head_x = b.body.front + b.neck + b.head.length
-    xbh, ybh, ibh = body_mass_properties(
-        b.body.front,
-        b.body.rear,
-        b.body.top,
-        b.body.bottom,
-        b.head.length,
-        b.head.height,
-        head_x,
-        b.head_rise,
-        m_body,
-        m_head,
-    )
+    xbh, ybh, ibh = bird_body_mass_properties(b)
     stations, shoulder = wing_stations(b, w)
     frontal = math.pi * b.body.half_width * 0.5 * (b.body.top + b.body.bottom)
     p = np.zeros(N_P)
@@ -216,7 +201,7 @@ def pack(scn: Scenario) -> KernelModel:
         atm.gas_constant,
         atm.gravity,
     )
-    p[P_MASS], p[P_MBH], p[P_XBH], p[P_YBH], p[P_IBH] = m, m_body + m_head, xbh, ybh, ibh
+    p[P_MASS], p[P_MBH], p[P_XBH], p[P_YBH], p[P_IBH] = m, b.body_mass + b.head_mass, xbh, ybh, ibh
     p[P_SIGMA], p[P_ALPHA0] = scn.lift_slope, a.zero_lift_angle
     p[P_STALL], p[P_CLMAX] = float(a.stall), a.max_lift_coefficient
     p[P_KIND] = 1.0 / (math.pi * a.span_efficiency * scn.aspect_ratio) if a.induced_drag else 0.0

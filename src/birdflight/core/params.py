@@ -134,6 +134,27 @@ class Bird(Frozen):
     )
     tail: Tail = Tail()
 
+    @property
+    def wing_mass(self) -> float:
+        """Mass of one wing (kg)."""
+        return self.wing_mass_fraction * self.mass
+
+    @property
+    def head_mass(self) -> float:
+        """Mass of the head (kg)."""
+        return self.head_mass_fraction * self.mass
+
+    @property
+    def body_mass(self) -> float:
+        """Mass of the body: what the wings and the head leave (kg)."""
+        return self.mass - 2 * self.wing_mass - self.head_mass
+
+    @property
+    def head_centre(self) -> tuple[float, float]:
+        """Centre (x, y) of the head ellipsoid in the body frame (m): ahead of the breast by the
+        neck gap and the head's own semi-axis, raised by head_rise."""
+        return self.body.front + self.neck + self.head.length, self.head_rise
+
     @model_validator(mode="after")
     def _fractions(self) -> Bird:
         if 2 * self.wing_mass_fraction + self.head_mass_fraction >= 1.0:

@@ -262,9 +262,8 @@ def neck(scn: Scenario, detail: int = 1) -> tuple[np.ndarray, np.ndarray]:
 
 
 def head_centre(scn: Scenario) -> tuple[float, float, float]:
-    """Centre of the head ellipsoid in the body frame (m), as the core places it (kernel.pack)."""
-    b = scn.bird
-    return (b.body.front + b.neck + b.head.length, b.head_rise, 0.0)
+    """Centre of the head ellipsoid in the body frame (m), where the core places it."""
+    return (*scn.bird.head_centre, 0.0)
 
 
 @dataclass(frozen=True)
