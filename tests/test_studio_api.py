@@ -157,6 +157,9 @@ def test_simulate_answers_the_flight_and_its_report(client: httpx.Client, moment
     assert glb.status_code == 200 and glb.content[:4] == b"glTF"
     csv = client.get(f["downloads"]["csv"])
     assert csv.status_code == 200 and csv.text.startswith("t,x,y,")
+    for r, ext, media in ((glb, "glb", "model/gltf-binary"), (csv, "csv", "text/csv")):
+        assert r.headers["content-type"].startswith(media)
+        assert r.headers["content-disposition"] == f'attachment; filename="eagle_moment.{ext}"'
     assert len(csv.text.strip().splitlines()) == len(direct.t) + 1
 
 

@@ -207,26 +207,22 @@ class Studio:
         return _json(api.SavedOut(path=self.roots.display(real)))
 
     async def glb(self, request: Request) -> Response:
-        fid = request.path_params["fid"]
-        data = await self.in_worker(self.service.glb, fid)
-        return Response(
-            data,
-            media_type="model/gltf-binary",
-            headers={"Content-Disposition": f'attachment; filename="{self._name(fid)}.glb"'},
-        )
+        return await self._download(request, self.service.glb, "model/gltf-binary", "glb")
 
     async def csv(self, request: Request) -> Response:
+        return await self._download(request, self.service.csv, "text/csv", "csv")
+
+    async def _download(self, request: Request, make: Any, media: str, ext: str) -> Response:
+        """The file ``make(fid)`` builds in a worker, as an attachment named after the flight."""
         fid = request.path_params["fid"]
-        data = await self.in_worker(self.service.csv, fid)
+        data = await self.in_worker(make, fid)
+        name = self.service.flight(fid).scenario.name
+        name = "".join(c if c.isalnum() or c in "-_" else "_" for c in name) or "flight"
         return Response(
             data,
-            media_type="text/csv",
-            headers={"Content-Disposition": f'attachment; filename="{self._name(fid)}.csv"'},
+            media_type=media,
+            headers={"Content-Disposition": f'attachment; filename="{name}.{ext}"'},
         )
-
-    def _name(self, fid: str) -> str:
-        name = self.service.flight(fid).scenario.name
-        return "".join(c if c.isalnum() or c in "-_" else "_" for c in name) or "flight"
 
     async def video_start(self, request: Request) -> Response:
         fid = request.path_params["fid"]
