@@ -29,6 +29,20 @@ def _fail(msg: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
+def _progress(*counts: TextColumn) -> Progress:
+    """A progress bar on the terminal (none when output is not one): description, bar, the
+    given count columns, time remaining; gone when done."""
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        *counts,
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+        disable=not console.is_terminal,
+    )
+
+
 def _need_gltf(what: str) -> None:
     """Fail before anything is simulated or written when the glTF writer is not installed."""
     try:
@@ -63,15 +77,7 @@ def fly(
     if glb:
         _need_gltf("--glb")
     t_wall = time.perf_counter()
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
-        TimeRemainingColumn(),
-        console=console,
-        transient=True,
-        disable=not console.is_terminal,
-    ) as bar:
+    with _progress(TextColumn("{task.completed:.1f}/{task.total:.1f} s")) as bar:
         task = bar.add_task(f"simulating {scn.name}", total=scn.simulation.duration)
         try:
             # Without a terminal there is no bar to feed: one kernel call, no chunking.
@@ -294,15 +300,8 @@ def render_cmd(
     from .export.video import RenderError, frame_steps, render
 
     frames = len(frame_steps(flight, fps)[0])
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total} frames"),
-        TextColumn("{task.fields[rate]}"),
-        TimeRemainingColumn(),
-        console=console,
-        transient=True,
-        disable=not console.is_terminal,
+    with _progress(
+        TextColumn("{task.completed}/{task.total} frames"), TextColumn("{task.fields[rate]}")
     ) as bar:
         task = bar.add_task(f"rendering {flight.scenario.name}", total=frames, rate="")
         t0 = time.perf_counter()
