@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
@@ -14,6 +15,15 @@ SCENARIOS = ROOT / "scenarios"
 @pytest.fixture(scope="session")
 def handcrafted() -> Scenario:
     return load(SCENARIOS / "eagle_handcrafted.toml")
+
+
+@pytest.fixture(scope="module")
+def root(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A folder holding copies of the shipped scenarios: the studio tests' only root, fresh for
+    each test module."""
+    folder = tmp_path_factory.mktemp("studio-root")
+    shutil.copytree(SCENARIOS, folder / "scenarios")
+    return folder
 
 
 def with_(scn: Scenario, **sections: dict) -> Scenario:

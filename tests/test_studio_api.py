@@ -7,7 +7,6 @@ from __future__ import annotations
 import copy
 import json
 import os
-import shutil
 import subprocess
 import time
 from pathlib import Path
@@ -25,14 +24,6 @@ from birdflight.studio.server import running
 from .conftest import ROOT, SCENARIOS
 
 WEB = ROOT / "src/birdflight/studio/web"
-
-
-@pytest.fixture(scope="module")
-def root(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A folder holding copies of the shipped scenarios; the studio's only root."""
-    folder = tmp_path_factory.mktemp("studio-root")
-    shutil.copytree(SCENARIOS, folder / "scenarios")
-    return folder
 
 
 @pytest.fixture(scope="module")

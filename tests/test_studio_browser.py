@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import io
 import json
-import shutil
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -23,7 +22,7 @@ from birdflight.cli import app
 from birdflight.studio import chromium
 from birdflight.studio.server import running
 
-from .conftest import ROOT, SCENARIOS
+from .conftest import ROOT
 
 pytestmark = pytest.mark.browser
 playwright_sync = pytest.importorskip("playwright.sync_api")
@@ -32,13 +31,6 @@ CHROMIUM = chromium.EXECUTABLE
 ARGS = chromium.ARGS
 SHOTS = ROOT / "out/studio-screenshots"
 VIEWPORT = {"width": 1600, "height": 1000}
-
-
-@pytest.fixture(scope="module")
-def root(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    folder = tmp_path_factory.mktemp("studio-browser")
-    shutil.copytree(SCENARIOS, folder / "scenarios")
-    return folder
 
 
 @pytest.fixture(scope="module")
