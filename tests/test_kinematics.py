@@ -150,7 +150,21 @@ def test_sweep_model_shared_angle_table_equals_its_own_wing(
     p, beat, stations, phases, _, _, shoulder = km
     n_st = stations.shape[0]
     ang, pose, wv = np.empty(12), np.empty((n_st, K.N_POSE)), np.empty(K.N_WING)
-    K.wing(p, beat, stations, phases, shoulder, t, zc, dzc, ang, np.empty(12), pose, wv)
+    K.wing(
+        p,
+        beat,
+        stations,
+        phases,
+        shoulder,
+        t,
+        zc,
+        dzc,
+        ang,
+        np.empty(12),
+        np.empty((n_st, 2)),
+        pose,
+        wv,
+    )
     ang_tab, tw_tab, wv_tab = K.angle_table(beat, phases, stations, shoulder, t, 0.02, 0)
     ang2, pose2, wv2 = np.empty(12), np.empty((n_st, K.N_POSE)), np.empty(K.N_WING)
     K.sweep_wing(p, stations, shoulder, ang_tab[0], tw_tab[0], wv_tab[0], zc, dzc, ang2, pose2, wv2)

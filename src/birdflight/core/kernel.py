@@ -300,18 +300,19 @@ def initial_state_from(km: KernelModel) -> np.ndarray:
 
 
 @njit(cache=True, fastmath=True)
-def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, ang, work, pose, wv):
+def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, ang, work, twist, pose, wv):
     """wing() of Fig. 7: angles, section poses, cg and pitch inertia at time t.
 
-    Fills ``ang`` (12,), ``pose`` (J, N_POSE) and ``wv`` (N_WING,).  Depends on the bird's state
-    only through the sweep control (zc, dzc), which only the sweep model uses.
+    Fills ``ang`` (12,), ``pose`` (J, N_POSE) and ``wv`` (N_WING,); ``work`` (12,) and ``twist``
+    (J, 2) are scratch.  Depends on the bird's state only through the sweep control (zc, dzc),
+    which only the sweep model uses.
     """
     flap, stroke = wing_angles(
         t, beat, phases, int(km_p[P_MODEL]) == MODEL_SWEEP, zc, dzc, ang, work
     )
     cd0, _ = blended(phases, t, PH_CD0)
     wv[W_FLAP], wv[W_STROKE], wv[W_CD0], wv[W_PHASE] = flap, stroke, cd0, phase_index(phases, t)
-    wing_body(km_p, stations, shoulder, ang, pose, wv, np.empty((stations.shape[0], 2)), True)
+    wing_body(km_p, stations, shoulder, ang, pose, wv, twist, True)
 
 
 @njit(cache=True, fastmath=True)
@@ -492,6 +493,7 @@ def wing_table(km_p, beat, stations, phases, shoulder, t0, dt, n_steps):
     pose_tab = np.zeros((n_t, n_st, N_POSE))
     wv_tab = np.zeros((n_t, N_WING))
     work = np.empty(12)
+    twist = np.empty((n_st, 2))
     for i in range(n_t):
         wing(
             km_p,
@@ -504,6 +506,7 @@ def wing_table(km_p, beat, stations, phases, shoulder, t0, dt, n_steps):
             0.0,
             ang_tab[i],
             work,
+            twist,
             pose_tab[i],
             wv_tab[i],
         )
@@ -842,10 +845,23 @@ def evaluate(km_p, beat, stations, phases, keys, turb, shoulder, states, times, 
     for b in prange(states.shape[0]):
         ang = np.empty(12)
         work = np.empty(12)
+        twist = np.empty((n_st, 2))
         pose = np.empty((n_st, N_POSE))
         wv = np.empty(N_WING)
         s = states[b]
         wing(
-            km_p, beat, stations, phases, shoulder, times[b], s[S_ZC], s[S_DZC], ang, work, pose, wv
+            km_p,
+            beat,
+            stations,
+            phases,
+            shoulder,
+            times[b],
+            s[S_ZC],
+            s[S_DZC],
+            ang,
+            work,
+            twist,
+            pose,
+            wv,
         )
         derivatives(km_p, stations, keys, turb, s, setpoints[b], times[b], ang, pose, wv, out[b])
