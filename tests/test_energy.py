@@ -11,6 +11,7 @@ import pytest
 
 from birdflight.core import kernel as K
 from birdflight.core.energy import EnergyControl, trim_table
+from birdflight.core.envelope import course
 from birdflight.core.flight import fly, run_segment
 from birdflight.core.params import Scenario
 from birdflight.core.tunnel import tunnel
@@ -146,31 +147,60 @@ def test_energy_control_refuses_the_sweep_model() -> None:
         loads('[control]\nmodel = "sweep"\nsearch = "energy"\ncg_shift_limit = 0.2\n', "x.toml")
 
 
-def test_random_courses_at_10_deg_work(eagle: Scenario) -> None:
-    """A small version of benchmarks/user_courses.py (200 courses measured 99 % working at
-    +-10 deg): 24 courses of 3-4 targets, the first 40-70 m ahead, the next 20-45 m further,
-    legs within +-10 deg; at least 22 must pass every target within 2 m with the speed in
-    5-25 m/s, the body within 60 deg of the path and no blow-up."""
-    base = load(SCENARIOS / "eagle_moment.toml")
-    x0, y0 = base.initial.position
+def _random_course(base: Scenario, seed: int, angle: float) -> list[tuple[float, float]]:
+    """3-4 targets, the first 40-70 m ahead of the start, each next one 20-45 m further, every
+    leg climbing or descending at an angle drawn from +-``angle`` deg (the draw of
+    benchmarks/user_courses.py)."""
+    x, y = base.initial.position
     h = base.initial.heading
-    works = 0
-    for seed in range(24):
-        rng = random.Random(seed)
-        x, y, targets = x0, y0, []
-        for k in range(rng.choice([3, 4])):
-            d = rng.uniform(40.0, 70.0) if k == 0 else rng.uniform(20.0, 45.0)
-            x, y = x + h * d, y + d * math.tan(math.radians(rng.uniform(-10.0, 10.0)))
-            targets.append((x, y))
-        f = fly(with_(base, control={"search": "energy"}, targets=targets))
-        off = np.degrees(np.abs(f.body_angle - f.climb_angle)).max()
-        works += (
-            all(t.closest_distance <= 2.0 for t in f.targets)
-            and 5.0 <= f.speed.min()
-            and f.speed.max() <= 25.0
-            and off <= 60.0
-        )
-    assert works >= 22
+    rng = random.Random(seed)
+    targets = []
+    for k in range(rng.choice([3, 4])):
+        d = rng.uniform(40.0, 70.0) if k == 0 else rng.uniform(20.0, 45.0)
+        x, y = x + h * d, y + d * math.tan(math.radians(rng.uniform(-angle, angle)))
+        targets.append((x, y))
+    return targets
+
+
+def _works(f) -> bool:
+    """Every target within 2 m, the speed in 5-25 m/s, the body within 60 deg of the path, no
+    blow-up (``fly`` raises on one)."""
+    off = np.degrees(np.abs(f.body_angle - f.climb_angle)).max()
+    return bool(
+        all(t.closest_distance <= 2.0 for t in f.targets)
+        and 5.0 <= f.speed.min()
+        and f.speed.max() <= 25.0
+        and off <= 60.0
+    )
+
+
+def test_random_courses_at_10_deg_work() -> None:
+    """A small version of benchmarks/user_courses.py (200 courses measured 100 % working at
+    +-10 deg): of 24 courses with legs within +-10 deg at least 23 must work."""
+    base = load(SCENARIOS / "eagle_moment.toml")
+    base = with_(base, control={"search": "energy"})
+    works = sum(_works(fly(with_(base, targets=_random_course(base, s, 10.0)))) for s in range(24))
+    assert works >= 23
+
+
+def test_random_courses_at_25_deg_work() -> None:
+    """The same at +-25 deg, courses with a target below the ground or out of the envelope set
+    apart as the benchmark does (200 courses measured 70 % of the rest working; on these 40
+    seeds 20 of the 30 flown work, measured, and at least 18 must)."""
+    base = load(SCENARIOS / "eagle_moment.toml")
+    base = with_(base, control={"search": "energy"})
+    flown = works = 0
+    for seed in range(40):
+        targets = _random_course(base, 1000 + seed, 25.0)
+        if min(y for _, y in targets) < base.simulation.ground:
+            continue
+        scn = with_(base, targets=targets)
+        if any(leg.verdict == "out of reach" for leg in course(scn)):
+            continue
+        flown += 1
+        works += _works(fly(scn))
+    assert flown == 30
+    assert works >= 18, (works, flown)
 
 
 def test_no_target_or_start_below_the_ground() -> None:

@@ -250,15 +250,17 @@ def test_a_path_through_the_ground_is_out_of_reach(eagle) -> None:
     assert E.course(high)[0].reachable
 
 
-def test_energy_control_climbing_to_p2_is_marginal(eagle) -> None:
-    """Under energy control the eagle comes to P1 near its 14.6 m/s cruise speed, with too
-    little speed to zoom the 31 deg to P2 (the flight misses P2 by 8.7 m); faster, along the
-    tightest turns, it could: "marginal", and the cause says how the controller's flight
-    misses it."""
-    scn = with_(eagle, control={"search": "energy"})
+def test_a_climb_the_controller_cannot_zoom_is_marginal(eagle) -> None:
+    """A course of the benchmark (seed 24 at +-25 deg): P3 lies 24 deg up, 25 m past P2.  The
+    controller's plan comes to P2 at 16.8 m/s and passes 3 m below P3 (the flight: 3.2 m);
+    arriving at 17.1 m/s, along the tightest turns, it could make it: "marginal", and the
+    cause says how the controller's flight misses it.  (The shipped P1-P4 course's P2, which
+    was marginal under the proportional navigation of before, is now passed at 1.1 m.)"""
+    targets = [(-26.86, 36.26), (-55.85, 43.9), (-81.23, 55.3), (-111.71, 50.02)]
+    scn = with_(eagle, control={"search": "energy"}, targets=targets)
     legs = E.course(scn)
-    assert [leg.verdict for leg in legs] == ["reachable", "marginal", "reachable", "reachable"]
-    cause = legs[1].cause or ""
+    assert [leg.verdict for leg in legs] == ["reachable", "reachable", "marginal", "reachable"]
+    cause = legs[2].cause or ""
     assert "not as its controller flies" in cause
     assert "it passes" in cause and "below it" in cause
-    assert E.check_course(scn) == [f"target P2 (-70, 45) m {cause}"]
+    assert E.check_course(scn) == [f"target P3 (-81.23, 55.3) m {cause}"]

@@ -29,6 +29,7 @@ inversion from the bird's own table.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -44,6 +45,10 @@ NAV_CONSTANT = 3.0
 BEAT_SAMPLES = 24
 #: Angles of attack (body angle minus air-path angle) of the trim table, rad.
 ALPHAS = np.radians(np.arange(-12.0, 42.1, 2.0))
+#: Factor on the height of each climb in the energy plan (``EnergyControl.needed_speed``): the
+#: flown path is longer than the straight legs, and the pull-ups into and out of a climb cost
+#: induced drag, so the plan carries a fifth more kinetic energy into a climb than its height.
+PLAN_MARGIN = 1.2
 #: Efforts of the trim table: -1 is the full air brake, 0 holds the glide pose, 1 is the
 #: scenario's beat.
 EFFORTS = np.array([-1.0, -0.5, 0.0, 0.2, 0.4, 0.6, 0.8, 1.0])
@@ -85,6 +90,8 @@ class TrimTable:
     thrust: np.ndarray  # (nv, na, ne)
     normal: np.ndarray
     power: np.ndarray
+    #: Half the peak-to-peak swing of the normal force within the beat, N (nv, na, ne).
+    normal_swing: np.ndarray
     weight: float
     mass: float
     #: The last speed asked of ``_at_speed`` and its answer, as one tuple in a one-item list
@@ -271,6 +278,7 @@ def _trim_table(scn: Scenario) -> TrimTable:
         thrust=mean(K.D_THRUST),
         normal=mean(K.D_NORMAL),
         power=mean(K.D_POWER),
+        normal_swing=0.5 * np.ptp(out[:, :, K.D_NORMAL], axis=1).reshape(shape),
         weight=scn.bird.mass * scn.atmosphere.gravity,
         mass=scn.bird.mass,
     )
@@ -287,6 +295,123 @@ def trim_table(scn: Scenario) -> TrimTable:
             _TABLES.pop(next(iter(_TABLES)))
         _TABLES[key] = _trim_table(scn)
     return _TABLES[key]
+
+
+@dataclass(frozen=True)
+class LegPlan:
+    """The path planned for one leg in the vertical plane: y(s) over the along-track distance
+    s from the point where the leg was taken.  The chord from there to the target (``span`` m
+    on, ``rise`` m up), plus two cubic blends of length ``blend`` at most: one that leaves the
+    bird's position along its path angle (slope ``start_slope``), one that reaches the target
+    with the slope ``end_slope``; straight on along that slope past it.  A leg no longer than
+    ``blend`` is the cubic Hermite curve between the two ends (docs/model.md, "Energy
+    control")."""
+
+    x0: float  # m, where the leg was taken
+    y0: float
+    heading: int
+    span: float  # m along track to the target (> 0)
+    rise: float  # m up to the target
+    start_slope: float  # dy/ds at s = 0
+    end_slope: float  # dy/ds at the target
+    blend: float  # m, the longest a blend may be
+
+    @classmethod
+    def toward(
+        cls,
+        x0: float,
+        y0: float,
+        heading: int,
+        gamma: float,
+        aim: tuple[float, float],
+        after: tuple[float, float] | None,
+        blend: float,
+    ) -> LegPlan:
+        """The leg from (x0, y0) at path angle ``gamma`` to ``aim``, arriving along the
+        bisector of the chord and the next leg toward ``after`` (trajectory shaping: the turn
+        at the target is shared by the two legs), or along the chord at the last target."""
+        span = max(heading * (aim[0] - x0), 1.0)
+        rise = aim[1] - y0
+        chord = math.atan2(rise, span)
+        end = chord
+        if after is not None:
+            nxt = math.atan2(after[1] - aim[1], heading * (after[0] - aim[0]))
+            end = chord + 0.5 * math.atan2(math.sin(nxt - chord), math.cos(nxt - chord))
+        return cls(x0, y0, heading, span, rise, math.tan(gamma), math.tan(end), blend)
+
+    def height(self, s: float) -> float:
+        """y (m) at along-track distance ``s`` (m): the chord c s plus the blends
+        (m0 - c) D phi(s / D) and (m1 - c) D psi((s - S + D) / D), with the Hermite slope
+        bases phi(u) = u (1 - u)^2 and psi(u) = u^2 (u - 1) on 0 <= u <= 1 and D the blend
+        length (at most the span S); straight lines before and after the leg."""
+        big_s, m0, m1 = self.span, self.start_slope, self.end_slope
+        if s <= 0.0:
+            return self.y0 + m0 * s
+        if s >= big_s:
+            return self.y0 + self.rise + m1 * (s - big_s)
+        c = self.rise / big_s
+        d = min(self.blend, big_s)
+        y = self.y0 + c * s
+        u = s / d
+        if u < 1.0:
+            y += (m0 - c) * d * u * (1.0 - u) ** 2
+        u = (s - big_s + d) / d
+        if u > 0.0:
+            y += (m1 - c) * d * u * u * (u - 1.0)
+        return y
+
+    def along(self, x: float) -> float:
+        """Along-track distance (m) of the world X ``x``."""
+        return self.heading * (x - self.x0)
+
+    def steepest(self, s: float) -> float:
+        """The steepest climb angle (rad) of the planned path from ``s`` to the target."""
+        if s >= self.span:
+            return math.atan(self.end_slope)
+        q = np.linspace(s, self.span, 9)
+        y = np.array([self.height(float(v)) for v in q])
+        return float(np.max(np.arctan(np.diff(y) / np.diff(q))))
+
+    def carrot(self, s: float, y: float, reach: float) -> tuple[float, float]:
+        """The point of the path (along-track, up; m) ahead of the bird at (s, y) and
+        ``reach`` m from it (bisection along the path; the bird closer than ``reach`` to it)."""
+        lo, hi = s, s + reach
+        for _ in range(24):
+            mid = 0.5 * (lo + hi)
+            if math.hypot(mid - s, self.height(mid) - y) < reach:
+                lo = mid
+            else:
+                hi = mid
+        return hi, self.height(hi)
+
+
+def needed_speed(
+    points: Sequence[tuple[float, float]], floor: float, g: float, sustained: float
+) -> float:
+    """The least airspeed (m/s) at ``points[0]`` from which the straight legs through the rest
+    of ``points`` (X, Y; m) can be flown without the speed falling below ``floor``, passed
+    backward from the last point (docs/model.md, "Energy planning"):
+
+    * a climb steeper than ``sustained`` (rad: the full beat's steady climb at the floor
+      speed) is paid from the kinetic energy at its foot, with the margin PLAN_MARGIN:
+      V_start^2 = V_end^2 + 2 g PLAN_MARGIN dh;
+    * a shallower climb is held by the beat, and neither needs nor gives speed;
+    * a descent gives back its height, V_start^2 = V_end^2 + 2 g dh.
+
+    The beat's own climb is not counted on a steep leg: the pull-up into it, the higher angle
+    of attack and the falling speed spend the beat's spare thrust (counting the steady climb at
+    the floor speed made 62 % of the +-25 deg benchmark courses work instead of 70 %)."""
+    v2 = floor * floor
+    grade = math.tan(sustained)
+    for (x0, y0), (x1, y1) in zip(points[-2::-1], points[:0:-1], strict=True):
+        dh = y1 - y0
+        run = abs(x1 - x0)
+        if dh > grade * run:
+            v2 += 2.0 * g * PLAN_MARGIN * dh
+        elif dh < 0.0:
+            v2 += 2.0 * g * dh
+        v2 = max(v2, floor * floor)
+    return math.sqrt(v2)
 
 
 class UnflyableError(ValueError):
@@ -331,9 +456,13 @@ class EnergyControl:
         # The steepest steady descent (full brake) and climb (full beat) at the cruise speed.
         t_lo, t_hi = tab.thrust_range(self.cruise, tab.weight)
         self.sustained = tuple(math.asin(min(max(t / tab.weight, -1.0), 1.0)) for t in (t_lo, t_hi))
+        # ... and the full beat's steady climb at the floor speed, where a steep climb ends.
+        top = tab.thrust_range(self.v_protect, tab.weight)[1]
+        self.sustained_slow = math.asin(min(max(top / tab.weight, -1.0), 1.0))
         # Angle-of-attack protection: below v_protect the wing flies no higher than its level
         # trim at v_protect, so a slow bird sinks and gains speed instead of stalling.
         level = tab.level(self.v_protect)
+        level_cruise = tab.level(self.cruise) or (float(tab.alphas[0]), 1.0, 0.0)
         self.alpha_protect = level[0] if level is not None else float(tab.alphas[-1])
         self.g = scn.atmosphere.gravity
         self.h = scn.initial.heading
@@ -343,6 +472,15 @@ class EnergyControl:
         # The path turns toward the line of sight with a time constant of twice the loop's own
         # delays: the servo's lag and half a control cycle (a quarter beat).
         self.tau_path = 2.0 * (self.servo_lag + 0.125 * period)
+        # Headroom of the path loop above the planned path in a climb paid from the speed: the
+        # path angle's own rocking within the full beat at the cruise speed, the normal force's
+        # swing over m V omega (omega the beat's angular frequency).
+        i = int(np.clip(np.searchsorted(tab.speeds, self.cruise), 0, len(tab.speeds) - 1))
+        j = int(np.clip(np.searchsorted(tab.alphas, level_cruise[0]), 0, len(tab.alphas) - 1))
+        swing = float(tab.normal_swing[i, j, -1])
+        self.rocking = swing / (tab.mass * self.cruise * 2.0 * math.pi * scn.beat.frequency)
+        self._leg: LegPlan | None = None
+        self._aim: tuple[float, float] | None = None
 
     def _ground_floor(self, v: float, gamma: float, height: float) -> float:
         """The steepest descent (rad, <= 0) from which the bird can still level off above the
@@ -375,43 +513,61 @@ class EnergyControl:
         ux, uy = state[K.S_VX] - wx, state[K.S_VY] - wy
         return math.hypot(ux, uy), math.atan2(uy, self.h * ux)
 
-    def choose(
+    def plan(
         self, state: np.ndarray, aim: tuple[float, float], after: tuple[float, float] | None
+    ) -> LegPlan:
+        """The planned path of the leg to ``aim`` (``LegPlan.toward``), laid from the state
+        in which the leg was taken and kept while the aim stays."""
+        if self._leg is None or self._aim != aim:
+            _, gamma = self.measure(state)
+            x, y = float(state[K.S_X]), float(state[K.S_Y])
+            # Blends as long as the path loop takes to settle: 4 / (zeta omega) = 4 L1 / V
+            # of time for L1 guidance (zeta = 1/sqrt 2, omega = sqrt 2 V / L1), so 4 L1 of path.
+            blend = 4.0 * max(self.measure(state)[0] * self.tau_path, 1.0)
+            self._leg = LegPlan.toward(x, y, self.h, gamma, aim, after, blend)
+            self._aim = aim
+        return self._leg
+
+    def choose(
+        self,
+        state: np.ndarray,
+        aim: tuple[float, float],
+        ahead: Sequence[tuple[float, float]] = (),
     ) -> tuple[float, float]:
         """(body-angle set-point rad, effort) for the next cycle, from the current ``state``,
-        the point to fly to and the one after it (None: the last)."""
+        the point to fly to and the targets after it (empty: ``aim`` is the last)."""
         tab, g, m = self.table, self.g, self.table.mass
         v, gamma = self.measure(state)
-        dx = self.h * (aim[0] - state[K.S_X])
-        dy = aim[1] - state[K.S_Y]
-        rng = max(math.hypot(dx, dy), 1.0)
-        los = math.atan2(dy, dx)
-        err = math.sin(los - gamma)
-        # Range no shorter than the distance flown in one path time constant: closer in, the
-        # navigation term would ask for turns no wing can make.
-        rng = max(rng, v * self.tau_path)
-        if after is None:  # proportional navigation, N = 3: the least turning to hit the point
-            shaping = NAV_CONSTANT * v * err / rng
-        else:
-            # Trajectory shaping (the least integral of squared curvature that reaches the
-            # point along a given path angle; Zarchan, Ch. 25): arrive along the bisector of
-            # the line of sight and the next leg, so the turn is split across the target.
-            nxt = math.atan2(after[1] - aim[1], self.h * (after[0] - aim[0]))
-            final = los + 0.5 * math.atan2(math.sin(nxt - los), math.cos(nxt - los))
-            # ... but never along a path the bird cannot hold at its cruise speed: shaping
-            # toward a next leg steeper than that would only spoil the approach to this one.
-            final = min(max(final, self.sustained[0]), self.sustained[1])
-            shaping = v * (4.0 * err + 2.0 * math.sin(los - final)) / rng
-        gamma_rate = shaping + err / self.tau_path
+        x, y = float(state[K.S_X]), float(state[K.S_Y])
+        leg = self.plan(state, aim, ahead[0] if ahead else None)
+        # Path following: L1 guidance (Park, Deyst & How 2004) toward the point of the planned
+        # path ``reach`` ahead, gamma' = 2 V sin(eta) / L1 with eta the angle from the path
+        # to it.  L1 = V tau_path: the loop's natural frequency sqrt(2) V / L1 stays below
+        # the inverse of its own delays; the curvature of the plan is followed without error.
+        s = leg.along(x)
+        reach = max(v * self.tau_path, 1.0)
+        sc, yc = leg.carrot(s, y, reach)
+        eta = math.atan2(yc - y, sc - s) - gamma
+        gamma_rate = 2.0 * v * math.sin(eta) / reach
         g_lo, g_hi = speed_priority(tab, v, gamma, self.v_protect, self.v_top, g)
         # The ground: never dive steeper than the bird can still pull out of above it.  From
         # a path angle gamma < 0 the pull-out costs R (1 - cos gamma) of height, with the
         # pull-up radius R = m V^2 / (N_max - W cos gamma) at this speed, after the loop's own
         # delay tau_path spent still diving (V tau_path sin|gamma|); a margin of 1.2 on both.
-        g_lo = max(g_lo, self._ground_floor(v, gamma, float(state[K.S_Y]) - self.ground))
+        g_lo = max(g_lo, self._ground_floor(v, gamma, y - self.ground))
+        # A climb the speed pays for: while the bird's kinetic energy above the floor speed,
+        # with what the full beat climbs on the way (the steady climb angle at the cruise
+        # speed), covers the height still to climb to the target (with the plan's margin), it
+        # may follow the planned path however steep, with the beat's rocking as headroom.
+        dh = aim[1] - y
+        beat = math.hypot(aim[0] - x, dh) * math.sin(self.sustained[1])
+        if dh > 0.0 and v * v - self.v_protect**2 >= 2.0 * g * (PLAN_MARGIN * dh - beat):
+            g_hi = max(g_hi, min(leg.steepest(s) + self.rocking, 0.5 * math.pi))
         gamma_rate = min(gamma_rate, (g_hi - gamma) / self.tau_path)
         gamma_rate = max(gamma_rate, (g_lo - gamma) / self.tau_path)
-        v_rate = (self.cruise - v) / phugoid_time(v, g)
+        # The speed asked for: the cruise speed, or more where a climb ahead needs it.
+        need = needed_speed([(x, y), aim, *ahead], self.v_protect, g, self.sustained_slow)
+        v_rate = (min(max(self.cruise, need), self.v_top) - v) / phugoid_time(v, g)
         thrust = m * v_rate + tab.weight * math.sin(gamma)
         normal = tab.weight * math.cos(gamma) + m * v * gamma_rate
         alpha, effort, _ = tab.solve(v, normal, thrust)

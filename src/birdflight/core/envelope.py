@@ -33,11 +33,21 @@ flapping bird throughout, still air, and the turn radius at the speed the leg st
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .energy import EnergyControl, TrimTable, phugoid_time, speed_priority, trim_table
+from .energy import (
+    PLAN_MARGIN,
+    EnergyControl,
+    LegPlan,
+    TrimTable,
+    needed_speed,
+    phugoid_time,
+    speed_priority,
+    trim_table,
+)
 from .params import Scenario
 
 #: Largest step of the path integration along a leg, m (a tenth of the eagle's tightest turn
@@ -151,6 +161,8 @@ class Envelope:
     mass: float
     gravity: float
     table: TrimTable = field(repr=False)
+    #: The energy controller whose path and speed plan the courses copy (``_pursue``).
+    control: EnergyControl = field(repr=False, default=None)  # type: ignore[assignment]
 
     def at(self, name: str, v: float) -> float:
         """Envelope quantity ``name`` (a field of (n,) arrays) at speed ``v``, linear in
@@ -229,6 +241,7 @@ def envelope(scn: Scenario) -> Envelope:
         mass=tab.mass,
         gravity=scn.atmosphere.gravity,
         table=tab,
+        control=ctrl,
     )
     if len(_ENVELOPES) >= 32:
         _ENVELOPES.pop(next(iter(_ENVELOPES)))
@@ -406,38 +419,52 @@ def _pursue(
     radius: float,
     first: bool,
     floor_height: float,
+    after: tuple[float, float] | None = None,
+    beyond: Sequence[tuple[float, float]] = (),
 ) -> _Run:
-    """The controller's own schedule to (rx, ry) (along-track, up, m): the path turns toward
-    the line of sight no faster than the tightest pull-up or push-over allows, within the speed
-    priority's limits (a climb no steeper than the full beat holds while the speed decays
-    toward the floor over the phugoid time sqrt(2) V / g, a dive no steeper than the full brake
-    holds while it grows toward the top), the thrust asked to bring the speed to the cruise
-    speed; straight on for the loop's delay on the ``first`` leg.  Fails ("miss") when it
-    passes farther than ``radius`` from the target; ``height`` is the height (m, from the leg's
-    start) where it came closest."""
+    """The controller's own schedule to (rx, ry) (along-track, up, m; ``after`` and ``beyond``
+    the next target and the rest in the same frame): the path of ``LegPlan`` followed by the
+    L1 law of ``EnergyControl.choose``, its turn no faster than the tightest pull-up or
+    push-over allows, within the speed priority's limits (widened, as there, for a climb the
+    speed pays for) and above the ground; the thrust asked to bring the speed to the planned
+    speed (``needed_speed``, at least the cruise speed); straight on for the loop's delay on
+    the ``first`` leg.  Fails ("miss") when it passes farther than ``radius`` from the target;
+    ``height`` is the height (m, from the leg's start) where it came closest."""
     tab, w, m, g = env.table, env.weight, env.mass, env.gravity
+    ctrl = env.control
     v, gam, t, x, y, s_total = v0, g0, t0, 0.0, 0.0, 0.0
     delay = v0 * env.delay if first else 0.0
+    plan = LegPlan.toward(0.0, 0.0, 1, g0, (rx, ry), after, 4.0 * max(v0 * ctrl.tau_path, 1.0))
     pts = [(x, y)]
     best = (math.hypot(rx, ry), 0.0)
     fail: str | None = None
     limit = 4.0 * math.hypot(rx, ry) + 50.0
+    rest = [(rx, ry), *([after] if after is not None else []), *beyond]
+    climb_gain = math.sin(ctrl.sustained[1])
     while s_total < limit:
         dx, dy = rx - x, ry - y
         if dx * math.cos(gam) + dy * math.sin(gam) < 0.0:  # the target is behind: passed
             break
         normal = w * math.cos(gam)
         g_lo, g_hi = speed_priority(tab, v, gam, env.floor_speed, env.top_speed, g)
-        cmd = min(max(math.atan2(dy, dx), g_lo), g_hi)
+        beat = math.hypot(dx, dy) * climb_gain
+        if dy > 0.0 and v * v - env.floor_speed**2 >= 2.0 * g * (PLAN_MARGIN * dy - beat):
+            g_hi = max(g_hi, min(plan.steepest(x) + ctrl.rocking, 0.5 * math.pi))
+        reach = max(v * ctrl.tau_path, 1.0)
+        sc, yc = plan.carrot(x, y, reach)
+        rate = 2.0 * v * math.sin(math.atan2(yc - y, sc - x) - gam) / reach
+        rate = min(max(rate, (g_lo - gam) / ctrl.tau_path), (g_hi - gam) / ctrl.tau_path)
         ds = STEP
         g_before = gam
         if s_total >= delay:
             up = ds / pull_up_radius(tab, v, gam)
             down = ds / push_over_radius(tab, v, gam)
-            gam += min(max(cmd - gam, -down), up)
+            gam += min(max(rate * ds / max(v, 1.0), -down), up)
         kappa = (gam - g_before) / ds
         t_lo, t_hi = tab.thrust_range(v, normal + m * v * v * kappa)
-        want = m * (env.cruise_speed - v) / phugoid_time(v, g) + w * math.sin(gam)
+        need = needed_speed([(x, y), *rest], env.floor_speed, g, ctrl.sustained_slow)
+        v_aim = min(max(env.cruise_speed, need), env.top_speed)
+        want = m * (v_aim - v) / phugoid_time(v, g) + w * math.sin(gam)
         thrust = min(max(want, t_lo), t_hi)
         v_new = math.sqrt(max(v * v + 2.0 * ds * (thrust - w * math.sin(gam)) / m, 0.0))
         t += ds / max(0.5 * (v + v_new), 1e-6)
@@ -530,7 +557,12 @@ def _leg(
     if tight is not None:
         fast = slow = _Run("turn", v_lo, v_lo, t0, line, line - g0, tight, 0.0, 0.0, fast.path)
     radius = scn.control.target_radius
-    cruise = _pursue(env, dur, rx, ry, v_cr, g_cr, t0, radius, first, ground)
+    # The next targets in this leg's frame, for the controller's plan.
+    rel = [
+        (h * (float(px) - start[0]), float(py) - start[1]) for px, py in scn.targets[index + 1 :]
+    ]
+    nxt = rel[0] if rel else None
+    cruise = _pursue(env, dur, rx, ry, v_cr, g_cr, t0, radius, first, ground, nxt, rel[1:])
     if scn.control.search != "energy":
         # No speed control (the paper's searches): the speed the bird will have is not the
         # model's to say, so any schedule of the band that works is the verdict.

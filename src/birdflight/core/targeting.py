@@ -346,6 +346,7 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         free = scn.initial.body_angle if c.model == "moment" else scn.beat.sweep_secondaries_init
     setpoint = free
     level_y: float | None = None  # altitude held after the last target (after_last_target = level)
+    level_x = 0.0  # where energy control's path to the level line meets it
     targets = list(scn.targets)
     k = 0  # current target
     taken_at: np.ndarray | None = None
@@ -369,12 +370,16 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         elif k >= len(targets) and (c.after_last_target == "level" or energy is not None):
             if level_y is None:
                 level_y = float(state[0, K.S_Y])
-            aim = (float(state[0, K.S_X]) + h * LEVEL_LOOKAHEAD, level_y)
+                level_x = float(state[0, K.S_X]) + h * LEVEL_LOOKAHEAD
+            # Energy control plans one path to a point on the level line and follows it (and
+            # the line) on; the searches aim at a point that keeps ahead of the bird.
+            x_aim = level_x if energy is not None else float(state[0, K.S_X]) + h * LEVEL_LOOKAHEAD
+            aim = (x_aim, level_y)
         elif k >= len(targets):
             setpoint = free
         if aim is not None and energy is not None:
-            after = targets[k + 1] if k + 1 < len(targets) else None
-            setpoint, effort = energy.choose(state[0], aim, after)
+            ahead = targets[k + 1 :] if k < len(targets) else []
+            setpoint, effort = energy.choose(state[0], aim, ahead)
         elif aim is not None:
             setpoint = steer.choose(state[0].copy(), done, n, aim, stats)
         stats.cycles += 1
