@@ -24,7 +24,9 @@ Progress = Callable[[float], None]
 ENDS = {
     "duration": "the scenario's duration was flown",
     "floor": "the bird sank below simulation.min_altitude",
-    "ground": "the bird reached the ground (simulation.ground)",
+    "ground": "the bird crashed into the ground (simulation.ground): not a landing (summary touchdown says why)",
+    "landed": "the bird landed: touched down slowly, sinking gently, body pitched up (summary touchdown)",
+    "perch crash": "the bird hit its perch too fast, sinking too fast or nose down (summary touchdown)",
     "last target": "after_last_target = stop: the last target was dealt with",
     "missed target": "on_miss = stop: a target was missed",
     "blow-up": "the simulation blew up",
@@ -330,6 +332,10 @@ def fly(scn: Scenario, progress: Progress | None = None, chunk: float = 1.0) -> 
             end = "blow-up"
             break
     allrec = np.concatenate(parts) if parts else np.zeros((0, K.record_width(km)))
+    if end == "ground":  # a landing or a crash, by the touchdown's speed, sink and attitude
+        from .landing import end_of
+
+        end = end_of(scn, allrec[-2:], end)
     steps = allrec.shape[0]
     flight = Flight(
         scn,
@@ -371,9 +377,14 @@ def floor_of(scn: Scenario) -> tuple[float, str]:
 
 
 def floor_row(scn: Scenario, rows: np.ndarray) -> int | None:
-    """Index of the first record row below the floor (``floor_of``); None if none is."""
+    """Index of the first record row below the floor (``floor_of``) or on the perch of
+    ``scn.landing`` (``landing.perch_row``); None if none is."""
+    from .landing import perch_row
+
     below = np.flatnonzero(rows[:, 1 + K.S_Y] < floor_of(scn)[0])
-    return int(below[0]) if len(below) else None
+    i = int(below[0]) if len(below) else None
+    p = perch_row(scn, rows)
+    return p if p is not None and (i is None or p < i) else i
 
 
 def clip_at_floor(scn: Scenario, rows: np.ndarray) -> tuple[np.ndarray, bool]:

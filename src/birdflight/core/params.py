@@ -852,6 +852,81 @@ class Simulation(Frozen):
         return self
 
 
+class Landing(Frozen):
+    """Where the flight ends: on the ground or on a perch (docs/model.md, "Landing").
+
+    With this table the bird lands after its last target; without it, it lands once a
+    ``land`` phase begins (on the ground ahead).  A touchdown no faster than ``max_speed``,
+    sinking no faster than ``max_sink_rate``, with the body at least ``min_body_angle`` above
+    the horizon ends the flight as ``landed``; any other arrival at the ground is a crash.
+    """
+
+    point: tuple[Coord, Coord] | None = Field(
+        None,
+        description="(X, Y) of the touchdown in m: on the ground (Y = simulation.ground) or, with perch = true, a perch above it; none: on the ground ahead, where the approach path from the bird meets it",
+        json_schema_extra={"unit": "m"},
+    )
+    perch: Flag = Field(
+        False,
+        description="true: point is a perch above the ground (a branch, a ledge), met when the bird comes down to its height within perch_radius of it; false: point is on the ground",
+    )
+    perch_radius: Finite | None = _f(
+        None,
+        "m",
+        "Horizontal reach of a perch (none: control.target_radius, the reach of a target)",
+        gt=0,
+        le=100,
+    )
+    glide_slope: Finite | None = _a(
+        None,
+        "Approach path below the horizon (none: half the steepest descent the bird's air brake holds at its approach speed, docs/model.md)",
+        gt=0,
+        le=45,
+    )
+    touchdown_speed: Finite | None = _f(
+        None,
+        "m/s",
+        "Speed the flare aims for at touchdown (none: 0.8 times the bird's stall speed)",
+        gt=0,
+        le=60,
+    )
+    max_speed: Finite | None = _f(
+        None,
+        "m/s",
+        "Fastest touchdown that is a landing, not a crash (none: the bird's stall speed)",
+        gt=0,
+        le=100,
+    )
+    max_sink_rate: Finite = _f(
+        3.05,
+        "m/s",
+        "Fastest sink at touchdown that is a landing (3.05 m/s: the landing-gear limit of 14 CFR 25.473)",
+        gt=0,
+        le=50,
+    )
+    min_body_angle: Finite = _a(
+        0.0,
+        "Least body angle (above the horizon) at touchdown that is a landing: the body pitched up",
+        ge=-90,
+        le=90,
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> Landing:
+        rules = []
+        if self.perch and self.point is None:
+            rules.append(
+                Rule(
+                    ("perch",),
+                    "a perch landing needs the perch: landing.point is missing",
+                    "point = [X, Y] with Y above simulation.ground, or perch = false",
+                    self.perch,
+                )
+            )
+        _raise(rules)
+        return self
+
+
 def _bytes(n: float) -> str:
     for unit in ("bytes", "kB", "MB", "GB", "TB"):
         if n < 1000 or unit == "TB":
@@ -1057,6 +1132,10 @@ class Scenario(Frozen):
         description="Targets [X, Y] in m, each within +-100 km of the origin; at most 1000",
         json_schema_extra={"unit": "m"},
     )
+    landing: Landing | None = Field(
+        None,
+        description="Where the flight ends (none: it flies on, or lands ahead once a land phase begins)",
+    )
     appearance: Appearance = Appearance()
 
     @model_validator(mode="after")
@@ -1136,6 +1215,28 @@ class Scenario(Frozen):
                         "flight can reach it",
                         f"at least {_g(sim.ground)} m",
                         ty,
+                    )
+                )
+        land = self.landing
+        if land is not None and land.point is not None:
+            ly = land.point[1]
+            if land.perch and ly <= sim.ground:
+                rules.append(
+                    Rule(
+                        ("landing", "point", 1),
+                        f"a perch at or below the ground (simulation.ground = {_g(sim.ground)} m)",
+                        f"above {_g(sim.ground)} m, or perch = false for a point on the ground",
+                        ly,
+                    )
+                )
+            elif not land.perch and ly != sim.ground:
+                rules.append(
+                    Rule(
+                        ("landing", "point", 1),
+                        f"a ground landing point must lie on the ground (simulation.ground = "
+                        f"{_g(sim.ground)} m)",
+                        f"{_g(sim.ground)} m, or perch = true for a point above the ground",
+                        ly,
                     )
                 )
         if sim.min_altitude is not None and sim.min_altitude >= y0:

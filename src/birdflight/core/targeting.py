@@ -47,6 +47,8 @@ LEVEL_LOOKAHEAD = 60.0  # m: about four seconds of flight, far enough not to for
 #: The "closest" search's trial runs last this many times the straight-line time to the target
 #: (the path curves and the bird slows when it climbs), within [cycle_time, control.horizon].
 HORIZON_MARGIN = 1.2
+#: Longest control cycle while landing (s): the flare lasts about a second (core.landing).
+LAND_CYCLE = 0.25
 
 
 @dataclass
@@ -339,6 +341,13 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         from .energy import EnergyControl
 
         energy = EnergyControl(scn)
+    lander = None
+    if scn.landing is not None or any(p.mode == "land" for p in scn.phases):
+        from .landing import Lander
+
+        lander = Lander(scn, energy)
+    # While landing, a cycle lasts no longer than LAND_CYCLE (the flare takes about a second).
+    n_land = max(1, min(n_cycle, int(round(LAND_CYCLE / dt))))
     effort = 1.0
     state = K.initial_state(scn)
     free = c.free_setpoint
@@ -372,7 +381,17 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
             aim = (float(state[0, K.S_X]) + h * LEVEL_LOOKAHEAD, level_y)
         elif k >= len(targets):
             setpoint = free
-        if aim is not None and energy is not None:
+        if lander is not None and lander.engaged(done * dt, k >= len(targets)):
+            if energy is not None:
+                n = min(n, n_land)
+                setpoint, effort = lander.choose_energy(state[0])
+            else:
+                n = min(n, n_land)
+                if c.model == "moment":  # the body angle set directly (core.landing)
+                    setpoint = lander.body_setpoint(state[0])
+                else:  # the sweep model: its search steers to the guidance's aim point
+                    setpoint = steer.choose(state[0].copy(), done, n, lander.aim(state[0]), stats)
+        elif aim is not None and energy is not None:
             after = targets[k + 1] if k + 1 < len(targets) else None
             setpoint, effort = energy.choose(state[0], aim, after)
         elif aim is not None:
@@ -456,8 +475,12 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
                     stop, end_reason = True, "missed target"
                 if k == len(targets) and c.after_last_target == "stop":
                     stop, end_reason = True, "last target"
-        if landed:  # the floor (simulation.min_altitude or the ground) ends the flight
+        if landed:  # the floor (simulation.min_altitude, the ground or the perch) ends it
             end_reason = floor_of(scn)[1]
+            if end_reason == "ground":  # a landing or a crash (core.landing)
+                from .landing import end_of
+
+                end_reason = end_of(scn, np.concatenate(parts)[-2:], "ground")
             break
         if blown is not None:
             failure = dataclasses.replace(blown, after_course=course_over)

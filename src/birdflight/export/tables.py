@@ -12,6 +12,7 @@ import numpy as np
 
 from ..core import kernel as K
 from ..core.flight import ENDS, Flight
+from ..core.landing import touchdown_of
 from ..core.tunnel import TunnelResult
 
 CSV_COLUMNS = [
@@ -101,6 +102,9 @@ def summary(flight: Flight) -> dict[str, Any]:
         "targets": [t.to_dict() for t in flight.targets],
         "search": flight.search,
         "end": {"reason": flight.end, "what": ENDS[flight.end]},
+        "touchdown": None
+        if (td := touchdown_of(scn, flight.rec, flight.end)) is None
+        else td.to_dict(),
         "failure": None if flight.failure is None else flight.failure.to_dict(),
     }
 

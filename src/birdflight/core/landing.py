@@ -1,0 +1,332 @@
+"""Landing: the approach, the flare and the touchdown (docs/model.md, "Landing").
+
+Once the landing begins (the first ``land`` phase has started, or the last target is dealt
+with when the scenario has a ``[landing]`` table) the bird steers to its landing point:
+
+1. **Approach** along a straight glide slope through the landing point, at the approach speed
+   1.23 V_s (V_s the stall speed; 1.23 V_SR is an aircraft's reference landing speed, 14 CFR
+   25.125).  The slope is half the steepest descent the bird's air brake holds at that speed
+   (trim table), so the brake keeps a margin either way; a bird that cannot beat (the moment or
+   sweep model in a ``land`` phase) glides at its land pose's own angle, the full braked
+   descent.  The bird steers to a point on the slope one and a half seconds of flight ahead
+   (pure pursuit of a moving aim point, the "carrot" of path following).
+2. **Flare**: from the height where the pull-out needs it, the commanded sink rate falls in
+   proportion to the height left, h' = -(h + h_0) / tau, so the time to contact of the gap
+   to a point h_0 below the surface stays constant: the exponential flare of automatic
+   landing, a special case of the tau strategy of birds (Lee et al. 1993, J. Exp. Biol. 180:
+   85-104: pigeons approaching a perch hold the rate of change of tau constant).  h_0 = tau
+   times the touchdown sink rate aimed for, so the bird meets the surface at that sink.  The
+   speed bleeds toward the touchdown speed (0.8 V_s: birds touch down far slower than their
+   stall speed, about 1 m/s in zebra finches and diamond doves, Provini et al. 2014, J. Exp.
+   Biol. 217: 2659-2666, by beating near the hover, which this quasi-steady model cannot) and
+   the body pitches up to the wing's largest lift.
+3. **Touchdown**: the flight ends where the bird reaches the ground or comes down onto its
+   perch.  It is ``landed`` when the touchdown is no faster than ``landing.max_speed``, sinks
+   no faster than ``landing.max_sink_rate`` and has the body at least ``min_body_angle`` above
+   the horizon; otherwise it is a crash (``ground``, or ``perch crash``), and ``Touchdown``
+   says which bound was broken.
+
+Pure physics, no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernel as K
+from .energy import EnergyControl, TrimTable, phugoid_time, stall_speed, trim_table
+from .params import Landing, Scenario
+
+#: Aircraft reference landing speed over stall speed (14 CFR 25.125: V_REF >= 1.23 V_SR).
+APPROACH_FACTOR = 1.23
+#: Touchdown speed aimed for, over the stall speed (see the module text).
+TOUCHDOWN_FACTOR = 0.8
+#: Share of the steepest braked descent the approach slope uses (a margin either way).
+SLOPE_SHARE = 0.5
+#: The aim point lies this many seconds of flight ahead along the glide slope.
+LOOKAHEAD_TIME = 1.5
+#: Sink rate (m/s) the flare aims for at touchdown: a third of the crash limit's default.
+TOUCHDOWN_SINK = 1.0
+#: Margin on the height the flare needs (as for the ground floor of energy control).
+FLARE_MARGIN = 1.5
+
+
+@dataclass(frozen=True)
+class Touchdown:
+    """How the bird met the ground or its perch: where, and whether it was a landing."""
+
+    time: float
+    position: tuple[float, float]
+    speed: float
+    sink_rate: float
+    body_angle: float
+    on: str  # "ground" or "perch"
+    landed: bool
+    why: str  # plain words: what made it a landing, or what made it a crash
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "time_s": round(self.time, 4),
+            "position_m": [round(self.position[0], 4), round(self.position[1], 4)],
+            "speed_mps": round(self.speed, 4),
+            "sink_rate_mps": round(self.sink_rate, 4),
+            "body_angle_deg": round(math.degrees(self.body_angle), 3),
+            "on": self.on,
+            "landed": self.landed,
+            "what": self.why,
+        }
+
+
+def spec(scn: Scenario) -> Landing:
+    """The scenario's landing table, or the defaults (a landing on the ground ahead)."""
+    return scn.landing if scn.landing is not None else Landing()
+
+
+def max_speed(scn: Scenario) -> float:
+    """Fastest touchdown that is a landing (m/s): the given one, else the stall speed."""
+    land = spec(scn)
+    return land.max_speed if land.max_speed is not None else stall_speed(scn)
+
+
+def perch_radius(scn: Scenario) -> float:
+    land = spec(scn)
+    return land.perch_radius if land.perch_radius is not None else scn.control.target_radius
+
+
+def land_start(scn: Scenario) -> float | None:
+    """Time the first ``land`` phase begins (None: no land phase)."""
+    return next((p.start for p in scn.phases if p.mode == "land"), None)
+
+
+def judge(scn: Scenario, prev: np.ndarray, row: np.ndarray, surface: float, on: str) -> Touchdown:
+    """The touchdown between record rows ``prev`` (above ``surface``) and ``row`` (at or below
+    it), interpolated to the instant the centre of gravity crossed the surface height."""
+    y0, y1 = prev[1 + K.S_Y], row[1 + K.S_Y]
+    u = 1.0 if y0 == y1 else min(max((y0 - surface) / (y0 - y1), 0.0), 1.0)
+    at = (1 - u) * prev + u * row
+    h = scn.initial.heading
+    vx, vy = at[1 + K.S_VX], at[1 + K.S_VY]
+    speed = math.hypot(vx, vy)
+    sink = -vy
+    body = float(at[1 + K.S_TH])
+    land = spec(scn)
+    top = max_speed(scn)
+    broken = []
+    if speed > top:
+        broken.append(f"speed {speed:.2f} m/s > {top:.2f} m/s")
+    if sink > land.max_sink_rate:
+        broken.append(f"sink rate {sink:.2f} m/s > {land.max_sink_rate:.2f} m/s")
+    if body < land.min_body_angle:
+        broken.append(
+            f"body angle {math.degrees(body):.1f} deg < {math.degrees(land.min_body_angle):.1f} deg"
+        )
+    path = math.degrees(math.atan2(vy, h * vx))
+    what = (
+        f"{speed:.2f} m/s, sinking {sink:.2f} m/s, path {path:.1f} deg, body "
+        f"{math.degrees(body):.1f} deg"
+    )
+    why = f"landed on the {on}: {what}" if not broken else f"crashed: {', '.join(broken)} ({what})"
+    return Touchdown(
+        time=float(at[0]),
+        position=(float(at[1 + K.S_X]), float(surface)),
+        speed=speed,
+        sink_rate=sink,
+        body_angle=body,
+        on=on,
+        landed=not broken,
+        why=why,
+    )
+
+
+def perch_row(scn: Scenario, rows: np.ndarray) -> int | None:
+    """Index of the first record row where the bird comes down onto its perch: at or below the
+    perch's height, having been above it the row before, within ``perch_radius`` of it."""
+    land = scn.landing
+    if land is None or not land.perch or land.point is None or len(rows) < 2:
+        return None
+    px, py = land.point
+    y, x = rows[:, 1 + K.S_Y], rows[:, 1 + K.S_X]
+    hit = (y[1:] <= py) & (y[:-1] > py) & (np.abs(x[1:] - px) <= perch_radius(scn))
+    i = np.flatnonzero(hit)
+    return int(i[0]) + 1 if len(i) else None
+
+
+def touchdown_of(scn: Scenario, rec: np.ndarray, end: str) -> Touchdown | None:
+    """The touchdown of a flight that ended on the ground or its perch (``end``), from its
+    last two record rows; None for any other end."""
+    if end not in ("landed", "ground", "perch crash") or len(rec) < 2:
+        return None
+    land = scn.landing
+    on, surface = "ground", scn.simulation.ground
+    if land is not None and land.perch and land.point is not None:
+        if perch_row(scn, rec[-2:]) == 1:
+            on, surface = "perch", land.point[1]
+    return judge(scn, rec[-2], rec[-1], surface, on)
+
+
+def end_of(scn: Scenario, rec: np.ndarray, end: str) -> str:
+    """The end reason of a flight that met the ground or its perch: ``landed`` when the
+    touchdown is within the bounds, else ``ground`` or ``perch crash``."""
+    td = touchdown_of(scn, rec, end)
+    if td is None:
+        return end
+    if td.landed:
+        return "landed"
+    return "perch crash" if td.on == "perch" else "ground"
+
+
+class Lander:
+    """Landing guidance for one flight (see the module text).  ``engaged`` says whether the
+    landing has begun; ``aim`` gives the point to steer to (for the searches), ``choose_energy``
+    the body-angle set-point and effort under energy control, ``flare_setpoint`` the body
+    angle of the moment model's flare."""
+
+    def __init__(self, scn: Scenario, energy: EnergyControl | None = None) -> None:
+        self.scn = scn
+        self.spec = spec(scn)
+        self.energy = energy
+        self.table: TrimTable = energy.table if energy is not None else trim_table(scn)
+        tab = self.table
+        self.h = scn.initial.heading
+        self.g = scn.atmosphere.gravity
+        self.ground = scn.simulation.ground
+        self.v_stall = stall_speed(scn)
+        self.v_app = APPROACH_FACTOR * self.v_stall
+        self.v_td = (
+            self.spec.touchdown_speed
+            if self.spec.touchdown_speed is not None
+            else TOUCHDOWN_FACTOR * self.v_stall
+        )
+        t_lo, _ = tab.thrust_range(self.v_app, tab.weight)
+        braked = math.asin(min(max(-t_lo / tab.weight, 0.0), 1.0))
+        share = SLOPE_SHARE if energy is not None else 1.0
+        self.slope = self.spec.glide_slope if self.spec.glide_slope is not None else share * braked
+        self.slope = max(self.slope, math.radians(1.0))
+        period = 1.0 / scn.beat.frequency
+        if energy is not None:
+            self.tau_path = energy.tau_path
+            self.servo_lag = energy.servo_lag
+        else:  # the paper's servo: its own natural frequency and damping set the lag
+            om = math.sqrt(scn.control.moment_kp)
+            zeta = scn.control.moment_kd / (2.0 * om)
+            self.servo_lag = 2.0 * zeta / om
+            self.tau_path = 2.0 * (self.servo_lag + 0.125 * period)
+        # Angle of attack of the wing's largest beat-mean normal force with the brake on.
+        _, no, _ = tab._at_speed(self.v_app)
+        self.alpha_flare = float(tab.alphas[int(np.argmax(no[:, 0]))])
+        self.point: tuple[float, float] | None = self.spec.point
+        self.surface = self.point[1] if self.point is not None else self.ground
+        self.begun = False
+        self.flaring = False
+        self.tau_flare = 1.0
+        # Hold-off height: what the touchdown sink rate loses in one wingbeat.
+        self.hold_off = TOUCHDOWN_SINK / scn.beat.frequency
+
+    # -- when ----------------------------------------------------------------------------
+    def engaged(self, t: float, course_done: bool) -> bool:
+        """Whether the landing guidance flies the bird from time ``t`` on (it stays on once
+        begun); ``course_done``: every target has been dealt with."""
+        if not self.begun:
+            start = land_start(self.scn)
+            given = self.scn.landing is not None and course_done
+            self.begun = given or (start is not None and t >= start - 1e-9)
+        return self.begun
+
+    # -- where ---------------------------------------------------------------------------
+    def _resolve(self, state: np.ndarray) -> tuple[float, float]:
+        """The landing point: the given one, else (and once a perch is missed) the point on
+        the ground where the glide slope from the bird meets it."""
+        x, y = float(state[K.S_X]), float(state[K.S_Y])
+        if self.point is not None and self.h * (x - self.point[0]) > perch_radius(self.scn):
+            self.point = None  # flown past it: land on the ground ahead instead
+            self.surface = self.ground
+        if self.point is None:
+            run = max(y - self.ground, 0.0) / math.tan(self.slope)
+            self.point = (x + self.h * run, self.ground)
+            self.surface = self.ground
+        return self.point
+
+    def _flare_height(self, v: float, gamma: float) -> float:
+        """Height above the surface from which the pull-out to the touchdown sink is still
+        flown: the arc of the least pull-up radius plus the loop's delay spent on the slope."""
+        tab = self.table
+        _, no, _ = tab._at_speed(v)
+        spare = max(float(no.max()) - tab.weight * math.cos(gamma), 0.05 * tab.weight)
+        radius = tab.mass * v * v / spare
+        g = abs(min(gamma, 0.0))
+        return FLARE_MARGIN * (radius * (1.0 - math.cos(g)) + v * self.tau_path * math.sin(g))
+
+    def _guide(self, state: np.ndarray, v: float, gamma: float) -> tuple[float, float]:
+        """(path angle command rad, speed command m/s) of the approach or the flare."""
+        px, py = self._resolve(state)
+        x, y = float(state[K.S_X]), float(state[K.S_Y])
+        height = y - self.surface
+        dist = self.h * (px - x)  # ahead of the bird, m
+        sink = -v * math.sin(gamma)
+        if not self.flaring and height <= self._flare_height(v, gamma) and dist < 4 * height + 30:
+            self.flaring = True
+            self.tau_flare = max(height - self.hold_off, 0.1) / max(sink, 0.3)
+        if self.flaring:
+            # Down to the hold-off height, then level while the speed bleeds away: the bird
+            # settles onto the surface once its wing no longer carries it.
+            sink_cmd = max(height - self.hold_off, 0.0) / self.tau_flare
+            gamma_cmd = -math.asin(min(sink_cmd / max(v, 1.0), 1.0))
+            return gamma_cmd, self.v_td
+        # Approach: a point on the glide slope LOOKAHEAD_TIME of flight ahead.
+        ahead = max(v, 1.0) * LOOKAHEAD_TIME * math.cos(self.slope)
+        ax = dist - ahead  # the aim's distance before the landing point
+        ay = py + max(ax, 0.0) * math.tan(self.slope)
+        los = math.atan2(ay - y, ahead)
+        return max(los, -1.5 * self.slope - 0.1), self.v_app
+
+    def aim(self, state: np.ndarray) -> tuple[float, float]:
+        """The point the searches steer to: on the approach path, or on the flare's."""
+        v = math.hypot(state[K.S_VX], state[K.S_VY])
+        gamma = math.atan2(state[K.S_VY], self.h * state[K.S_VX])
+        gamma_cmd, _ = self._guide(state, v, gamma)
+        reach = max(v, 1.0) * LOOKAHEAD_TIME
+        return (
+            float(state[K.S_X]) + self.h * reach * math.cos(gamma_cmd),
+            float(state[K.S_Y]) + reach * math.sin(gamma_cmd),
+        )
+
+    # -- how -----------------------------------------------------------------------------
+    def choose_energy(self, state: np.ndarray) -> tuple[float, float]:
+        """(body-angle set-point rad, effort) under energy control: the path and speed
+        commands of ``_guide`` through the trim table, as ``EnergyControl.choose`` does."""
+        assert self.energy is not None
+        ec, tab = self.energy, self.table
+        m, w = tab.mass, tab.weight
+        v, gamma = ec.measure(state)
+        gamma_cmd, v_cmd = self._guide(state, v, gamma)
+        gamma_rate = (gamma_cmd - gamma) / self.tau_path
+        tau_v = phugoid_time(v, self.g)
+        if self.flaring:
+            tau_v = min(tau_v, self.tau_flare)
+        thrust = m * (v_cmd - v) / tau_v + w * math.sin(gamma)
+        normal = w * math.cos(gamma) + m * v * gamma_rate
+        alpha, effort, _ = tab.solve(v, normal, thrust)
+        _, no, _ = tab._at_speed(v)
+        hi_a = float(tab.alphas[int(np.argmax(no[:, -1]))])
+        alpha = min(max(alpha + self.servo_lag * gamma_rate, float(tab.alphas[0])), hi_a)
+        return gamma + alpha, effort
+
+    def body_setpoint(self, state: np.ndarray) -> float:
+        """The moment model's body-angle set-point without energy control (the wings beat or
+        hold their pose as the phases say): the angle of attack that gives the normal force
+        of the commanded turn, from the brake column of the trim table (the land pose's drag),
+        up to that of the wing's largest lift."""
+        v = math.hypot(state[K.S_VX], state[K.S_VY])
+        gamma = math.atan2(state[K.S_VY], self.h * state[K.S_VX])
+        gamma_cmd, _ = self._guide(state, v, gamma)
+        tab = self.table
+        gamma_rate = (gamma_cmd - gamma) / self.tau_path
+        normal = tab.weight * math.cos(gamma) + tab.mass * v * gamma_rate
+        alpha = float(tab.forces(v, normal)[0][0])
+        alpha = min(
+            max(alpha + self.servo_lag * gamma_rate, float(tab.alphas[0])), self.alpha_flare
+        )
+        return gamma + alpha
