@@ -1047,6 +1047,9 @@ def reference() -> str:
             "`appearance.tail_closed_speed` is above `appearance.tail_spread_speed`; "
             "`appearance.tail_base_length + appearance.tail_band_length` is at most 1.",
             "- The sweep model needs `control.cg_shift_limit`.",
+            "- `landing.point` lies on the ground (Y = `simulation.ground`) unless "
+            "`landing.perch = true`, when it lies above the ground; a perch landing needs its "
+            "point.",
             "- The first of `[[phases]]` starts at 0 s; each later phase starts no earlier "
             "than the end of the blend into the one before (start + blend).",
             f"- At most {MAX_STEPS:,} time steps (`simulation.duration / simulation.dt`): the "

@@ -42,14 +42,30 @@ from .params import Landing, Scenario
 
 #: Aircraft reference landing speed over stall speed (14 CFR 25.125: V_REF >= 1.23 V_SR).
 APPROACH_FACTOR = 1.23
+#: The same for a bird that cannot beat while landing (the moment model without energy
+#: control, in its land pose): it swoops in faster so its flare has lift to spare.  Chosen by
+#: trial on the moment eagle (1.23, 1.4, 1.6: sink at touchdown 3.9, 3.1, 2.1 m/s).
+GLIDE_APPROACH_FACTOR = 1.6
 #: Touchdown speed aimed for, over the stall speed (see the module text).
 TOUCHDOWN_FACTOR = 0.8
+#: The touchdown speed aimed for over a given point, over the least speed the braked wing
+#: holds the bird up at: a little below it, so the bird settles there rather than before it
+#: (chosen by trial on the pigeon: 1.0 touched down 1.7 m short at 7.6 m/s, above its stall
+#: speed of 7.5 m/s; 0.8 of the stall speed, 4.4 m short at 7.2 m/s).
+HOLD_SHARE = 0.9
 #: Share of the steepest braked descent the approach slope uses (a margin either way).
 SLOPE_SHARE = 0.5
 #: The aim point lies this many seconds of flight ahead along the glide slope.
 LOOKAHEAD_TIME = 1.5
 #: Sink rate (m/s) the flare aims for at touchdown: a third of the crash limit's default.
 TOUCHDOWN_SINK = 1.0
+#: Sink rate (m/s) at which the exponential flare reaches the hold-off height: half the
+#: touchdown sink aimed for.
+FLARE_END_SINK = 0.5 * TOUCHDOWN_SINK
+#: Over a perch the bird holds off this many times higher (it must not sink below the perch
+#: before it is over it).  Chosen by trial on eight perches 40-150 m past the pigeon's course,
+#: 2-20 m up: at 1.0 it met 1 of 8, at 2.0 and 3.0 all 8 (about 1.3 and 0.5 m short).
+PERCH_HOLD = 2.0
 #: Margin on the height the flare needs (as for the ground floor of energy control).
 FLARE_MARGIN = 1.5
 
@@ -142,14 +158,16 @@ def judge(scn: Scenario, prev: np.ndarray, row: np.ndarray, surface: float, on: 
 
 
 def perch_row(scn: Scenario, rows: np.ndarray) -> int | None:
-    """Index of the first record row where the bird comes down onto its perch: at or below the
-    perch's height, having been above it the row before, within ``perch_radius`` of it."""
+    """Index of the first record row where the bird meets its perch: at the perch's height or
+    across it from the row before, within ``perch_radius`` of it."""
     land = scn.landing
     if land is None or not land.perch or land.point is None or len(rows) < 2:
         return None
     px, py = land.point
     y, x = rows[:, 1 + K.S_Y], rows[:, 1 + K.S_X]
-    hit = (y[1:] <= py) & (y[:-1] > py) & (np.abs(x[1:] - px) <= perch_radius(scn))
+    # The perch's height crossed from above or below (a bird may swoop up onto it).
+    crossed = (y[1:] - py) * (y[:-1] - py) <= 0.0
+    hit = crossed & (y[:-1] != py) & (np.abs(x[1:] - px) <= perch_radius(scn))
     i = np.flatnonzero(hit)
     return int(i[0]) + 1 if len(i) else None
 
@@ -188,18 +206,28 @@ class Lander:
         self.scn = scn
         self.spec = spec(scn)
         self.energy = energy
-        self.table: TrimTable = energy.table if energy is not None else trim_table(scn)
+        if energy is not None:
+            self.table: TrimTable = energy.table
+        else:  # the forces of the land pose (its brake column: the pose with its drag)
+            pose = next((p for p in scn.phases if p.mode == "land"), scn.phases[0])
+            held = scn.model_copy(update={"phases": [pose.model_copy(update={"start": 0.0})]})
+            self.table = trim_table(held)
         tab = self.table
         self.h = scn.initial.heading
         self.g = scn.atmosphere.gravity
         self.ground = scn.simulation.ground
         self.v_stall = stall_speed(scn)
-        self.v_app = APPROACH_FACTOR * self.v_stall
+        glider = energy is None
+        self.v_app = (GLIDE_APPROACH_FACTOR if glider else APPROACH_FACTOR) * self.v_stall
+        self.v_hold = self._least_held_speed()
         self.v_td = (
             self.spec.touchdown_speed
             if self.spec.touchdown_speed is not None
-            else TOUCHDOWN_FACTOR * self.v_stall
+            else HOLD_SHARE * self.v_hold
         )
+        # The flare's speed loop brakes toward this, below what the wing holds, so the bird
+        # settles (over a given point it brakes to v_td there instead).
+        self.v_brake = min(self.v_td, TOUCHDOWN_FACTOR * self.v_stall)
         t_lo, _ = tab.thrust_range(self.v_app, tab.weight)
         braked = math.asin(min(max(-t_lo / tab.weight, 0.0), 1.0))
         share = SLOPE_SHARE if energy is not None else 1.0
@@ -213,17 +241,32 @@ class Lander:
             om = math.sqrt(scn.control.moment_kp)
             zeta = scn.control.moment_kd / (2.0 * om)
             self.servo_lag = 2.0 * zeta / om
-            self.tau_path = 2.0 * (self.servo_lag + 0.125 * period)
+            # A lightly damped servo (the paper's has zeta = 0.19) takes longer than its ramp
+            # lag to turn the body: at least 1 / omega, the time scale of its step response.
+            self.tau_path = 2.0 * (max(self.servo_lag, 1.0 / om) + 0.125 * period)
         # Angle of attack of the wing's largest beat-mean normal force with the brake on.
         _, no, _ = tab._at_speed(self.v_app)
         self.alpha_flare = float(tab.alphas[int(np.argmax(no[:, 0]))])
         self.point: tuple[float, float] | None = self.spec.point
+        self.given = self.point is not None  # False once the bird lands ahead instead
         self.surface = self.point[1] if self.point is not None else self.ground
         self.begun = False
         self.flaring = False
         self.tau_flare = 1.0
+        self.v_rate: float | None = None  # the flare's speed change toward a given point
         # Hold-off height: what the touchdown sink rate loses in one wingbeat.
         self.hold_off = TOUCHDOWN_SINK / scn.beat.frequency
+
+    def _least_held_speed(self) -> float:
+        """The least speed at which the wing, at its largest beat-mean normal force with the
+        brake on, still carries the weight (m/s; the normal force grows as V^2 between the
+        table's speeds)."""
+        tab = self.table
+        n_max = tab.normal[:, :, 0].max(axis=1)  # over the angles of attack, per speed
+        k = int(np.argmax(n_max >= tab.weight))
+        if n_max[k] < tab.weight:
+            return float(tab.speeds[-1])
+        return float(tab.speeds[k] * math.sqrt(tab.weight / n_max[k]))
 
     # -- when ----------------------------------------------------------------------------
     def engaged(self, t: float, course_done: bool) -> bool:
@@ -240,9 +283,13 @@ class Lander:
         """The landing point: the given one, else (and once a perch is missed) the point on
         the ground where the glide slope from the bird meets it."""
         x, y = float(state[K.S_X]), float(state[K.S_Y])
-        if self.point is not None and self.h * (x - self.point[0]) > perch_radius(self.scn):
-            self.point = None  # flown past it: land on the ground ahead instead
-            self.surface = self.ground
+        past = self.point is not None and self.h * (x - self.point[0]) > perch_radius(self.scn)
+        if self.given and past and (self.spec.perch or not self.flaring):
+            # Flown past it (a perch, or a ground point before the flare began): land on the
+            # ground ahead instead.  A flare that runs past a ground point is a long landing.
+            self.point = None
+            self.given = False
+            self.flaring = False
         if self.point is None:
             run = max(y - self.ground, 0.0) / math.tan(self.slope)
             self.point = (x + self.h * run, self.ground)
@@ -254,10 +301,28 @@ class Lander:
         flown: the arc of the least pull-up radius plus the loop's delay spent on the slope."""
         tab = self.table
         _, no, _ = tab._at_speed(v)
-        spare = max(float(no.max()) - tab.weight * math.cos(gamma), 0.05 * tab.weight)
+        # The largest normal force: with the full beat under energy control, else the pose's.
+        n_max = float(no.max()) if self.energy is not None else float(no[:, 0].max())
+        spare = max(n_max - tab.weight * math.cos(gamma), 0.05 * tab.weight)
         radius = tab.mass * v * v / spare
         g = abs(min(gamma, 0.0))
         return FLARE_MARGIN * (radius * (1.0 - math.cos(g)) + v * self.tau_path * math.sin(g))
+
+    def float_distance(self) -> float:
+        """How far beyond the glide slope's foot the flare carries the bird (m): the exponential
+        flare, tau ln(sink / v_end) at the approach speed, then the hold-off,
+        braking from the approach to the touchdown speed with the full brake, less the run of
+        the slope below the flare height."""
+        tab, v = self.table, self.v_app
+        h_f = self._flare_height(v, -self.slope)
+        tau = max(h_f - self.hold_off, 0.1) / max(v * math.sin(self.slope) - FLARE_END_SINK, 0.3)
+        t_lo, _ = tab.thrust_range(v, tab.weight)
+        brake = max(-t_lo / tab.mass, 0.1)
+        sink = v * math.sin(self.slope)
+        run = tau * v * math.log(max(sink / FLARE_END_SINK, 1.0)) + max(
+            v * v - self.v_td**2, 0.0
+        ) / (2.0 * brake)
+        return max(run - h_f / math.tan(self.slope), 0.0)
 
     def _guide(self, state: np.ndarray, v: float, gamma: float) -> tuple[float, float]:
         """(path angle command rad, speed command m/s) of the approach or the flare."""
@@ -266,18 +331,51 @@ class Lander:
         height = y - self.surface
         dist = self.h * (px - x)  # ahead of the bird, m
         sink = -v * math.sin(gamma)
-        if not self.flaring and height <= self._flare_height(v, gamma) and dist < 4 * height + 30:
+        if self.energy is not None:  # the flare height of the approach path, fixed
+            h_flare = self._flare_height(self.v_app, -self.slope)
+        else:  # a glider's path is its own: the pull-out from where it is
+            h_flare = self._flare_height(v, gamma)
+        if not self.flaring and height <= h_flare and dist < 4 * height + 30:
             self.flaring = True
-            self.tau_flare = max(height - self.hold_off, 0.1) / max(sink, 0.3)
+            self.tau_flare = max(height - self.hold_off, 0.1) / max(sink - FLARE_END_SINK, 0.3)
         if self.flaring:
             # Down to the hold-off height, then level while the speed bleeds away: the bird
             # settles onto the surface once its wing no longer carries it.
-            sink_cmd = max(height - self.hold_off, 0.0) / self.tau_flare
+            # The exponential aims h_0 = tau v_end below the hold-off height, so it gets there
+            # in finite time, sinking at v_end (not ever more slowly).
+            gap = height - self.hold_off * (PERCH_HOLD if self.given and self.spec.perch else 1.0)
+            sink_cmd = (gap / self.tau_flare + FLARE_END_SINK) if gap > 0.0 else 0.0
+            self.v_rate = None
+            if self.given and self.spec.perch:
+                # A perch: hold the hold-off height above it until the settle's own run
+                # before it, then settle onto it; brake so the speed has fallen to what the
+                # wing barely holds by then (tau-dot = -0.5, Lee et al. 1993).
+                settle = max(v, 1.0) * PERCH_HOLD * self.hold_off / TOUCHDOWN_SINK
+                if dist <= settle:
+                    sink_cmd = max(sink_cmd, TOUCHDOWN_SINK)
+                gap_x = max(dist - settle, 0.5)
+                self.v_rate = -max(v * v - self.v_hold**2, 0.0) / (2.0 * gap_x)
+            elif self.given and dist > 0.0:  # ... but no later than over the point itself
+                t_go = dist / max(v * math.cos(gamma), 1.0)
+                sink_cmd = max(sink_cmd, max(height, 0.0) / t_go)
+                # Brake at the constant deceleration that reaches the touchdown speed at the
+                # point: the tau strategy's tau-dot = -0.5 (Lee et al. 1993) on the speed
+                # above the touchdown speed.
+                self.v_rate = -max(v * v - self.v_td**2, 0.0) / (2.0 * max(dist, 0.5))
             gamma_cmd = -math.asin(min(sink_cmd / max(v, 1.0), 1.0))
-            return gamma_cmd, self.v_td
-        # Approach: a point on the glide slope LOOKAHEAD_TIME of flight ahead.
+            return gamma_cmd, self.v_brake
+        if self.energy is None:
+            # Without a beat to spend, a glider chooses its speed, not its path: the path
+            # whose braked drag gives the speed change toward the approach speed over the
+            # phugoid time (V' = T/m - g sin gamma); it lands where that glide takes it.
+            t_lo, _ = self.table.thrust_range(v, self.table.weight * math.cos(gamma))
+            v_rate = (self.v_app - v) / phugoid_time(v, self.g)
+            s = (t_lo / self.table.mass - v_rate) / self.g
+            return math.asin(min(max(s, -1.0), 1.0)), self.v_app
+        # Approach: a point on the glide slope LOOKAHEAD_TIME of flight ahead; the slope
+        # meets the surface the flare's float before the landing point (``float_distance``).
         ahead = max(v, 1.0) * LOOKAHEAD_TIME * math.cos(self.slope)
-        ax = dist - ahead  # the aim's distance before the landing point
+        ax = dist - (self.float_distance() if self.given else 0.0) - ahead
         ay = py + max(ax, 0.0) * math.tan(self.slope)
         los = math.atan2(ay - y, ahead)
         return max(los, -1.5 * self.slope - 0.1), self.v_app
@@ -306,7 +404,10 @@ class Lander:
         tau_v = phugoid_time(v, self.g)
         if self.flaring:
             tau_v = min(tau_v, self.tau_flare)
-        thrust = m * (v_cmd - v) / tau_v + w * math.sin(gamma)
+        v_rate = (v_cmd - v) / tau_v
+        if self.flaring and self.v_rate is not None:
+            v_rate = self.v_rate
+        thrust = m * v_rate + w * math.sin(gamma)
         normal = w * math.cos(gamma) + m * v * gamma_rate
         alpha, effort, _ = tab.solve(v, normal, thrust)
         _, no, _ = tab._at_speed(v)

@@ -1,0 +1,159 @@
+"""Landing (core/landing.py): the approach, the flare, the touchdown and its judgement."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from birdflight.core import kernel as K
+from birdflight.core.flight import fly
+from birdflight.core.landing import max_speed, touchdown_of
+from birdflight.core.params import Scenario
+from birdflight.scenario import ScenarioError, load, loads
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+
+
+def with_(scn: Scenario, **update: object) -> Scenario:
+    d = scn.model_dump()
+    for key, value in update.items():
+        d[key] = {**d[key], **value} if isinstance(value, dict) and key in d else value
+    return Scenario.model_validate(d)
+
+
+@pytest.fixture(scope="module")
+def pigeon() -> Scenario:
+    return load(SCENARIOS / "pigeon.toml")
+
+
+@pytest.fixture(scope="module")
+def pigeon_flight(pigeon: Scenario):  # type: ignore[no-untyped-def]
+    return fly(pigeon)
+
+
+def _check_landed(f) -> None:  # type: ignore[no-untyped-def]
+    scn = f.scenario
+    td = touchdown_of(scn, f.rec, f.end)
+    assert f.end == "landed", td.why if td else f.end
+    assert td is not None and td.landed
+    assert td.speed <= max_speed(scn)
+    assert td.sink_rate <= scn.landing.max_sink_rate if scn.landing else 3.05
+    assert td.body_angle >= 0.0
+    # the flight never passes below the ground: only the last row is at or below it
+    assert (f.y[:-1] > scn.simulation.ground).all()
+
+
+def test_the_shipped_pigeon_lands_after_its_course(pigeon_flight) -> None:  # type: ignore[no-untyped-def]
+    """The pigeon passes its three targets, then lands ahead: no faster than its stall speed
+    (7.49 m/s), sinking gently, body pitched up (measured 7.09 m/s, 0.79 m/s, 36.6 deg)."""
+    f = pigeon_flight
+    assert all(t.reached for t in f.targets)
+    _check_landed(f)
+    td = touchdown_of(f.scenario, f.rec, f.end)
+    assert td is not None and td.sink_rate < 1.5 and td.speed < 7.3 and td.body_angle > 0.3
+    assert f.t[-1] < f.scenario.simulation.duration - 1.0  # the touchdown ended it
+
+
+def test_the_summary_records_the_touchdown(pigeon_flight) -> None:  # type: ignore[no-untyped-def]
+    from birdflight.export.tables import summary
+
+    s = summary(pigeon_flight)
+    assert s["end"]["reason"] == "landed"
+    td = s["touchdown"]
+    assert td["landed"] and td["on"] == "ground" and 0 < td["speed_mps"] < 7.49
+    assert td["body_angle_deg"] > 0 and "landed on the ground" in td["what"]
+
+
+@pytest.mark.parametrize("dx", [110.0, 130.0, 160.0])
+def test_landing_at_given_points_on_the_ground(pigeon: Scenario, dx: float) -> None:
+    """Landing points on the ground beyond the last target at 95 m: the bird touches down
+    within the bounds, within 5 m of the point (measured: 3.3-3.4 m short)."""
+    x = pigeon.targets[-1][0] + dx
+    f = fly(with_(pigeon, landing={"point": (x, 0.0)}))
+    _check_landed(f)
+    td = touchdown_of(f.scenario, f.rec, f.end)
+    assert td is not None and abs(td.position[0] - x) < 5.0, td.position
+
+
+def test_a_perch_landing(pigeon: Scenario) -> None:
+    """A perch 5 m up, 60 m past the last target: the pigeon comes down onto it."""
+    px = pigeon.targets[-1][0] + 60.0
+    f = fly(with_(pigeon, landing={"point": (px, 5.0), "perch": True}))
+    td = touchdown_of(f.scenario, f.rec, f.end)
+    assert td is not None and td.on == "perch", (f.end, td)
+    assert abs(f.x[-1] - px) <= 2.0 and abs(f.y[-1] - 5.0) < 0.5
+    assert f.end == "landed", td.why
+
+
+def test_a_dive_into_the_ground_is_a_crash_and_says_why() -> None:
+    """A hand-crafted glide pitched down into the ground: the end is ``ground`` (a crash), and
+    the touchdown names the bounds broken."""
+    scn = Scenario(
+        simulation={"duration": 20.0, "ground": 12.0},
+        initial={"position": (0.0, 20.0), "speed": 14.0, "climb_angle": math.radians(-20)},
+        control={"body_angle": [(0.0, math.radians(-20.0))]},
+        phases=[{"mode": "glide"}],
+    )
+    f = fly(scn)
+    td = touchdown_of(scn, f.rec, f.end)
+    assert f.end == "ground" and td is not None and not td.landed
+    assert "crashed" in td.why and "body angle" in td.why and "speed" in td.why
+    assert td.speed > max_speed(scn)
+
+
+def test_the_shipped_eagles_touch_down_and_keep_their_course() -> None:
+    """The moment eagle (the paper's line search) still passes P1-P3 within 2 m and its flight
+    ends at the ground in its landing phase, not 40 m up as before; it is judged by the same
+    bounds (measured: 9.69 m/s against its stall speed of 9.25 m/s: a crash, see
+    docs/model.md, "Landing")."""
+    scn = load(SCENARIOS / "eagle_moment.toml")
+    f = fly(scn)
+    assert all(t.closest_distance <= 2.0 for t in f.targets[:3])
+    assert f.end in ("landed", "ground") and abs(f.y[-1]) < 0.5
+    assert f.t[-1] > scn.phases[-1].start and f.t[-1] < scn.simulation.duration
+    td = touchdown_of(scn, f.rec, f.end)
+    assert td is not None and td.sink_rate < 3.05 and td.body_angle > 0
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "words"),
+    [
+        ("[landing]\npoint = [50.0, 3.0]\n", "landing.point[1]", "must lie on the ground"),
+        ("[landing]\npoint = [50.0, 0.0]\nperch = true\n", "landing.point[1]", "perch at or"),
+        ("[landing]\nperch = true\n", "landing.perch", "needs the perch"),
+        ("[landing]\nmax_sink_rate = -1.0\n", "landing.max_sink_rate", "m/s"),
+        ("[landing]\nglide_slope_deg = 60.0\n", "landing.glide_slope_deg", "45"),
+        ("[landing]\nperch = 1\n", "landing.perch", ""),
+        ("[landing]\nwhere = 3\n", "landing.where", ""),
+    ],
+)
+def test_bad_landing_input_is_refused_with_a_clear_message(text: str, key: str, words: str) -> None:
+    with pytest.raises(ScenarioError) as err:
+        loads(text, "land.toml")
+    p = err.value.problems[0]
+    assert p.key == key, str(err.value)
+    assert words in str(err.value)
+    assert "land.toml" in str(err.value)
+
+
+def test_touchdown_is_interpolated_to_the_surface() -> None:
+    """The touchdown values are those where the path crosses the surface height, between the
+    last row above it and the first at or below it."""
+    scn = Scenario()
+    prev = np.zeros(K.N_REC)
+    row = np.zeros(K.N_REC)
+    prev[0], row[0] = 1.0, 1.1
+    prev[1 + K.S_Y], row[1 + K.S_Y] = 0.2, -0.2
+    prev[1 + K.S_VX], row[1 + K.S_VX] = 6.0, 4.0
+    prev[1 + K.S_VY], row[1 + K.S_VY] = -1.0, -1.0
+    prev[1 + K.S_TH], row[1 + K.S_TH] = 0.2, 0.4
+    rec = np.stack([prev, row])
+    td = touchdown_of(scn, rec, "ground")
+    assert td is not None
+    assert td.time == pytest.approx(1.05) and td.speed == pytest.approx(math.hypot(5.0, 1.0))
+    assert td.sink_rate == pytest.approx(1.0) and td.body_angle == pytest.approx(0.3)
+    assert td.landed  # 5.1 m/s is below the default eagle's stall speed
