@@ -184,7 +184,9 @@ def test_summary_json_is_strict_json_for_every_shipped_scenario(tmp_path: Path) 
         assert res.exit_code == 0, res.output
         data = _strict((out / "summary.json").read_text())
         assert isinstance(data, dict) and data["failure"] is None
-        assert data["end"]["reason"] in ("duration", "floor", "last target")
+        assert data["end"]["reason"] in ("duration", "floor", "last target", "landed", "ground")
+        # a flight that met the ground says how (core/landing.py)
+        assert (data["touchdown"] is not None) == (data["end"]["reason"] in ("landed", "ground"))
 
 
 def test_a_name_with_rich_markup_is_printed_not_parsed(tmp_path: Path) -> None:

@@ -21,7 +21,11 @@ SCENARIOS = ROOT / "scenarios"
 def with_(scn: Scenario, **update: object) -> Scenario:
     d = scn.model_dump()
     for key, value in update.items():
-        d[key] = {**d[key], **value} if isinstance(value, dict) and key in d else value
+        d[key] = (
+            {**d[key], **value}
+            if isinstance(value, dict) and isinstance(d.get(key), dict)
+            else value
+        )
     return Scenario.model_validate(d)
 
 
@@ -108,7 +112,7 @@ def test_a_dive_into_the_ground_is_a_crash_and_says_why() -> None:
 def test_the_shipped_eagles_touch_down_and_keep_their_course() -> None:
     """The moment eagle (the paper's line search) still passes P1-P3 within 2 m and its flight
     ends at the ground in its landing phase, not 40 m up as before; it is judged by the same
-    bounds (measured: 9.69 m/s against its stall speed of 9.25 m/s: a crash, see
+    bounds (measured: 9.88 m/s against its stall speed of 9.25 m/s: a crash, see
     docs/model.md, "Landing")."""
     scn = load(SCENARIOS / "eagle_moment.toml")
     f = fly(scn)

@@ -132,7 +132,8 @@ def test_target_straight_above_is_reported_missed_with_a_cause(tmp_path: Path) -
     first = f.targets[0]
     assert not first.reached
     assert first.cause is not None and "too steep" in first.cause
-    assert f.duration == pytest.approx(scn.simulation.duration)
+    # the miss does not end the flight: it flies on into its landing phase, to the ground
+    assert f.end in ("landed", "ground") and f.t[-1] > scn.phases[-1].start
     assert f.targets[1].closest_time > first.closest_time  # it went on to the next target
 
 
@@ -186,7 +187,7 @@ def test_path_limit_keeps_the_servo_from_turning_the_bird_across_its_path() -> N
     assert loose.failure is not None and "tumbled" in loose.failure.message
     assert loose.duration < scn.simulation.duration - 1.0
     f = fly(scn)
-    assert f.duration == pytest.approx(scn.simulation.duration)
+    assert f.end in ("landed", "ground") and f.t[-1] > scn.phases[-1].start  # to the ground
     climb = f.climb_angle
     for i in np.flatnonzero(np.diff(f.setpoint) != 0) + 1:
         assert abs(f.setpoint[i] - climb[i]) <= limit + 1e-9
@@ -340,7 +341,8 @@ def sweep_flight():
 
 def test_sweep_scenario_passes_p1_to_p3_within_2_m(sweep_flight) -> None:
     f = sweep_flight
-    assert f.duration == pytest.approx(f.scenario.simulation.duration)
+    # the whole course, then its landing phase to the ground (core.landing)
+    assert f.end in ("landed", "ground") and f.t[-1] > f.scenario.phases[-1].start
     assert [r.reached for r in f.targets[:3]] == [True, True, True]
     assert max(r.closest_distance for r in f.targets[:3]) <= 2.0
     assert 5.0 <= f.speed.min() and f.speed.max() <= 25.0

@@ -234,6 +234,9 @@ def _report(data: dict, out: Path) -> None:
             f"{ok}, closest {t['closest_distance_m']:.2f} m at {t['closest_time_s']:.2f} s{cause}",
         )
     table.add_row("ended", escape(data["end"]["what"]))
+    if data.get("touchdown"):
+        td = data["touchdown"]
+        table.add_row("touchdown", escape(f"t = {td['time_s']:.2f} s, {td['what']}"))
     table.add_row("written", escape(str(out)))
     Console().print(table)
 

@@ -387,8 +387,9 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
                 setpoint, effort = lander.choose_energy(state[0])
             else:
                 n = min(n, n_land)
-                if c.model == "moment":  # the body angle set directly (core.landing)
-                    setpoint = lander.body_setpoint(state[0])
+                if c.model == "moment":  # the body angle set directly (core.landing), ...
+                    lo, hi = steer.bracket(state[0])  # ... within the bracket and path limit
+                    setpoint = min(max(lander.body_setpoint(state[0]), lo), hi)
                 else:  # the sweep model: its search steers to the guidance's aim point
                     setpoint = steer.choose(state[0].copy(), done, n, lander.aim(state[0]), stats)
         elif aim is not None and energy is not None:

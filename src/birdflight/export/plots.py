@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 
 from ..core import kernel as K  # noqa: E402
 from ..core.flight import Flight  # noqa: E402
+from ..core.landing import touchdown_of  # noqa: E402
 from ..core.tunnel import TunnelResult  # noqa: E402
 
 TARGET_STYLE = {"ms": 10, "mec": "darkgoldenrod", "mew": 1.5}
@@ -99,8 +100,77 @@ def trajectory_png(flight: Flight, path: str | Path) -> None:
         f"{flight.scenario.name}: {model} model, {flight.duration:.1f} s "
         f"(body axis every 0.5 s, dot = head)"
     )
-    if flight.scenario.targets:
+    draw_ground(ax, flight)
+    if flight.scenario.targets or touchdown_of(flight.scenario, flight.rec, flight.end):
         target_legend(ax, loc="lower left", fontsize="small")
+    fig.tight_layout()
+    fig.savefig(path, format="png")
+    plt.close(fig)
+
+
+def draw_ground(ax: plt.Axes, flight: Flight) -> None:
+    """The ground (when the flight comes within 5 m of it), the landing point or perch of
+    ``[landing]``, and the touchdown: a green triangle for a landing, a red cross for a crash."""
+    scn = flight.scenario
+    ground = scn.simulation.ground
+    if len(flight.y) and flight.y.min() - ground < 5.0:
+        ax.axhline(ground, color="saddlebrown", lw=1.0)
+    land = scn.landing
+    if land is not None and land.point is not None:
+        style = "s" if land.perch else "v"
+        ax.plot(*land.point, style, color="saddlebrown", ms=7, mfc="none", label="landing point")
+    td = touchdown_of(scn, flight.rec, flight.end)
+    if td is not None:
+        ok = td.landed
+        ax.plot(
+            *td.position,
+            "^" if ok else "X",
+            color="green" if ok else "red",
+            ms=9,
+            label=("landed" if ok else "crashed") + f", {td.speed:.1f} m/s",
+        )
+
+
+def landing_png(flight: Flight, path: str | Path, seconds: float = 4.0) -> None:
+    """The last ``seconds`` before the touchdown: the path to scale with the body axis every
+    0.1 s, and speed, sink rate and body angle over time with the touchdown bounds."""
+    scn = flight.scenario
+    td = touchdown_of(scn, flight.rec, flight.end)
+    if td is None:
+        raise ValueError("the flight ended without meeting the ground or its perch")
+    from ..core.landing import max_speed
+
+    last = flight.t >= flight.t[-1] - seconds
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), dpi=110, height_ratios=[1.1, 1])
+    ax = axes[0]
+    x, y, th = flight.x[last], flight.y[last], flight.body_angle[last]
+    ax.plot(x, y, color="C0", lw=1.6, label="path")
+    h = scn.initial.heading
+    half = 0.25 * max(float(np.ptp(y)), 1.0) * 0.3
+    step = max(1, int(round(0.1 / scn.simulation.dt)))
+    for i in range(0, len(x), step):
+        dx, dy = h * half * np.cos(th[i]), half * np.sin(th[i])
+        ax.plot([x[i] - dx, x[i] + dx], [y[i] - dy, y[i] + dy], color="k", lw=1.0)
+        ax.plot(x[i] + dx, y[i] + dy, "o", color="k", ms=1.8)
+    draw_ground(ax, flight)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("X (m)")
+    ax.set_ylabel("Y (m)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize="small")
+    ax.set_title(f"{scn.name}: {td.why}", fontsize=9)
+    b = axes[1]
+    t = flight.t[last]
+    b.plot(t, flight.speed[last], color="C0", label="speed (m/s)")
+    b.plot(t, -flight.vy[last], color="C1", label="sink rate (m/s)")
+    b.plot(t, np.degrees(th) / 10.0, color="C2", label="body angle (deg / 10)")
+    land = scn.landing
+    b.axhline(max_speed(scn), color="C0", ls=":", lw=1, label="speed bound")
+    b.axhline(land.max_sink_rate if land else 3.05, color="C1", ls=":", lw=1, label="sink bound")
+    b.axhline(0.0, color="k", lw=0.6)
+    b.set_xlabel("t (s)")
+    b.grid(alpha=0.3)
+    b.legend(loc="upper left", fontsize="small", ncols=2)
     fig.tight_layout()
     fig.savefig(path, format="png")
     plt.close(fig)
@@ -360,7 +430,8 @@ def motion_png(flight: Flight, path: str | Path) -> None:
 
 
 def write_all(flight: Flight, out: str | Path) -> list[Path]:
-    """Write trajectory.png, wing_angles.png, forces.png and motion.png into ``out``.
+    """Write trajectory.png, wing_angles.png, forces.png and motion.png into ``out``, and
+    landing.png when the flight ended on the ground or its perch.
 
     Each file is written under a temporary name and renamed when complete
     (``atomic.atomic_path``), so an interrupted run leaves no partial image.  Returns the paths.
@@ -375,6 +446,8 @@ def write_all(flight: Flight, out: str | Path) -> list[Path]:
         "forces.png": forces_png,
         "motion.png": motion_png,
     }
+    if touchdown_of(flight.scenario, flight.rec, flight.end) is not None:
+        writers["landing.png"] = landing_png
     written = []
     for name, draw in writers.items():
         with atomic_path(out / name) as tmp:

@@ -200,15 +200,20 @@ def check_targets(flights: Flights) -> Check:
 def check_durations(flights: Flights) -> Check:
     name, src = "sequence durations", "Table 2, column D"
     paper = ", ".join(f"{m} {PAPER_TABLE2[m][1]:g} s" for m in SCENARIOS)
-    crit = "each flight lasts the paper's D to within one time step (no blow-up, no early end)"
+    crit = (
+        "each flight lasts the paper's D to within one time step (no blow-up, no early end), "
+        "or flies on past it to a touchdown (the landing of core/landing.py)"
+    )
     parts, ok = [], True
     for model in SCENARIOS:
         f = flights.get(model)
         if f is None:
             return _missing(name, src, paper, crit, f"no {model} flight")
-        d = f.duration
-        ok &= abs(d - PAPER_TABLE2[model][1]) <= f.scenario.simulation.dt + 1e-9
-        parts.append(f"{model} {d:.2f} s")
+        d, dt = f.duration, f.scenario.simulation.dt
+        paper_d = PAPER_TABLE2[model][1]
+        touchdown = f.end in ("landed", "ground", "perch crash")
+        ok &= abs(d - paper_d) <= dt + 1e-9 or (touchdown and d >= paper_d - dt - 1e-9)
+        parts.append(f"{model} {d:.2f} s" + (f" (to its touchdown: {f.end})" if touchdown else ""))
     return Check(name, src, paper, ", ".join(parts), crit, ok)
 
 
