@@ -189,7 +189,8 @@ def test_target_behind_and_target_after_the_end_are_named(eagle) -> None:
     behind = with_course(eagle, [(x + 30.0, y)])
     assert "behind" in (E.course(behind)[0].cause or "")
     late = with_course(eagle, [(x - 600.0, y)])
-    assert "past the flight's end at 12.2 s" in (E.course(late)[0].cause or "")
+    end = f"past the flight's end at {late.simulation.duration:g} s"  # 25 s since the landing
+    assert end in (E.course(late)[0].cause or "")
 
 
 def test_sharp_corner_close_to_the_next_target_is_a_turn_cause(eagle) -> None:

@@ -83,6 +83,26 @@ def test_landing_at_given_points_on_the_ground(pigeon: Scenario, dx: float) -> N
     assert td is not None and abs(td.position[0] - x) < 5.0, td.position
 
 
+def test_random_landing_points_and_perches(pigeon: Scenario) -> None:
+    """Six landing points drawn at random (seeded) 110-220 m past the last target, half of
+    them perches 1-15 m up: every one is a landing there, within the bounds, the ground never
+    passed through."""
+    rng = np.random.default_rng(9)
+    x_last = pigeon.targets[-1][0]
+    for k in range(6):
+        x = x_last + float(rng.uniform(110.0, 220.0))
+        perch = k % 2 == 1
+        y = float(rng.uniform(1.0, 15.0)) if perch else 0.0
+        scn = with_(
+            pigeon, landing={"point": (x, y), "perch": perch}, simulation={"duration": 45.0}
+        )
+        f = fly(scn)
+        _check_landed(f)
+        td = touchdown_of(f.scenario, f.rec, f.end)
+        assert td is not None and td.on == ("perch" if perch else "ground")
+        assert abs(td.position[0] - x) < (2.0 if perch else 5.0), (x, y, td.position)
+
+
 def test_a_perch_landing(pigeon: Scenario) -> None:
     """A perch 5 m up, 60 m past the last target: the pigeon comes down onto it."""
     px = pigeon.targets[-1][0] + 60.0
@@ -105,6 +125,7 @@ def test_a_dive_into_the_ground_is_a_crash_and_says_why() -> None:
     f = fly(scn)
     td = touchdown_of(scn, f.rec, f.end)
     assert f.end == "ground" and td is not None and not td.landed
+    assert (f.y[:-1] >= 12.0).all() and f.y[-1] < 12.0  # nothing flown beneath the ground
     assert "crashed" in td.why and "body angle" in td.why and "speed" in td.why
     assert td.speed > max_speed(scn)
 
@@ -123,11 +144,19 @@ def test_the_shipped_eagles_touch_down_and_keep_their_course() -> None:
     assert td is not None and td.sink_rate < 3.05 and td.body_angle > 0
 
 
+M = '[control]\nmodel = "moment"\n'  # energy control, the moment model's default search
+
+
 @pytest.mark.parametrize(
     ("text", "key", "words"),
     [
-        ("[landing]\npoint = [50.0, 3.0]\n", "landing.point[1]", "must lie on the ground"),
-        ("[landing]\npoint = [50.0, 0.0]\nperch = true\n", "landing.point[1]", "perch at or"),
+        (M + "[landing]\npoint = [50.0, 3.0]\n", "landing.point[1]", "must lie on the ground"),
+        (M + "[landing]\npoint = [50.0, 0.0]\nperch = true\n", "landing.point[1]", "perch at"),
+        (
+            '[control]\nmodel = "moment"\nsearch = "line"\n[landing]\npoint = [50.0, 0.0]\n',
+            "landing.point",
+            "needs energy control",
+        ),
         ("[landing]\nperch = true\n", "landing.perch", "needs the perch"),
         ("[landing]\nmax_sink_rate = -1.0\n", "landing.max_sink_rate", "m/s"),
         ("[landing]\nglide_slope_deg = 60.0\n", "landing.glide_slope_deg", "45"),

@@ -1049,7 +1049,7 @@ def reference() -> str:
             "- The sweep model needs `control.cg_shift_limit`.",
             "- `landing.point` lies on the ground (Y = `simulation.ground`) unless "
             "`landing.perch = true`, when it lies above the ground; a perch landing needs its "
-            "point.",
+            'point, and a point needs energy control (`control.search = "energy"`).',
             "- The first of `[[phases]]` starts at 0 s; each later phase starts no earlier "
             "than the end of the blend into the one before (start + blend).",
             f"- At most {MAX_STEPS:,} time steps (`simulation.duration / simulation.dt`): the "

@@ -1218,7 +1218,18 @@ class Scenario(Frozen):
                     )
                 )
         land = self.landing
-        if land is not None and land.point is not None:
+        if land is not None and land.point is not None and c.search != "energy":
+            rules.append(
+                Rule(
+                    ("landing", "point"),
+                    "a landing point needs energy control: without the beat as a second "
+                    f"control the bird (here control.model = {c.model!r}, search = "
+                    f"{c.search!r}) cannot choose where its glide ends",
+                    'control.model = "moment" with control.search = "energy", or no point '
+                    "(land on the ground ahead)",
+                )
+            )
+        elif land is not None and land.point is not None:
             ly = land.point[1]
             if land.perch and ly <= sim.ground:
                 rules.append(

@@ -295,7 +295,11 @@ def ground_level(flight: Flight) -> float:
 
     World Y = 0 is the ground (the scenarios start the bird from a perch above it), unless the
     flight goes lower: then the ground is drawn ``GROUND_CLEARANCE`` below the lowest point.
+    A flight that ended on the ground or its perch (``core.landing``) has it where the
+    scenario puts it, ``simulation.ground`` (its last step lies just below it).
     """
+    if flight.end in ("landed", "ground", "perch crash"):
+        return flight.scenario.simulation.ground
     return min(0.0, float(np.min(flight.y)) - GROUND_CLEARANCE)
 
 
