@@ -1,30 +1,30 @@
 """Landing: the approach, the flare and the touchdown (docs/model.md, "Landing").
 
 Once the landing begins (the first ``land`` phase has started, or the last target is dealt
-with when the scenario has a ``[landing]`` table) the bird steers to its landing point:
+with when the scenario has a ``[landing]`` table) the guidance flies the bird:
 
-1. **Approach** along a straight glide slope through the landing point, at the approach speed
-   1.23 V_s (V_s the stall speed; 1.23 V_SR is an aircraft's reference landing speed, 14 CFR
-   25.125).  The slope is half the steepest descent the bird's air brake holds at that speed
-   (trim table), so the brake keeps a margin either way; a bird that cannot beat (the moment or
-   sweep model in a ``land`` phase) glides at its land pose's own angle, the full braked
-   descent.  The bird steers to a point on the slope one and a half seconds of flight ahead
-   (pure pursuit of a moving aim point, the "carrot" of path following).
-2. **Flare**: from the height where the pull-out needs it, the commanded sink rate falls in
-   proportion to the height left, h' = -(h + h_0) / tau, so the time to contact of the gap
-   to a point h_0 below the surface stays constant: the exponential flare of automatic
-   landing, a special case of the tau strategy of birds (Lee et al. 1993, J. Exp. Biol. 180:
-   85-104: pigeons approaching a perch hold the rate of change of tau constant).  h_0 = tau
-   times the touchdown sink rate aimed for, so the bird meets the surface at that sink.  The
-   speed bleeds toward the touchdown speed (0.8 V_s: birds touch down far slower than their
-   stall speed, about 1 m/s in zebra finches and diamond doves, Provini et al. 2014, J. Exp.
-   Biol. 217: 2659-2666, by beating near the hover, which this quasi-steady model cannot) and
-   the body pitches up to the wing's largest lift.
-3. **Touchdown**: the flight ends where the bird reaches the ground or comes down onto its
-   perch.  It is ``landed`` when the touchdown is no faster than ``landing.max_speed``, sinks
-   no faster than ``landing.max_sink_rate`` and has the body at least ``min_body_angle`` above
-   the horizon; otherwise it is a crash (``ground``, or ``perch crash``), and ``Touchdown``
-   says which bound was broken.
+1. **Approach.**  Under energy control, down a straight glide slope at 1.23 V_s (V_s the
+   stall speed; 1.23 V_SR is an aircraft's reference landing speed, 14 CFR 25.125), the
+   slope half the steepest descent the air brake holds at that speed (trim table), pursuing
+   a point on it 1.5 s of flight ahead.  For a given point the slope ends the flare's float
+   before it.  A bird that cannot beat (the moment or sweep model in a ``land`` pose) flies
+   its speed, 1.6 V_s, not a path, and lands where that glide takes it.
+2. **Flare**, from the height the pull-out needs: the commanded sink rate is proportional to
+   the height above a hold-off height, plus 0.5 m/s, so the time to contact stays constant
+   (the exponential flare of automatic landing, a form of the tau strategy: pigeons braking
+   for a perch hold the rate of change of tau constant, Lee et al. 1993, J. Exp. Biol. 180:
+   85-104).
+3. **Hold-off**: level and braking, the body pitching up as the speed falls, until the wing
+   no longer carries the bird and it settles.  Toward a given point or perch the speed falls
+   at the constant deceleration (tau-dot = -0.5 in Lee's terms) that brings it to what the
+   wing barely holds by the point.  Birds touch down far slower, about 1 m/s in zebra
+   finches and diamond doves (Provini et al. 2014, J. Exp. Biol. 217: 2659-2666), by beating
+   near the hover, which this quasi-steady beat-mean model cannot do.
+4. **Touchdown**: the flight ends where the centre of gravity reaches the ground or comes to
+   its perch's height within ``perch_radius`` of it.  It is ``landed`` when the touchdown is no
+   faster than ``landing.max_speed``, sinks no faster than ``landing.max_sink_rate`` and has
+   the body at least ``min_body_angle`` above the horizon; otherwise a crash (``ground``, or
+   ``perch crash``), and ``Touchdown`` says which bound was broken.
 
 Pure physics, no I/O.
 """
@@ -46,7 +46,8 @@ APPROACH_FACTOR = 1.23
 #: control, in its land pose): it swoops in faster so its flare has lift to spare.  Chosen by
 #: trial on the moment eagle (1.23, 1.4, 1.6: sink at touchdown 3.9, 3.1, 2.1 m/s).
 GLIDE_APPROACH_FACTOR = 1.6
-#: Touchdown speed aimed for, over the stall speed (see the module text).
+#: The hold-off brakes toward this share of the stall speed, below what the wing holds, so
+#: the bird settles (the speed loop's target; toward a given point the braking is planned).
 TOUCHDOWN_FACTOR = 0.8
 #: The touchdown speed aimed for over a given point, over the least speed the braked wing
 #: holds the bird up at: a little below it, so the bird settles there rather than before it
@@ -198,9 +199,9 @@ def end_of(scn: Scenario, rec: np.ndarray, end: str) -> str:
 
 class Lander:
     """Landing guidance for one flight (see the module text).  ``engaged`` says whether the
-    landing has begun; ``aim`` gives the point to steer to (for the searches), ``choose_energy``
-    the body-angle set-point and effort under energy control, ``flare_setpoint`` the body
-    angle of the moment model's flare."""
+    landing has begun; ``choose_energy`` gives the body-angle set-point and effort under energy
+    control, ``body_setpoint`` the moment model's set-point without it, ``aim`` the point the
+    sweep model's search steers to."""
 
     def __init__(self, scn: Scenario, energy: EnergyControl | None = None) -> None:
         self.scn = scn

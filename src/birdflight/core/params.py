@@ -886,7 +886,7 @@ class Landing(Frozen):
     touchdown_speed: Finite | None = _f(
         None,
         "m/s",
-        "Speed the flare aims for at touchdown (none: 0.8 times the bird's stall speed)",
+        "Speed the hold-off brakes to over a given point or perch (none: 0.9 of the least speed at which the bird's braked wing holds it up, from its trim table)",
         gt=0,
         le=60,
     )

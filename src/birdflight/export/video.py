@@ -125,6 +125,9 @@ SHADOW_LIFT = 0.02
 
 #: Ground below the lowest point of the flight (m) when the flight goes below Y = 0.
 GROUND_CLEARANCE = 3.0
+#: How far below simulation.ground the last step of a flight that met it may lie (m): one
+#: step at a crash's sink rate, far less than GROUND_CLEARANCE.
+TOUCH_DEPTH = 0.5
 #: Size of one tile of the ground texture (m), its pixels a side, half-extent of the ground (m).
 GROUND_TILE = 128.0
 GROUND_TEXTURE_PIXELS = 2048
@@ -296,11 +299,12 @@ def ground_level(flight: Flight) -> float:
     World Y = 0 is the ground (the scenarios start the bird from a perch above it), unless the
     flight goes lower: then the ground is drawn ``GROUND_CLEARANCE`` below the lowest point.
     A flight that ended on the ground or its perch (``core.landing``) has it where the
-    scenario puts it, ``simulation.ground`` (its last step lies just below it).
+    scenario puts it, ``simulation.ground`` (its last step lies at most ``TOUCH_DEPTH`` below).
     """
-    if flight.end in ("landed", "ground", "perch crash"):
-        return flight.scenario.simulation.ground
-    return min(0.0, float(np.min(flight.y)) - GROUND_CLEARANCE)
+    ground, low = flight.scenario.simulation.ground, float(np.min(flight.y))
+    if flight.end in ("landed", "ground", "perch crash") and low >= ground - TOUCH_DEPTH:
+        return ground
+    return min(0.0, low - GROUND_CLEARANCE)
 
 
 def wingspan(flight: Flight) -> float:
