@@ -1,6 +1,8 @@
 from __future__ import annotations
 
 import importlib.util
+import math
+import random
 import shutil
 from fnmatch import fnmatch
 from pathlib import Path
@@ -93,3 +95,18 @@ def with_(scn: Scenario, **sections: dict) -> Scenario:
             **{k: (v.model_dump() if hasattr(v, "model_dump") else v) for k, v in update.items()},
         }
     )
+
+
+def random_course(base: Scenario, seed: int, angle: float) -> list[tuple[float, float]]:
+    """3-4 targets, the first 40-70 m ahead of the start, each next one 20-45 m further, every
+    leg climbing or descending at an angle drawn from +-``angle`` deg (the draw of
+    benchmarks/user_courses.py)."""
+    x, y = base.initial.position
+    h = base.initial.heading
+    rng = random.Random(seed)
+    targets = []
+    for k in range(rng.choice([3, 4])):
+        d = rng.uniform(40.0, 70.0) if k == 0 else rng.uniform(20.0, 45.0)
+        x, y = x + h * d, y + d * math.tan(math.radians(rng.uniform(-angle, angle)))
+        targets.append((x, y))
+    return targets

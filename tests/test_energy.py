@@ -4,7 +4,6 @@ kernel it comes from, and the closed loop against its own design figures."""
 from __future__ import annotations
 
 import math
-import random
 
 import numpy as np
 import pytest
@@ -17,7 +16,7 @@ from birdflight.core.params import Scenario
 from birdflight.core.tunnel import tunnel
 from birdflight.scenario import ScenarioError, load, loads
 
-from .conftest import SCENARIOS, with_
+from .conftest import SCENARIOS, random_course, with_
 
 
 @pytest.fixture(scope="module")
@@ -147,21 +146,6 @@ def test_energy_control_refuses_the_sweep_model() -> None:
         loads('[control]\nmodel = "sweep"\nsearch = "energy"\ncg_shift_limit = 0.2\n', "x.toml")
 
 
-def _random_course(base: Scenario, seed: int, angle: float) -> list[tuple[float, float]]:
-    """3-4 targets, the first 40-70 m ahead of the start, each next one 20-45 m further, every
-    leg climbing or descending at an angle drawn from +-``angle`` deg (the draw of
-    benchmarks/user_courses.py)."""
-    x, y = base.initial.position
-    h = base.initial.heading
-    rng = random.Random(seed)
-    targets = []
-    for k in range(rng.choice([3, 4])):
-        d = rng.uniform(40.0, 70.0) if k == 0 else rng.uniform(20.0, 45.0)
-        x, y = x + h * d, y + d * math.tan(math.radians(rng.uniform(-angle, angle)))
-        targets.append((x, y))
-    return targets
-
-
 def _works(f) -> bool:
     """Every target within 2 m, the speed in 5-25 m/s, the body within 60 deg of the path, no
     blow-up (``fly`` raises on one)."""
@@ -179,7 +163,7 @@ def test_random_courses_at_10_deg_work() -> None:
     +-10 deg): of 24 courses with legs within +-10 deg at least 23 must work."""
     base = load(SCENARIOS / "eagle_moment.toml")
     base = with_(base, control={"search": "energy"})
-    works = sum(_works(fly(with_(base, targets=_random_course(base, s, 10.0)))) for s in range(24))
+    works = sum(_works(fly(with_(base, targets=random_course(base, s, 10.0)))) for s in range(24))
     assert works >= 23
 
 
@@ -191,7 +175,7 @@ def test_random_courses_at_25_deg_work() -> None:
     base = with_(base, control={"search": "energy"})
     flown = works = 0
     for seed in range(40):
-        targets = _random_course(base, 1000 + seed, 25.0)
+        targets = random_course(base, 1000 + seed, 25.0)
         if min(y for _, y in targets) < base.simulation.ground:
             continue
         scn = with_(base, targets=targets)

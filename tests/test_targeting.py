@@ -394,3 +394,73 @@ def test_the_floor_ends_a_targeted_flight_before_a_target_below_it() -> None:
         <= d_path + 0.5 * float(np.max(np.hypot(np.diff(f.x), np.diff(f.y))))
     )
     assert d_path > scn.control.target_radius
+
+
+_NUM = r"(-?[\d.]+)"
+
+
+def _check_cause(f, report) -> None:
+    """Each number a miss cause quotes is the flight record's own (issue 9: no cause may
+    contradict the flight)."""
+    import re
+
+    cause = report.cause
+    h = f.scenario.initial.heading
+    tx, ty = report.position
+    path = np.degrees(f.climb_angle)
+    if m := re.match(
+        rf"passed {_NUM} m (above|below) it at {_NUM} m/s, its path angle there {_NUM} deg", cause
+    ):
+        d, side, v, g = float(m[1]), m[2], float(m[3]), float(m[4])
+        gap = np.hypot(f.x - tx, f.y - ty)
+        match = (
+            (np.abs(gap - d) <= 0.051)
+            & ((f.y > ty) == (side == "above"))
+            & (np.abs(f.speed - v) <= 0.051)
+            & (np.abs(path - g) <= 0.51)
+        )
+        assert match.any(), cause
+    elif m := re.match(
+        rf"too steep: .* it lay {_NUM} deg .* ranged only from {_NUM} to {_NUM} deg", cause
+    ):
+        e, lo, hi = (float(x) for x in m.groups())
+        assert e > hi + 14.5 or e < lo - 14.5, cause
+        assert path.min() <= lo + 0.5 and hi - 0.5 <= path.max(), cause
+    elif m := re.match(
+        rf"too close for the turn: {_NUM} m from it the target lay {_NUM} deg .* = {_NUM} deg",
+        cause,
+    ):
+        d, seen, limit = (float(x) for x in m.groups())
+        assert abs(seen) > limit - 0.5, cause
+        gap = np.hypot(f.x - tx, f.y - ty)
+        elevation = np.degrees(np.arctan2(ty - f.y, np.abs(h * (tx - f.x))))
+        assert np.any((np.abs(gap - d) <= 0.051) & (np.abs(elevation - seen) <= 0.51)), cause
+    elif m := re.match(
+        rf"too steep: .* it lay {_NUM} deg .* beyond control.give_up_elevation = {_NUM} deg", cause
+    ):
+        assert abs(float(m[1])) > float(m[2]) - 0.5, cause
+    else:
+        assert cause.startswith("the flight ended before") or cause.startswith("passed:"), cause
+
+
+@pytest.mark.parametrize("model", ["moment", "sweep"])
+def test_miss_causes_agree_with_the_record(model: str) -> None:
+    """Random +-25 deg courses (the benchmark's draw): every miss cause's numbers are found in
+    the flight's own record.  Before, 157 of the sweep model's 286 "too steep" causes quoted an
+    angle inside the flight's own range."""
+    from .conftest import random_course
+
+    base = load(SCENARIOS / f"eagle_{model}.toml")
+    if model == "moment":
+        base = with_(base, control={"search": "energy"})
+    checked = 0
+    for seed in range(12):
+        targets = random_course(base, 2000 + seed, 25.0)
+        if min(y for _, y in targets) < base.simulation.ground:
+            continue
+        f = fly(with_(base, targets=targets))
+        for t in f.targets:
+            if t.cause:
+                _check_cause(f, t)
+                checked += 1
+    assert checked >= 4

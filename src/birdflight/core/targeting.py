@@ -292,15 +292,39 @@ def _miss_cause(
     best = float(climb.max())
     worst = float(climb.min())
     path_now = math.degrees(math.atan2(s[1 + K.S_VY], h * s[1 + K.S_VX]))
-    if steep or abs(dx) < 0.5 * abs(dy) or elevation > best + 15 or elevation < worst - 15:
+    limit = math.degrees(scn.control.give_up_elevation)
+    if steep and abs(elevation) <= limit:  # it became too steep close in: say where from
+        e = rec[-1]
+        gx, gy = h * (target[0] - e[1 + K.S_X]), target[1] - e[1 + K.S_Y]
+        seen = math.degrees(math.atan2(gy, abs(gx)))
+        path_then = math.degrees(math.atan2(e[1 + K.S_VY], h * e[1 + K.S_VX]))
+        return (
+            f"too close for the turn: {math.hypot(gx, gy):.1f} m from it the target lay "
+            f"{seen:.0f} deg above the horizon, beyond control.give_up_elevation = {limit:.0f} "
+            f"deg, so it was given up; the bird's path angle there was {path_then:.0f} deg"
+        )
+    if steep:
+        return (
+            f"too steep: from where the bird took this target it lay {elevation:.0f} deg above "
+            f"the horizon ({dist:.0f} m away), beyond control.give_up_elevation = {limit:.0f} deg"
+        )
+    if elevation > best + 15 or elevation < worst - 15:
         return (
             f"too steep: from where the bird took this target it lay {elevation:.0f} deg above the horizon "
             f"({dist:.0f} m away), while the path angle of this flight ranged only from {worst:.0f} to {best:.0f} deg"
         )
     if passed:
+        # What the record says of the pass: where the bird came closest, and how it flew there.
+        after = rec[rec[:, 0] >= s[0]]
+        gap = np.hypot(after[:, 1 + K.S_X] - target[0], after[:, 1 + K.S_Y] - target[1])
+        c = after[int(np.argmin(gap))]
+        side = "above" if c[1 + K.S_Y] > target[1] else "below"
+        speed = math.hypot(c[1 + K.S_VX], c[1 + K.S_VY])
+        path_c = math.degrees(math.atan2(c[1 + K.S_VY], h * c[1 + K.S_VX]))
         return (
-            f"too close for the turn: {dist:.0f} m away needing a path change from {path_now:.0f} to "
-            f"{elevation:.0f} deg; the bird passed it before its path could bend that far"
+            f"passed {float(gap.min()):.1f} m {side} it at {speed:.1f} m/s, its path angle there "
+            f"{path_c:.0f} deg; from where the bird took it, it lay {elevation:.0f} deg above "
+            f"the horizon {dist:.0f} m away, with the path at {path_now:.0f} deg"
         )
     return "the flight ended before the bird got there"
 
