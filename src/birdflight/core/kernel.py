@@ -122,8 +122,12 @@ S_X, S_Y, S_VX, S_VY, S_TH, S_DTH, S_ZC, S_DZC, S_EFF, S_DEFF = range(10)
     P_ETA,
     P_CDCF,
     P_AMASS,
-) = range(53)
-N_P = 53
+    P_SATT,
+    P_ZFF,
+    P_KTH,
+    P_KQ,
+) = range(57)
+N_P = 57
 #: Lag states of the unsteady model per station (one wing: the other mirrors it in the plane).
 N_LAG = 3
 #: After them, the unsteady model's added mass keeps a memory of the last step (offsets
@@ -242,7 +246,21 @@ def wing_stations(b: Bird, w: Wing) -> tuple[np.ndarray, np.ndarray]:
 
 
 def pack(scn: Scenario) -> KernelModel:
-    """Pack a validated scenario into kernel arrays (the only bridge from params to kernel)."""
+    """Pack a validated scenario into kernel arrays (the only bridge from params to kernel).
+
+    The sweep model's values the scenario leaves to the bird are derived here
+    (``sweep_attitude.complete``): L of Eq. 14 when ``cg_shift_limit`` is absent, and under
+    energy control the attitude loop's gains and the sweep's stops."""
+    km = pack_given(scn)
+    if scn.control.model == "sweep":
+        from .sweep_attitude import complete  # it packs the bird itself: imported when needed
+
+        complete(scn, km)
+    return km
+
+
+def pack_given(scn: Scenario) -> KernelModel:
+    """``pack`` with only the scenario's own values (L of Eq. 14 absent: 0)."""
     b, w, a, bt, c = scn.bird, scn.wing, scn.aero, scn.beat, scn.control
     m = b.mass
     xbh, ybh, ibh = bird_body_mass_properties(b)
@@ -706,7 +724,18 @@ def derivatives(
         moment = ddth * inertia
     else:
         ddth = moment / inertia  # Eq. 3
-        ddzc = pd_servo(s[S_ZC], s[S_DZC], setpoint, p[P_KPS], p[P_KDS])  # Eq. 13
+        if p[P_SATT] > 0.5:
+            # Energy control's attitude loop (docs/model.md, "Sweep model under energy
+            # control"): the set-point is a body angle; the sweep command is the trim sweep
+            # P_ZFF (set each control cycle by sweep_attitude.AttitudeLoop) less K_theta times
+            # the body-angle error plus K_q times the body rate, within the stops; a fast servo
+            # (P_KPS, P_KDS) follows it, so the sweep damps the body's pitch oscillation.
+            cmd = p[P_ZFF] - p[P_KTH] * (setpoint - th) + p[P_KQ] * dth
+            if p[P_ZLIM] > 0.5:
+                cmd = min(max(cmd, p[P_ZLO]), p[P_ZHI])
+            ddzc = pd_servo(s[S_ZC], s[S_DZC], cmd, p[P_KPS], p[P_KDS])
+        else:
+            ddzc = pd_servo(s[S_ZC], s[S_DZC], setpoint, p[P_KPS], p[P_KDS])  # Eq. 13
     ddeff = 0.0
     if p[P_EFFORT] > 0.5:
         # The effort follows its command as a critically damped second-order actuator, so the

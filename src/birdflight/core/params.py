@@ -761,23 +761,6 @@ class Control(Frozen):
                     "[low, high] with low < high",
                 )
             )
-        if self.model == "sweep" and self.search == "energy":
-            rules.append(
-                Rule(
-                    ("search",),
-                    "energy control flies the moment model only: under it the sweep model's "
-                    "body swings with the beat and tumbles (docs/model.md, Energy control)",
-                    "line or closest with the sweep model; energy with the moment model",
-                )
-            )
-        if self.model == "sweep" and self.cg_shift_limit is None:
-            rules.append(
-                Rule(
-                    ("cg_shift_limit",),
-                    "the sweep model needs cg_shift_limit (L of Eq. 14); it is missing",
-                    "from -2 to 2 m",
-                )
-            )
         _raise(rules)
         return self
 

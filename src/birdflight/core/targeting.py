@@ -339,11 +339,19 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         from .energy import EnergyControl
 
         energy = EnergyControl(scn)
+    attitude = None
+    if c.search == "energy" and c.model == "sweep":
+        from .sweep_attitude import AttitudeLoop, design
+
+        attitude = AttitudeLoop(design(scn), dt, scn.beat.frequency)
     effort = 1.0
     state = K.initial_state(scn)
     free = c.free_setpoint
     if free is None:
-        free = scn.initial.body_angle if c.model == "moment" else scn.beat.sweep_secondaries_init
+        # Under energy control the set-point is a body angle in either model (the sweep
+        # model's attitude loop turns it into the sweep: core/sweep_attitude.py).
+        body = c.model == "moment" or c.search == "energy"
+        free = scn.initial.body_angle if body else scn.beat.sweep_secondaries_init
     setpoint = free
     level_y: float | None = None  # altitude held after the last target (after_last_target = level)
     targets = list(scn.targets)
@@ -375,6 +383,8 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         if aim is not None and energy is not None:
             after = targets[k + 1] if k + 1 < len(targets) else None
             setpoint, effort = energy.choose(state[0], aim, after)
+        if attitude is not None:
+            km.p[K.P_ZFF] = attitude.command(setpoint, n * dt)
         elif aim is not None:
             setpoint = steer.choose(state[0].copy(), done, n, aim, stats)
         stats.cycles += 1
@@ -421,6 +431,8 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         state[0] = K.state_of_record(r0[end])
         final_cycle = landed or blown is not None or done + n >= n_total
         rows = r0 if final_cycle else r0[:-1]
+        if attitude is not None:
+            attitude.record(r0[:n, 1 + K.S_TH], setpoint)
         if taken_at is None:
             taken_at = rows[0]
         parts.append(rows)

@@ -1,0 +1,290 @@
+"""The sweep model's values derived from the bird (docs/model.md, "Sweep model under energy
+control"): L of Eq. 14 when the scenario does not give it, and under energy control the
+attitude loop that turns the controller's body-angle set-point into the sweep of the
+secondaries.
+
+The loop is a cascade.  Inside, in the kernel every step (``kernel.derivatives``), the sweep
+command is
+
+    zeta_cmd = zeta_ff + K_q theta'
+
+within the sweep's stops, followed by a fast servo: the body rate fed to the sweep damps the
+body's pitch oscillation (the beat-mean pitch mode of the flapping bird lies near the beat
+frequency and is lightly damped, so the beat rocks the body).  Outside, once a control cycle
+(``AttitudeLoop``), the trim sweep zeta_ff moves with the body-angle set-point by the
+quasi-static trim gradient (feedforward) and integrates the beat-mean body-angle error.  The
+gains come from the beat-mean pitch model
+
+    I theta'' = M_zeta zeta + M_alpha alpha + M_q theta'
+
+whose derivatives are measured from the flight kernel itself at the bird's cruise: its
+beat-mean pitching moment (about the point Eq. 14 shifts the cg to) over sweep, angle of
+attack and pitch rate, like the trim table's forces (``energy.trim_table``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernel as K
+from .params import Scenario
+
+#: Samples of one wingbeat for each beat mean (as the trim table).
+BEAT_SAMPLES = 24
+#: Finite-difference steps of the derivatives: sweep and angle of attack (rad), pitch rate
+#: (rad/s).  Central differences; the beat-mean moment is smooth over these.
+D_ZETA, D_ALPHA, D_RATE = math.radians(3.0), math.radians(2.0), 0.2
+#: The sweep servo's natural frequency over the pitch mode's: three times, so its lag at the
+#: pitch mode stays below about 30 deg (the usual separation of an inner loop from the one
+#: it serves; Stevens & Lewis, Aircraft Control and Simulation, Ch. 4).
+SERVO_RATIO = 3.0
+
+
+class SweepDesignError(ValueError):
+    """The sweep model's values cannot be derived for this bird; the message says why."""
+
+
+@dataclass(frozen=True)
+class SweepDesign:
+    """The design point, the measured pitch derivatives and what follows from them (SI)."""
+
+    speed: float  # m/s, the cruise of energy control
+    alpha: float  # rad, the angle of attack carrying the weight there
+    effort: float  # the level-flight effort under energy control, else 1 (the full beat)
+    cg_shift: float  # m, L of Eq. 14 (the scenario's, or derived)
+    cg_shift_derived: bool
+    trim_sweep: float  # rad, the controlled sweep with zero beat-mean moment at the point
+    inertia: float  # kg m^2, beat mean
+    m_sweep: float  # N m/rad, dM/dzeta_c
+    m_alpha: float  # N m/rad, dM/dalpha
+    m_rate: float  # N m s/rad, dM/dq
+    omega: float  # rad/s, the open-loop beat-mean pitch mode sqrt(-M_alpha / I)
+    damping: float  # the damping ratio the rate feedback gives it
+    k_q: float  # s, sweep per body rate
+    servo_omega: float  # rad/s, the sweep servo's natural frequency (damping 0.7)
+    trim_gain: float  # d alpha_trim / d zeta = -M_zeta / M_alpha (negative)
+    integral_time: float  # s, the trim sweep's integral time constant
+    poles: tuple[complex, ...]  # the inner loop's four poles on the beat-mean model
+    limits: tuple[float, float]  # rad, the sweep's stops under energy control
+
+
+def _packed(scn: Scenario, shift: float | None) -> K.KernelModel:
+    """The scenario packed with its own values; with ``shift`` (m) Eq. 14 held at that shift
+    at every speed (E = F = L = shift), else the scenario's Eq. 14."""
+    km = K.pack_given(scn)
+    p = km.p.copy()
+    if shift is not None:
+        p[K.P_E], p[K.P_F], p[K.P_L] = shift, shift, shift
+    p[K.P_EFFORT] = 1.0  # the effort state is read: the design point's effort
+    p[K.P_EOMEGA] = 3.36 * scn.beat.frequency
+    return km._replace(p=p)
+
+
+def _means(km: K.KernelModel, scn: Scenario, rows: Sequence[tuple[float, ...]]) -> np.ndarray:
+    """Beat-mean (moment N m, normal force N, inertia kg m^2) of each held state (speed,
+    angle of attack, sweep, effort, pitch rate) in level air, at the start's height."""
+    n = len(rows)
+    st = np.zeros((n, K.N_STATE))
+    st[:, K.S_Y] = round(scn.initial.position[1], -2)
+    for b, (v, a, z, e, q) in enumerate(rows):
+        st[b, K.S_VX] = scn.initial.heading * v
+        st[b, K.S_TH] = a  # level freestream: the body angle is the angle of attack
+        st[b, K.S_ZC], st[b, K.S_EFF], st[b, K.S_DTH] = z, e, q
+    ns = BEAT_SAMPLES
+    out = np.zeros((n, ns, K.N_DIAG))
+    period = 1.0 / scn.beat.frequency
+    K.march_held(*km, st, st[:, K.S_TH].copy(), period / ns, 2 * ns, out)
+    return np.stack(
+        [out[:, :, c].mean(axis=1) for c in (K.D_MOMENT, K.D_NORMAL, K.D_INERTIA)], axis=1
+    )
+
+
+_DESIGNS: dict[str, SweepDesign] = {}
+
+
+def _key(scn: Scenario) -> str:
+    parts = (scn.bird, scn.wing, scn.aero, scn.beat, scn.atmosphere, scn.phases[0], scn.control)
+    h = round(scn.initial.position[1], -2)
+    return "|".join(p.model_dump_json() for p in parts) + f"|{h}|{scn.initial.heading}"
+
+
+def design(scn: Scenario) -> SweepDesign:
+    """The sweep model's derived values for this bird (cached per bird, beat, air and control)."""
+    key = _key(scn)
+    if key not in _DESIGNS:
+        if len(_DESIGNS) >= 32:
+            _DESIGNS.pop(next(iter(_DESIGNS)))
+        _DESIGNS[key] = _design(scn)
+    return _DESIGNS[key]
+
+
+def _design(scn: Scenario) -> SweepDesign:
+    from .energy import EnergyControl, UnflyableError
+
+    c = scn.control
+    energy = c.search == "energy"
+    try:
+        ec = EnergyControl(scn)
+    except UnflyableError as err:
+        raise SweepDesignError(
+            f"the sweep model's cg shift and gains come from the bird's cruise, and {err}"
+        ) from None
+    tab = ec.table
+    v = ec.cruise
+    if energy:
+        level = tab.level(v)
+        assert level is not None  # EnergyControl checked that the cruise holds level flight
+        alpha, effort = level[0], level[1]
+    else:  # the closest and line searches beat the full beat throughout
+        alpha, effort = float(tab.forces(v, tab.weight)[0][-1]), 1.0
+    z0 = scn.beat.sweep_secondaries_init
+    if c.cg_shift_limit is None:
+        # L: the shift that trims the beating wing at its own initial sweep (the moment is
+        # affine in the reference point: two evaluations give its zero).
+        test = 0.1 * scn.wing.semispan_secondaries
+        m0, m1 = (
+            _means(_packed(scn, k), scn, [(v, alpha, z0, effort, 0.0)])[0, 0] for k in (0.0, test)
+        )
+        if m1 == m0:
+            raise SweepDesignError("the beat-mean moment does not change with the cg shift")
+        shift = -m0 * test / (m1 - m0)
+        if not -2.0 <= shift <= 2.0:
+            raise SweepDesignError(
+                f"the cg shift that trims this bird at its initial sweep would be {shift:.3g} m, "
+                "outside -2 to 2 m; give control.cg_shift_limit"
+            )
+        derived = True
+    else:
+        shift, derived = c.cg_shift_limit, False
+    km = _packed(scn, None)
+    km.p[K.P_L] = shift
+    lo, hi = c.sweep_limits if c.sweep_limits is not None else default_limits(scn)
+    # The trim sweep at the design point: the zero of the beat-mean moment over the stops.
+    grid = np.linspace(lo, hi, 11)
+    mg = _means(km, scn, [(v, alpha, z, effort, 0.0) for z in grid])[:, 0]
+    trim = z0
+    for i in range(len(grid) - 1):
+        if mg[i] == 0.0 or mg[i] * mg[i + 1] < 0.0:
+            trim = float(grid[i] - mg[i] * (grid[i + 1] - grid[i]) / (mg[i + 1] - mg[i]))
+            break
+    rows = [
+        (v, alpha, trim + D_ZETA, effort, 0.0),
+        (v, alpha, trim - D_ZETA, effort, 0.0),
+        (v, alpha + D_ALPHA, trim, effort, 0.0),
+        (v, alpha - D_ALPHA, trim, effort, 0.0),
+        (v, alpha, trim, effort, D_RATE),
+        (v, alpha, trim, effort, -D_RATE),
+        (v, alpha, trim, effort, 0.0),
+    ]
+    r = _means(km, scn, rows)
+    m_z = (r[0, 0] - r[1, 0]) / (2 * D_ZETA)
+    m_a = (r[2, 0] - r[3, 0]) / (2 * D_ALPHA)
+    m_q = (r[4, 0] - r[5, 0]) / (2 * D_RATE)
+    inertia = float(r[6, 2])
+    if m_z >= 0.0:
+        raise SweepDesignError(
+            f"sweeping the secondaries back does not pitch this bird nose-down at its cruise "
+            f"({v:.3g} m/s): dM/dzeta = {m_z:.3g} N m/rad, so the sweep cannot steer its body"
+        )
+    if m_a >= 0.0:
+        raise SweepDesignError(
+            f"this bird's beat-mean pitch is statically unstable at its cruise ({v:.3g} m/s): "
+            f"dM/dalpha = {m_a:.3g} N m/rad; the sweep model needs a tail ([bird.tail]) or a "
+            "larger cg shift (control.cg_shift_limit)"
+        )
+    omega = math.sqrt(-m_a / inertia)  # the beat-mean pitch mode, open loop
+    zeta = K.SERVO_DAMPING
+    # Rate feedback: the closed loop I s^2 + (-M_q - M_zeta K_q) s - M_alpha has damping zeta.
+    k_q = (2.0 * zeta * omega * inertia + m_q) / -m_z
+    omega_f = SERVO_RATIO * omega
+    poly = np.polymul([inertia, -m_q, -m_a], [1.0, 2.0 * zeta * omega_f, omega_f**2])
+    poly[-2] -= m_z * omega_f**2 * k_q
+    poles = tuple(complex(r) for r in np.roots(poly))
+    if max(p.real for p in poles) >= 0.0:
+        raise SweepDesignError(
+            f"no stable rate loop for this bird (dM/dzeta {m_z:.3g}, dM/dalpha {m_a:.3g} N m/rad, "
+            f"dM/dq {m_q:.3g} N m s/rad, I {inertia:.3g} kg m^2)"
+        )
+    period = 1.0 / scn.beat.frequency
+    delay = 0.5 * period + 0.125 * period  # the beat mean's half beat and half a cycle
+    return SweepDesign(
+        speed=v,
+        alpha=alpha,
+        effort=effort,
+        cg_shift=float(shift),
+        cg_shift_derived=derived,
+        trim_sweep=trim,
+        inertia=inertia,
+        m_sweep=float(m_z),
+        m_alpha=float(m_a),
+        m_rate=float(m_q),
+        omega=omega,
+        damping=zeta,
+        k_q=float(k_q),
+        servo_omega=omega_f,
+        trim_gain=float(-m_z / m_a),
+        integral_time=6.0 * delay / math.pi,
+        poles=poles,
+        limits=(float(lo), float(hi)),
+    )
+
+
+def default_limits(scn: Scenario) -> tuple[float, float]:
+    """The sweep's stops when the scenario gives none: the range the beat itself sweeps the
+    secondaries through, zeta_si -+ A_zeta_s (rad)."""
+    z0, a = scn.beat.sweep_secondaries_init, scn.beat.sweep_amplitude_secondaries
+    return z0 - a, z0 + a
+
+
+def complete(scn: Scenario, km: K.KernelModel) -> None:
+    """Fill in the sweep model's derived values in a packed ``km`` (``kernel.pack``)."""
+    c = scn.control
+    energy = c.search == "energy"
+    if c.cg_shift_limit is not None and not energy:
+        return  # the paper's sweep model with the scenario's own values: nothing to derive
+    d = design(scn)
+    km.p[K.P_L] = d.cg_shift
+    if energy:
+        km.p[K.P_SATT] = 1.0
+        km.p[K.P_KPS] = d.servo_omega**2
+        km.p[K.P_KDS] = 2.0 * d.damping * d.servo_omega
+        km.p[K.P_KQ] = d.k_q
+        km.p[K.P_ZFF] = d.trim_sweep
+        km.p[K.P_ZLIM] = 1.0
+        km.p[K.P_ZLO], km.p[K.P_ZHI] = d.limits
+
+
+class AttitudeLoop:
+    """The outer part of the cascade: the trim sweep zeta_ff each control cycle, from the
+    body-angle set-point (feedforward through the trim gradient) and the beat-mean body-angle
+    error (integral, time constant ``SweepDesign.integral_time``), within the stops."""
+
+    def __init__(self, d: SweepDesign, dt: float, frequency: float) -> None:
+        self.d = d
+        self.zff = d.trim_sweep
+        self.last: float | None = None
+        self.window = max(1, int(round(1.0 / (frequency * dt))))  # one beat of steps
+        self.theta: list[float] = []
+        self.setpoint: list[float] = []
+
+    def record(self, theta: np.ndarray, setpoint: float) -> None:
+        """The body angles (rad) of the steps just flown under ``setpoint``."""
+        self.theta.extend(float(x) for x in theta)
+        self.setpoint.extend([setpoint] * len(theta))
+        del self.theta[: -self.window], self.setpoint[: -self.window]
+
+    def command(self, setpoint: float, cycle: float) -> float:
+        """The trim sweep (rad) for the next ``cycle`` s under body-angle ``setpoint`` (rad)."""
+        d = self.d
+        if self.last is not None:
+            self.zff += (setpoint - self.last) / d.trim_gain
+        if len(self.theta) == self.window:
+            err = float(np.mean(self.setpoint) - np.mean(self.theta))
+            self.zff += cycle / d.integral_time * err / d.trim_gain
+        self.zff = min(max(self.zff, d.limits[0]), d.limits[1])
+        self.last = setpoint
+        return self.zff
