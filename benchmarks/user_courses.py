@@ -2,12 +2,14 @@
 
     .venv/bin/python benchmarks/user_courses.py [--courses 200] [--angles 25 10] \
         [--models moment sweep] [--search energy] [--seed 0] [--jobs 2] [--set KEY=VALUE ...]
+        [--unset KEY ...]
 
 A course is 3 or 4 targets drawn from a seed: the first 40-70 m ahead of the scenario's start,
 each next one 20-45 m further on, every leg climbing or descending at an angle drawn uniformly
 from +-ANGLE deg.  Each course is laid from the shipped scenario of the model
 (scenarios/eagle_<model>.toml), everything else unchanged but ``control.search`` and the
-``--set`` overrides.  A flight works when it does not blow up, passes every target within 2 m,
+``--set`` overrides and
+``--unset`` removals.  A flight works when it does not blow up, passes every target within 2 m,
 keeps its speed within 5-25 m/s and its body within 60 deg of its path.  Prints the rates per
 model and angle range, and writes out/benchmarks/user_courses.json.
 """
@@ -50,19 +52,25 @@ def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
     data[last] = value
 
 
-def fly_course(job: tuple[str, float, int, str, list[str]]) -> dict[str, Any]:
+def fly_course(job: tuple[str, float, int, str, list[str], list[str]]) -> dict[str, Any]:
     """Fly one course; the figures that decide whether it works."""
     import numpy as np
 
     from birdflight.core.flight import FlightError, fly
     from birdflight.scenario import from_dict
 
-    model, angle, seed, search, sets = job
+    model, angle, seed, search, sets, unsets = job
     data = tomllib.loads((ROOT / f"scenarios/eagle_{model}.toml").read_text())
     data["control"]["search"] = search
     for kv in sets:
         key, value = kv.split("=", 1)
         _set(data, key, tomllib.loads(f"v = {value}")["v"])
+    for dotted in unsets:
+        *path, last = dotted.split(".")
+        node = data
+        for key in path:
+            node = node.get(key, {})
+        node.pop(last, None)
     ini = data["initial"]
     rng = random.Random(f"{model}-{angle}-{seed}")
     data["targets"] = course(rng, tuple(ini["position"]), ini.get("heading", 1), angle)
@@ -123,10 +131,17 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument(
+        "--unset",
+        action="append",
+        default=[],
+        metavar="KEY",
+        help="drop a key of the shipped scenario (its default applies), e.g. control.cg_shift_limit",
+    )
     ap.add_argument("--list", action="store_true", help="print every course")
     args = ap.parse_args()
     jobs = [
-        (m, a, args.seed * 100_000 + i, args.search, args.set)
+        (m, a, args.seed * 100_000 + i, args.search, args.set, args.unset)
         for m in args.models
         for a in args.angles
         for i in range(args.courses)

@@ -124,10 +124,11 @@ S_X, S_Y, S_VX, S_VY, S_TH, S_DTH, S_ZC, S_DZC, S_EFF, S_DEFF = range(10)
     P_AMASS,
     P_SATT,
     P_ZFF,
-    P_KTH,
     P_KQ,
-) = range(57)
-N_P = 57
+    P_SV0,
+    P_KTH,
+) = range(58)
+N_P = 58
 #: Lag states of the unsteady model per station (one wing: the other mirrors it in the plane).
 N_LAG = 3
 #: After them, the unsteady model's added mass keeps a memory of the last step (offsets
@@ -527,7 +528,10 @@ def air_frame(km_p, keys, turb, s, t, wv):
     if model == MODEL_SWEEP:
         # Eq. 14, scaled by the flap weight: the shift trims the beating wing; a held wing
         # (glide, dive, landing) trims about the cg itself (docs/model.md, "Sweep model").
-        x_ref += wv[W_FLAP] * cg_shift(airspeed, p[P_E], p[P_F], p[P_G14], p[P_L])
+        # Under energy control's attitude loop the shift stays whatever the effort: it is the
+        # moment reference the loop was designed about (core/sweep_attitude.py).
+        w = 1.0 if p[P_SATT] > 0.5 else wv[W_FLAP]
+        x_ref += w * cg_shift(airspeed, p[P_E], p[P_F], p[P_G14], p[P_L])
     return th, dth, ddth_key, uf, uy, airspeed, climb, x_ref
 
 
@@ -726,14 +730,17 @@ def derivatives(
         ddth = moment / inertia  # Eq. 3
         if p[P_SATT] > 0.5:
             # Energy control's attitude loop (docs/model.md, "Sweep model under energy
-            # control"): the set-point is a body angle; the sweep command is the trim sweep
-            # P_ZFF (set each control cycle by sweep_attitude.AttitudeLoop) less K_theta times
-            # the body-angle error plus K_q times the body rate, within the stops; a fast servo
-            # (P_KPS, P_KDS) follows it, so the sweep damps the body's pitch oscillation.
+            # control"): the set-point is a body angle, turned into the trim sweep P_ZFF each
+            # control cycle (sweep_attitude.AttitudeLoop); the sweep command is that plus K_q
+            # times the body rate, within the stops, and a fast servo (P_KPS, P_KDS) follows
+            # it, so the sweep damps the body's pitch oscillation.
             cmd = p[P_ZFF] - p[P_KTH] * (setpoint - th) + p[P_KQ] * dth
             if p[P_ZLIM] > 0.5:
                 cmd = min(max(cmd, p[P_ZLO]), p[P_ZHI])
-            ddzc = pd_servo(s[S_ZC], s[S_DZC], cmd, p[P_KPS], p[P_KDS])
+            # The pitch mode's frequency grows with the airspeed (its stiffness with V^2), and
+            # the servo's with it, so it stays three times as fast.
+            r = max(airspeed, 0.5 * p[P_SV0]) / p[P_SV0]
+            ddzc = pd_servo(s[S_ZC], s[S_DZC], cmd, p[P_KPS] * r * r, p[P_KDS] * r)
         else:
             ddzc = pd_servo(s[S_ZC], s[S_DZC], setpoint, p[P_KPS], p[P_KDS])  # Eq. 13
     ddeff = 0.0

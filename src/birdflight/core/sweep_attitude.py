@@ -80,6 +80,9 @@ def _packed(scn: Scenario, shift: float | None) -> K.KernelModel:
     if shift is not None:
         p[K.P_E], p[K.P_F], p[K.P_L] = shift, shift, shift
     p[K.P_EFFORT] = 1.0  # the effort state is read: the design point's effort
+    if scn.control.search == "energy":
+        p[K.P_SATT] = 1.0  # the shift whatever the effort; the loop's gains do not matter here
+        p[K.P_SV0] = 1.0
     p[K.P_EOMEGA] = 3.36 * scn.beat.frequency
     return km._replace(p=p)
 
@@ -101,6 +104,28 @@ def _means(km: K.KernelModel, scn: Scenario, rows: Sequence[tuple[float, ...]]) 
     return np.stack(
         [out[:, :, c].mean(axis=1) for c in (K.D_MOMENT, K.D_NORMAL, K.D_INERTIA)], axis=1
     )
+
+
+def pitch_derivatives(
+    km: K.KernelModel, scn: Scenario, v: float, alpha: float, zeta: float, effort: float
+) -> tuple[float, float, float, float]:
+    """Beat-mean dM/dzeta, dM/dalpha (N m/rad), dM/dq (N m s/rad) and the beat-mean pitch
+    inertia (kg m^2) of the held bird at speed ``v``, angle of attack ``alpha``, controlled
+    sweep ``zeta`` and ``effort`` (central differences)."""
+    rows = [
+        (v, alpha, zeta + D_ZETA, effort, 0.0),
+        (v, alpha, zeta - D_ZETA, effort, 0.0),
+        (v, alpha + D_ALPHA, zeta, effort, 0.0),
+        (v, alpha - D_ALPHA, zeta, effort, 0.0),
+        (v, alpha, zeta, effort, D_RATE),
+        (v, alpha, zeta, effort, -D_RATE),
+        (v, alpha, zeta, effort, 0.0),
+    ]
+    r = _means(km, scn, rows)
+    m_z = (r[0, 0] - r[1, 0]) / (2 * D_ZETA)
+    m_a = (r[2, 0] - r[3, 0]) / (2 * D_ALPHA)
+    m_q = (r[4, 0] - r[5, 0]) / (2 * D_RATE)
+    return float(m_z), float(m_a), float(m_q), float(r[6, 2])
 
 
 _DESIGNS: dict[str, SweepDesign] = {}
@@ -171,20 +196,7 @@ def _design(scn: Scenario) -> SweepDesign:
         if mg[i] == 0.0 or mg[i] * mg[i + 1] < 0.0:
             trim = float(grid[i] - mg[i] * (grid[i + 1] - grid[i]) / (mg[i + 1] - mg[i]))
             break
-    rows = [
-        (v, alpha, trim + D_ZETA, effort, 0.0),
-        (v, alpha, trim - D_ZETA, effort, 0.0),
-        (v, alpha + D_ALPHA, trim, effort, 0.0),
-        (v, alpha - D_ALPHA, trim, effort, 0.0),
-        (v, alpha, trim, effort, D_RATE),
-        (v, alpha, trim, effort, -D_RATE),
-        (v, alpha, trim, effort, 0.0),
-    ]
-    r = _means(km, scn, rows)
-    m_z = (r[0, 0] - r[1, 0]) / (2 * D_ZETA)
-    m_a = (r[2, 0] - r[3, 0]) / (2 * D_ALPHA)
-    m_q = (r[4, 0] - r[5, 0]) / (2 * D_RATE)
-    inertia = float(r[6, 2])
+    m_z, m_a, m_q, inertia = pitch_derivatives(km, scn, v, alpha, trim, effort)
     if m_z >= 0.0:
         raise SweepDesignError(
             f"sweeping the secondaries back does not pitch this bird nose-down at its cruise "
@@ -253,21 +265,96 @@ def complete(scn: Scenario, km: K.KernelModel) -> None:
         km.p[K.P_KPS] = d.servo_omega**2
         km.p[K.P_KDS] = 2.0 * d.damping * d.servo_omega
         km.p[K.P_KQ] = d.k_q
+        km.p[K.P_SV0] = d.speed
+        import os
+
+        km.p[K.P_KTH] = float(os.environ.get("KTH", "0"))
+        if "LSH" in os.environ:
+            km.p[K.P_L] = float(os.environ["LSH"])
         km.p[K.P_ZFF] = d.trim_sweep
         km.p[K.P_ZLIM] = 1.0
         km.p[K.P_ZLO], km.p[K.P_ZHI] = d.limits
 
 
-class AttitudeLoop:
-    """The outer part of the cascade: the trim sweep zeta_ff each control cycle, from the
-    body-angle set-point (feedforward through the trim gradient) and the beat-mean body-angle
-    error (integral, time constant ``SweepDesign.integral_time``), within the stops."""
+#: Grid of the trim-sweep table: speeds as multiples of the cruise, angles of attack (rad),
+#: efforts (those of the trim table) and controlled sweeps (fractions of the stops' range).
+TRIM_SPEEDS = np.array([0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.9])
+TRIM_ALPHAS = np.radians(np.arange(-12.0, 42.1, 4.0))
+TRIM_SWEEPS = np.linspace(0.0, 1.0, 6)
 
-    def __init__(self, d: SweepDesign, dt: float, frequency: float) -> None:
-        self.d = d
-        self.zff = d.trim_sweep
-        self.last: float | None = None
-        self.window = max(1, int(round(1.0 / (frequency * dt))))  # one beat of steps
+
+@dataclass(frozen=True)
+class TrimSweeps:
+    """The controlled sweep that zeroes the beat-mean pitching moment over (speed, angle of
+    attack, effort), from the kernel (``march_held``); where no sweep within the stops trims
+    the bird, the stop nearer to it."""
+
+    speeds: np.ndarray
+    alphas: np.ndarray
+    efforts: np.ndarray
+    sweep: np.ndarray  # (nv, na, ne) rad
+
+    def at(self, v: float, alpha: float, effort: float) -> float:
+        """Trilinear interpolation, clamped to the grid."""
+        out = self.sweep
+        for grid, x in ((self.speeds, v), (self.alphas, alpha), (self.efforts, effort)):
+            x = min(max(x, grid[0]), grid[-1])
+            i = min(max(int(np.searchsorted(grid, x)) - 1, 0), len(grid) - 2)
+            u = (x - grid[i]) / (grid[i + 1] - grid[i])
+            out = (1 - u) * out[i] + u * out[i + 1]
+        return float(out)
+
+
+def trim_sweeps(scn: Scenario, d: SweepDesign) -> TrimSweeps:
+    """The bird's trim-sweep table about the design's moment reference (cached with it)."""
+    from .energy import EFFORTS
+
+    key = _key(scn)
+    if key in _TRIMS:
+        return _TRIMS[key]
+    km = _packed(scn, None)
+    km.p[K.P_L] = d.cg_shift
+    lo, hi = d.limits
+    speeds = TRIM_SPEEDS * d.speed
+    sweeps = lo + TRIM_SWEEPS * (hi - lo)
+    grid = np.stack(np.meshgrid(speeds, TRIM_ALPHAS, EFFORTS, sweeps, indexing="ij"), axis=-1)
+    flat = grid.reshape(-1, 4)
+    rows = [(v, a, z, e, 0.0) for v, a, e, z in flat]
+    m = _means(km, scn, rows)[:, 0].reshape(grid.shape[:-1])  # (nv, na, ne, nz)
+    out = np.empty(m.shape[:-1])
+    for idx in np.ndindex(out.shape):
+        mz = m[idx]
+        z = sweeps[0] if mz[0] < 0.0 else sweeps[-1]  # nose-down everywhere: the front stop
+        for i in range(len(sweeps) - 1):
+            if mz[i] >= 0.0 > mz[i + 1]:  # the first stable crossing from the front
+                z = sweeps[i] + mz[i] * (sweeps[i + 1] - sweeps[i]) / (mz[i] - mz[i + 1])
+                break
+        out[idx] = z
+    # Below the least angle of attack it trims, the bird wants the sweep further back, never
+    # forward: the trim sweep is made non-increasing in the angle of attack (the largest of it
+    # and the trims at every larger angle), so the feedforward never turns the nose up when
+    # the body is to come down.
+    out = np.maximum.accumulate(out[:, ::-1, :], axis=1)[:, ::-1, :]
+    if len(_TRIMS) >= 32:
+        _TRIMS.pop(next(iter(_TRIMS)))
+    _TRIMS[key] = TrimSweeps(speeds, TRIM_ALPHAS.copy(), EFFORTS.copy(), out)
+    return _TRIMS[key]
+
+
+_TRIMS: dict[str, TrimSweeps] = {}
+
+
+class AttitudeLoop:
+    """The outer part of the cascade: the trim sweep zeta_ff each control cycle: the table's
+    trim sweep for the commanded angle of attack (the body-angle set-point less the path
+    angle), speed and effort (feedforward), plus the integral of the beat-mean body-angle
+    error (time constant ``SweepDesign.integral_time``), within the stops."""
+
+    def __init__(self, scn: Scenario, dt: float) -> None:
+        self.d = d = design(scn)
+        self.table = trim_sweeps(scn, d)
+        self.integral = 0.0
+        self.window = max(1, int(round(1.0 / (scn.beat.frequency * dt))))  # one beat of steps
         self.theta: list[float] = []
         self.setpoint: list[float] = []
 
@@ -277,14 +364,16 @@ class AttitudeLoop:
         self.setpoint.extend([setpoint] * len(theta))
         del self.theta[: -self.window], self.setpoint[: -self.window]
 
-    def command(self, setpoint: float, cycle: float) -> float:
-        """The trim sweep (rad) for the next ``cycle`` s under body-angle ``setpoint`` (rad)."""
+    def command(
+        self, setpoint: float, speed: float, gamma: float, effort: float, cycle: float
+    ) -> float:
+        """The trim sweep (rad) for the next ``cycle`` s under body-angle ``setpoint`` (rad),
+        at airspeed ``speed``, air-path angle ``gamma`` and commanded ``effort``."""
         d = self.d
-        if self.last is not None:
-            self.zff += (setpoint - self.last) / d.trim_gain
+        lo, hi = d.limits
         if len(self.theta) == self.window:
             err = float(np.mean(self.setpoint) - np.mean(self.theta))
-            self.zff += cycle / d.integral_time * err / d.trim_gain
-        self.zff = min(max(self.zff, d.limits[0]), d.limits[1])
-        self.last = setpoint
-        return self.zff
+            self.integral += cycle / d.integral_time * err / d.trim_gain
+            self.integral = min(max(self.integral, lo - hi), hi - lo)
+        ff = self.table.at(speed, setpoint - gamma, effort)
+        return min(max(ff + self.integral, lo), hi)

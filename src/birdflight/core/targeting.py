@@ -341,9 +341,9 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         energy = EnergyControl(scn)
     attitude = None
     if c.search == "energy" and c.model == "sweep":
-        from .sweep_attitude import AttitudeLoop, design
+        from .sweep_attitude import AttitudeLoop
 
-        attitude = AttitudeLoop(design(scn), dt, scn.beat.frequency)
+        attitude = AttitudeLoop(scn, dt)
     effort = 1.0
     state = K.initial_state(scn)
     free = c.free_setpoint
@@ -383,8 +383,9 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         if aim is not None and energy is not None:
             after = targets[k + 1] if k + 1 < len(targets) else None
             setpoint, effort = energy.choose(state[0], aim, after)
-        if attitude is not None:
-            km.p[K.P_ZFF] = attitude.command(setpoint, n * dt)
+        if attitude is not None and energy is not None:
+            v_air, gamma_air = energy.measure(state[0])
+            km.p[K.P_ZFF] = attitude.command(setpoint, v_air, gamma_air, effort, n * dt)
         elif aim is not None:
             setpoint = steer.choose(state[0].copy(), done, n, aim, stats)
         stats.cycles += 1
