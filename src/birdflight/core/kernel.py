@@ -126,7 +126,7 @@ S_X, S_Y, S_VX, S_VY, S_TH, S_DTH, S_ZC, S_DZC, S_EFF, S_DEFF = range(10)
     P_ZFF,
     P_KQ,
     P_SV0,
-    P_KTH,
+    P_ZCLO,
 ) = range(58)
 N_P = 58
 #: Lag states of the unsteady model per station (one wing: the other mirrors it in the plane).
@@ -732,11 +732,10 @@ def derivatives(
             # Energy control's attitude loop (docs/model.md, "Sweep model under energy
             # control"): the set-point is a body angle, turned into the trim sweep P_ZFF each
             # control cycle (sweep_attitude.AttitudeLoop); the sweep command is that plus K_q
-            # times the body rate, within the stops, and a fast servo (P_KPS, P_KDS) follows
-            # it, so the sweep damps the body's pitch oscillation.
-            cmd = p[P_ZFF] - p[P_KTH] * (setpoint - th) + p[P_KQ] * dth
-            if p[P_ZLIM] > 0.5:
-                cmd = min(max(cmd, p[P_ZLO]), p[P_ZHI])
+            # times the body rate, from the least sweep with the normal sign of control
+            # (P_ZCLO) to the back stop, and a fast servo (P_KPS, P_KDS) follows it, so the
+            # sweep damps the body's pitch oscillation.
+            cmd = min(max(p[P_ZFF] + p[P_KQ] * dth, p[P_ZCLO]), p[P_ZHI])
             # The pitch mode's frequency grows with the airspeed (its stiffness with V^2), and
             # the servo's with it, so it stays three times as fast.
             r = max(airspeed, 0.5 * p[P_SV0]) / p[P_SV0]

@@ -266,11 +266,7 @@ def complete(scn: Scenario, km: K.KernelModel) -> None:
         km.p[K.P_KDS] = 2.0 * d.damping * d.servo_omega
         km.p[K.P_KQ] = d.k_q
         km.p[K.P_SV0] = d.speed
-        import os
-
-        km.p[K.P_KTH] = float(os.environ.get("KTH", "0"))
-        if "LSH" in os.environ:
-            km.p[K.P_L] = float(os.environ["LSH"])
+        km.p[K.P_ZCLO] = trim_sweeps(scn, d).command_low
         km.p[K.P_ZFF] = d.trim_sweep
         km.p[K.P_ZLIM] = 1.0
         km.p[K.P_ZLO], km.p[K.P_ZHI] = d.limits
@@ -280,7 +276,7 @@ def complete(scn: Scenario, km: K.KernelModel) -> None:
 #: efforts (those of the trim table) and controlled sweeps (fractions of the stops' range).
 TRIM_SPEEDS = np.array([0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.9])
 TRIM_ALPHAS = np.radians(np.arange(-12.0, 42.1, 4.0))
-TRIM_SWEEPS = np.linspace(0.0, 1.0, 6)
+TRIM_SWEEPS = np.linspace(0.0, 1.0, 11)
 
 
 @dataclass(frozen=True)
@@ -293,6 +289,10 @@ class TrimSweeps:
     alphas: np.ndarray
     efforts: np.ndarray
     sweep: np.ndarray  # (nv, na, ne) rad
+    #: The least sweep (rad) from which on, up to the back stop, sweeping further back turns
+    #: the nose down in every cell of the table: below it the sweep can lose its authority or
+    #: reverse, so the attitude loop commands no less.
+    command_low: float
 
     def at(self, v: float, alpha: float, effort: float) -> float:
         """Trilinear interpolation, clamped to the grid."""
@@ -320,7 +320,9 @@ def trim_sweeps(scn: Scenario, d: SweepDesign) -> TrimSweeps:
     grid = np.stack(np.meshgrid(speeds, TRIM_ALPHAS, EFFORTS, sweeps, indexing="ij"), axis=-1)
     flat = grid.reshape(-1, 4)
     rows = [(v, a, z, e, 0.0) for v, a, e, z in flat]
-    m = _means(km, scn, rows)[:, 0].reshape(grid.shape[:-1])  # (nv, na, ne, nz)
+    means = _means(km, scn, rows)
+    m = means[:, 0].reshape(grid.shape[:-1])  # (nv, na, ne, nz)
+    normal = means[:, 1].reshape(grid.shape[:-1])
     out = np.empty(m.shape[:-1])
     for idx in np.ndindex(out.shape):
         mz = m[idx]
@@ -335,9 +337,24 @@ def trim_sweeps(scn: Scenario, d: SweepDesign) -> TrimSweeps:
     # and the trims at every larger angle), so the feedforward never turns the nose up when
     # the body is to come down.
     out = np.maximum.accumulate(out[:, ::-1, :], axis=1)[:, ::-1, :]
+    # Where the wing carries at least half the weight (a push-over to half a g, no less),
+    # sweeping back moves its lift aft: the sign of control the loop relies on.
+    lifting = normal >= 0.5 * scn.bird.mass * scn.atmosphere.gravity
+    lifting = lifting[..., 1:] & lifting[..., :-1]
+    falls: np.ndarray = np.asarray(((np.diff(m, axis=-1) < 0.0) | ~lifting).all(axis=(0, 1, 2)))
+    first = len(falls)
+    while first > 0 and falls[first - 1]:
+        first -= 1
+    if first == len(falls):
+        raise SweepDesignError(
+            "sweeping the secondaries back turns this bird's nose down nowhere in all of its "
+            "speeds, angles of attack and efforts: the sweep cannot steer its body"
+        )
+    command_low = float(sweeps[first])
+    out = np.maximum(out, command_low)
     if len(_TRIMS) >= 32:
         _TRIMS.pop(next(iter(_TRIMS)))
-    _TRIMS[key] = TrimSweeps(speeds, TRIM_ALPHAS.copy(), EFFORTS.copy(), out)
+    _TRIMS[key] = TrimSweeps(speeds, TRIM_ALPHAS.copy(), EFFORTS.copy(), out, command_low)
     return _TRIMS[key]
 
 
@@ -376,4 +393,4 @@ class AttitudeLoop:
             self.integral += cycle / d.integral_time * err / d.trim_gain
             self.integral = min(max(self.integral, lo - hi), hi - lo)
         ff = self.table.at(speed, setpoint - gamma, effort)
-        return min(max(ff + self.integral, lo), hi)
+        return min(max(ff + self.integral, self.table.command_low), hi)

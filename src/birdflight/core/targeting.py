@@ -344,6 +344,12 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         from .sweep_attitude import AttitudeLoop
 
         attitude = AttitudeLoop(scn, dt)
+        if energy is not None:
+            # The body follows its set-point through the attitude loop, a type-1 loop that
+            # follows a ramp one integral time behind: energy control's lead for the servo and
+            # its path time constant take that lag instead of the moment servo's.
+            energy.servo_lag = attitude.d.integral_time
+            energy.tau_path = 2.0 * (energy.servo_lag + 0.125 / scn.beat.frequency)
     effort = 1.0
     state = K.initial_state(scn)
     free = c.free_setpoint
