@@ -217,13 +217,6 @@ def test_handcrafted_flight_has_no_search(client: httpx.Client, root: Path):
             "bird.wing_mass_fraction",  # a check across fields: shown at the first one named
             ["2*wing_mass_fraction + head_mass_fraction must be below 1"],
         ),
-        (
-            "control",
-            "model",
-            "sweep",
-            "control.cg_shift_limit",
-            ["the sweep model needs cg_shift_limit"],
-        ),
         ("control", "bracket_deg", [10, -10], "control.bracket_deg", ["low < high"]),
         (
             "beat",

@@ -151,7 +151,6 @@ def test_fly_moment_scenario_summary(tmp_path: Path) -> None:
         ("[control]\nmodel = 'moment'\ncycle_time = 0\n", "control.cycle_time = 0"),
         ("[control]\nmodel = 'moment'\nbracket_deg = [10, -10]\n", "bracket must be (low, high)"),
         ("[control]\nmodel = 'moment'\ntarget_radius = -1\n", "control.target_radius = -1"),
-        ("[control]\nmodel = 'sweep'\n", "needs cg_shift_limit"),
         ("[control]\nmodel = 'moment'\nsearch = 'nearest'\n", "control.search = 'nearest'"),
         ("[control]\nmodel = 'moment'\nsearch_trials = 1\n", "control.search_trials = 1"),
         ("[control]\nmodel = 'moment'\nhorizon = 0\n", "control.horizon = 0 s"),

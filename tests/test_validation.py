@@ -119,13 +119,6 @@ def test_checks_across_keys_name_one_key_with_its_value(
     assert "{" not in msg and "rad" not in msg
 
 
-def test_sweep_model_without_cg_shift_limit_names_that_key() -> None:
-    p, msg = only("[control]\nmodel = 'sweep'\n")
-    assert p.key == "control.cg_shift_limit" and p.value is None
-    assert p.line == 1  # not written: the [control] table it belongs in
-    assert "missing" in p.message and p.allowed == "from -2 to 2 m"
-
-
 def test_unknown_key_and_angle_without_deg() -> None:
     p, _ = only("[bird]\nname = 1\nmas = 8\n".replace("name = 1\n", ""))
     assert (p.key, p.line, p.message) == ("bird.mas", 2, "unknown key (did you mean mass?)")

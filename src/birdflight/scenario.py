@@ -1046,7 +1046,9 @@ def reference() -> str:
             "`appearance.secondaries`; `appearance.rectrices` is even; "
             "`appearance.tail_closed_speed` is above `appearance.tail_spread_speed`; "
             "`appearance.tail_base_length + appearance.tail_band_length` is at most 1.",
-            "- The sweep model needs `control.cg_shift_limit`.",
+            "- The sweep model without `control.cg_shift_limit` derives it from the bird; a "
+            "bird it cannot be derived for (one that holds no level flight, or whose sweep "
+            "does not pitch it) is refused when the flight starts, with the reason.",
             "- The first of `[[phases]]` starts at 0 s; each later phase starts no earlier "
             "than the end of the blend into the one before (start + blend).",
             f"- At most {MAX_STEPS:,} time steps (`simulation.duration / simulation.dt`): the "

@@ -634,7 +634,7 @@ class Control(Frozen):
     cg_shift_limit: Finite | None = _f(
         None,
         "m",
-        "L of Eq. 14 (required by the sweep model)",
+        "L of Eq. 14 (None: derived from the bird, docs/model.md, Sweep model under energy control)",
         ge=-2,
         le=2,
     )

@@ -1,0 +1,138 @@
+"""The sweep model under energy control (core/sweep_attitude.py; docs/model.md, "Sweep model
+under energy control"): values derived from the bird, the attitude loop in the kernel against
+its own design, random courses, and the pigeon switched to the sweep model."""
+
+from __future__ import annotations
+
+import math
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from birdflight.core import kernel as K
+from birdflight.core import sweep_attitude as SA
+from birdflight.core.flight import fly, run_segment
+from birdflight.core.params import Scenario
+from birdflight.scenario import from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+import user_courses  # noqa: E402
+
+
+def _eagle(**control: object) -> Scenario:
+    """The shipped sweep eagle under energy control, without its L (derived instead)."""
+    d = tomllib.loads((ROOT / "scenarios/eagle_sweep.toml").read_text())
+    d["control"]["search"] = "energy"
+    d["control"].pop("cg_shift_limit")
+    d["control"].update(control)
+    return from_dict(d)
+
+
+@pytest.fixture(scope="module")
+def eagle() -> Scenario:
+    return _eagle()
+
+
+def test_the_design_comes_from_the_bird(eagle: Scenario) -> None:
+    """L trims the beating wing at its initial sweep; the derivatives have the signs the loop
+    relies on; the rate loop gives the pitch mode the damping it was designed for, and the
+    four poles of the inner loop on the beat-mean model are stable."""
+    d = SA.design(eagle)
+    assert d.cg_shift_derived and -0.5 < d.cg_shift < 0.5
+    assert d.trim_sweep == pytest.approx(eagle.beat.sweep_secondaries_init, abs=1e-6)
+    assert d.m_sweep < 0.0 and d.m_alpha < 0.0 and d.m_rate < 0.0
+    # Without the servo's lag the closed pitch mode is I s^2 + (2 zeta omega I) s - M_alpha.
+    assert -d.m_rate - d.m_sweep * d.k_q == pytest.approx(2 * 0.7 * d.omega * d.inertia)
+    assert all(p.real < 0.0 for p in d.poles)
+    # The least commanded sweep keeps the normal sign of control, within the stops.
+    low = SA.trim_sweeps(eagle, d).command_low
+    assert d.limits[0] <= low < d.limits[1]
+    # A given L is kept.
+    assert SA.design(_eagle(cg_shift_limit=0.05)).cg_shift == 0.05
+
+
+def _hold(scn: Scenario, rate_gain: float, step: float, seconds: float) -> tuple:
+    """Fly the bird at its design point with the attitude loop run as in flight, the set-point
+    its trim body angle, stepped by ``step`` rad at 3 s; (times, beat-mean body angle,
+    set-point, status) per beat."""
+    km = K.pack(scn)
+    km.p[K.P_KQ] *= rate_gain
+    dt = scn.simulation.dt
+    loop = SA.AttitudeLoop(scn, dt)
+    d = loop.d
+    st = K.initial_state(scn)
+    st[0, K.S_VX] = scn.initial.heading * d.speed
+    st[0, K.S_TH] = d.alpha
+    st[0, K.S_ZC] = d.trim_sweep
+    n = max(1, round(0.25 / (scn.beat.frequency * dt)))
+    rows, status = [], 0
+    for c in range(int(seconds / (n * dt))):
+        sp = d.alpha + (step if c * n * dt >= 3.0 - 1e-9 else 0.0)
+        v = math.hypot(st[0, K.S_VX], st[0, K.S_VY])
+        gamma = math.atan2(st[0, K.S_VY], scn.initial.heading * st[0, K.S_VX])
+        km.p[K.P_ZFF] = loop.command(sp, v, gamma, d.effort, n * dt)
+        rec, stat, _ = run_segment(
+            km, st, np.array([sp]), c * n, dt, n, efforts=np.array([d.effort])
+        )
+        if stat[0] != K.STATUS_OK:
+            status = int(stat[0])
+            break
+        r = rec[0]
+        st[0] = K.state_of_record(r[-1])
+        loop.record(r[:-1, 1 + K.S_TH], sp)
+        rows.append(np.column_stack([r[:-1, 0], r[:-1, 1 + K.S_TH], np.full(len(r) - 1, sp)]))
+    a = np.concatenate(rows)
+    w = round(1.0 / (scn.beat.frequency * dt))
+    b = len(a) // w
+    t, th, sp = (a[: b * w, i].reshape(b, w).mean(axis=1) for i in range(3))
+    return t, th, sp, status
+
+
+def test_without_the_rate_loop_the_flapping_eagle_tumbles(eagle: Scenario) -> None:
+    """The beat-mean pitch mode lies near the beat frequency and is lightly damped: holding the
+    trim sweep alone, the beat rocks the eagle over within its first seconds."""
+    *_, status = _hold(eagle, 0.0, 0.0, 4.0)
+    assert status == K.STATUS_TUMBLE
+
+
+def test_a_body_angle_step_settles_in_the_kernel(eagle: Scenario) -> None:
+    """The attitude loop in flight: the beat-mean body angle holds its set-point before the
+    step and follows a 6 deg step.  Measured: 2.9 deg RMS before it (the start's transient
+    included), 1.6 deg RMS from three integral times and a beat after it on (the design's
+    first-order settling leaves a beat-mean wander of +-2-3 deg: docs/model.md)."""
+    d = SA.design(eagle)
+    t, th, sp, status = _hold(eagle, 1.0, math.radians(6.0), 8.0)
+    assert status == K.STATUS_OK
+    rms = lambda m: math.degrees(float(np.sqrt(np.mean((th[m] - sp[m]) ** 2))))  # noqa: E731
+    assert rms((t > 1.5) & (t < 2.7)) < 3.5
+    after = t > 3.0 + 3.0 * d.integral_time + 1.0 / eagle.beat.frequency
+    assert rms(after) < 2.0  # a third of the step
+    assert abs(math.degrees(float(np.mean(th[after] - sp[after])))) < 1.0
+
+
+def test_random_courses_at_10_deg_fly(eagle: Scenario) -> None:
+    """A small version of benchmarks/user_courses.py for the sweep model under energy control
+    (12 of its courses at +-10 deg, the eagle's L derived): no blow-ups, and the share that
+    works does not drop below the 7 of 12 measured."""
+    rows = [
+        user_courses.fly_course(("sweep", 10.0, i, "energy", [], ["control.cg_shift_limit"]))
+        for i in range(12)
+    ]
+    assert all(r["blew_up"] is None for r in rows)
+    assert sum(r["works"] for r in rows) >= 7
+
+
+def test_the_pigeon_switched_to_the_sweep_model_flies_its_course() -> None:
+    """scenarios/pigeon.toml with model = "sweep" and nothing else changed: every gain, L and
+    the stops from the bird; it passes its three targets within 2 m."""
+    d = tomllib.loads((ROOT / "scenarios/pigeon.toml").read_text())
+    d["control"]["model"] = "sweep"
+    f = fly(from_dict(d))
+    assert f.end == "duration"
+    assert all(r.reached for r in f.targets), [r.closest_distance for r in f.targets]
+    assert 5.0 <= f.speed.min() and f.speed.max() <= 25.0
+    assert np.degrees(np.abs(f.body_angle - f.climb_angle)).max() < 60.0
