@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernel as K
+from .energy import UnflyableError
 from .params import Scenario
 
 #: Samples of one wingbeat for each beat mean (as the trim table).
@@ -42,10 +43,14 @@ D_ZETA, D_ALPHA, D_RATE = math.radians(3.0), math.radians(2.0), 0.2
 #: pitch mode stays below about 30 deg (the usual separation of an inner loop from the one
 #: it serves; Stevens & Lewis, Aircraft Control and Simulation, Ch. 4).
 SERVO_RATIO = 3.0
+#: Half-width (rad) of the angles of attack about the trim where the design asks for static
+#: stability (``_design``).
+STABLE_WINDOW = math.radians(12.0)
 
 
-class SweepDesignError(ValueError):
-    """The sweep model's values cannot be derived for this bird; the message says why."""
+class SweepDesignError(UnflyableError):
+    """The sweep model's values cannot be derived for this bird; the message says why (an
+    ``UnflyableError``: refused before the flight, as energy control refuses a bird)."""
 
 
 @dataclass(frozen=True)
@@ -148,7 +153,7 @@ def design(scn: Scenario) -> SweepDesign:
 
 
 def _design(scn: Scenario) -> SweepDesign:
-    from .energy import EnergyControl, UnflyableError
+    from .energy import EnergyControl
 
     c = scn.control
     energy = c.search == "energy"
@@ -207,6 +212,25 @@ def _design(scn: Scenario) -> SweepDesign:
             f"this bird's beat-mean pitch is statically unstable at its cruise ({v:.3g} m/s): "
             f"dM/dalpha = {m_a:.3g} N m/rad; the sweep model needs a tail ([bird.tail]) or a "
             "larger cg shift (control.cg_shift_limit)"
+        )
+    # Static stability where the flight takes the body: the beat rocks it by up to about
+    # STABLE_WINDOW about its trim (measured: +-5-15 deg on the eagle), at any effort.
+    rows = [
+        (v, alpha + da, trim, e, 0.0)
+        for da in (-STABLE_WINDOW, STABLE_WINDOW)
+        for e in (0.0, effort, 1.0)
+        for da in (da - D_ALPHA, da + D_ALPHA)
+    ]
+    mm = _means(km, scn, rows)[:, 0].reshape(-1, 2)
+    slopes = (mm[:, 1] - mm[:, 0]) / (2 * D_ALPHA)
+    if (slopes >= 0.0).any():
+        worst = float(slopes.max())
+        raise SweepDesignError(
+            f"this bird's beat-mean pitch is statically unstable within "
+            f"{math.degrees(STABLE_WINDOW):.0f} deg of its trim angle of attack at its cruise "
+            f"({v:.3g} m/s; dM/dalpha up to {worst:.3g} N m/rad): the beat would rock it over; "
+            "the sweep model needs a tail there ([bird.tail] enabled = true) or a larger cg "
+            "shift (control.cg_shift_limit)"
         )
     omega = math.sqrt(-m_a / inertia)  # the beat-mean pitch mode, open loop
     zeta = K.SERVO_DAMPING
