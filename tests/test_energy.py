@@ -141,9 +141,11 @@ def test_default_cruise_is_the_birds_own(eagle: Scenario) -> None:
     )
 
 
-def test_energy_control_refuses_the_sweep_model() -> None:
-    with pytest.raises(ScenarioError, match="energy control flies the moment model only"):
-        loads('[control]\nmodel = "sweep"\nsearch = "energy"\ncg_shift_limit = 0.2\n', "x.toml")
+def test_energy_control_is_the_default_of_both_steering_models() -> None:
+    """The sweep model flies energy control too (tests/test_sweep_energy.py), and by default:
+    on the benchmark it beats the closest search (docs/model.md)."""
+    for model in ("moment", "sweep"):
+        assert loads(f'[control]\nmodel = "{model}"\n', "x.toml").control.search == "energy"
 
 
 def test_random_courses_at_10_deg_work(eagle: Scenario) -> None:

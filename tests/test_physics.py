@@ -279,7 +279,7 @@ def _sweep_bird(tail: dict, phases: list[Phase] | None = None) -> Scenario:
     return Scenario(
         bird={"tail": tail},
         phases=phases or [Phase(mode="flap")],
-        control={"model": "sweep", "cg_shift_limit": 0.2},
+        control={"model": "sweep", "search": "closest", "cg_shift_limit": 0.2},
         simulation={"duration": 1.5},
         initial={"speed": 15.0, "position": (0.0, 100.0)},
     )
@@ -380,7 +380,7 @@ def _tail_probe(v: float, body_angle: float, rates: np.ndarray) -> tuple[Scenari
     scn = Scenario(
         bird={"tail": {"enabled": True, "profile_drag": 0.0}},
         phases=[Phase(mode="glide", pose=FLAT)],
-        control={"model": "sweep", "cg_shift_limit": 0.0},
+        control={"model": "sweep", "search": "closest", "cg_shift_limit": 0.0},
     )
     km = K.pack(scn)
     n = len(rates)
@@ -427,7 +427,12 @@ def test_sweep_joint_stops_hold_the_controlled_sweep() -> None:
     (lightly damped, Eq. 13) is driven to a setpoint far outside."""
     lo, hi = 0.0, math.radians(30)
     scn = Scenario(
-        control={"model": "sweep", "cg_shift_limit": 0.1, "sweep_limits": (lo, hi)},
+        control={
+            "model": "sweep",
+            "search": "closest",
+            "cg_shift_limit": 0.1,
+            "sweep_limits": (lo, hi),
+        },
         bird={"tail": {"enabled": True}},
         initial={"speed": 16.0, "position": (0.0, 100.0)},
         phases=[Phase(mode="glide")],

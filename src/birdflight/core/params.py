@@ -648,7 +648,7 @@ class Control(Frozen):
     )
     search: Literal["line", "closest", "energy"] = Field(
         "line",
-        description="How each cycle's desired value is chosen: bisection so the cycle ends on the line to the target (line, the paper's), the trial value whose path over the horizon passes closest to the target (closest), or energy control of speed and path together, with the flapping effort as a second control (energy; docs/model.md, Energy control).  Default: energy for the moment model, closest for the sweep model, line (unused) for the hand-crafted one",
+        description="How each cycle's desired value is chosen: bisection so the cycle ends on the line to the target (line, the paper's), the trial value whose path over the horizon passes closest to the target (closest), or energy control of speed and path together, with the flapping effort as a second control (energy; docs/model.md, Energy control).  Default: energy for the moment and sweep models, line (unused) for the hand-crafted one",
     )
     cruise_speed: Finite | None = _f(
         None,
@@ -723,7 +723,7 @@ class Control(Frozen):
         if isinstance(data, dict) and "search" not in data:
             model = data.get("model")  # validated after this: here it may be anything
             best = (
-                {"moment": "energy", "sweep": "closest"}.get(model, "line")
+                {"moment": "energy", "sweep": "energy"}.get(model, "line")
                 if isinstance(model, str)
                 else "line"
             )

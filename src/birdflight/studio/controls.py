@@ -228,7 +228,7 @@ SHOW_WHEN: dict[str, dict[str, list[str]]] = {
     },
     "control.path_limit_deg": {"control.model": ["moment"], "control.search": ["line", "closest"]},
     "control.fallback_trial_deg": {"control.model": _SEARCHING, "control.search": ["line"]},
-    "control.cruise_speed": {"control.model": ["moment"], "control.search": ["energy"]},
+    "control.cruise_speed": {"control.model": _SEARCHING, "control.search": ["energy"]},
     "control.search_trials": {"control.model": _SEARCHING, "control.search": ["closest"]},
     "control.horizon": {"control.model": _SEARCHING, "control.search": ["closest"]},
     "control.tolerance": {"control.model": _SEARCHING, "control.search": ["line"]},

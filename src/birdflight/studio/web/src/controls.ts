@@ -58,13 +58,13 @@ export class ControlPanel {
   }
 
   /** A choice's value, or what it is when left out: the model's default search (energy for
-   * the moment model, closest for the sweep model; Control.search in core/params.py). */
+   * the moment and sweep models; Control.search in core/params.py). */
   private valueOf(key: string): string {
     const v = this.store.get(key);
     if (v !== undefined && v !== null) return String(v);
     const model = String(this.store.get("control.model") ?? "handcrafted");
     if (key === "control.model") return "handcrafted";
-    if (key === "control.search") return ({ moment: "energy", sweep: "closest" } as Record<string, string>)[model] ?? "line";
+    if (key === "control.search") return ({ moment: "energy", sweep: "energy" } as Record<string, string>)[model] ?? "line";
     return "";
   }
 
