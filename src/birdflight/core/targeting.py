@@ -389,11 +389,11 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         if aim is not None and energy is not None:
             after = targets[k + 1] if k + 1 < len(targets) else None
             setpoint, effort = energy.choose(state[0], aim, after)
+        elif aim is not None:
+            setpoint = steer.choose(state[0].copy(), done, n, aim, stats)
         if attitude is not None and energy is not None:
             v_air, gamma_air = energy.measure(state[0])
             km.p[K.P_ZFF] = attitude.command(setpoint, v_air, gamma_air, effort, n * dt)
-        elif aim is not None:
-            setpoint = steer.choose(state[0].copy(), done, n, aim, stats)
         stats.cycles += 1
         rec, status, fail = run_segment(
             km,
