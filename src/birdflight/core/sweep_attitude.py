@@ -229,7 +229,7 @@ def _design(scn: Scenario) -> SweepDesign:
             f"this bird's beat-mean pitch is statically unstable within "
             f"{math.degrees(STABLE_WINDOW):.0f} deg of its trim angle of attack at its cruise "
             f"({v:.3g} m/s; dM/dalpha up to {worst:.3g} N m/rad): the beat would rock it over; "
-            "the sweep model needs a tail there ([bird.tail] enabled = true) or a larger cg "
+            "the sweep model needs a tail there ([bird.tail] enabled = true) or another cg "
             "shift (control.cg_shift_limit)"
         )
     omega = math.sqrt(-m_a / inertia)  # the beat-mean pitch mode, open loop
@@ -371,8 +371,11 @@ def trim_sweeps(scn: Scenario, d: SweepDesign) -> TrimSweeps:
         first -= 1
     if first == len(falls):
         raise SweepDesignError(
-            "sweeping the secondaries back turns this bird's nose down nowhere in all of its "
-            "speeds, angles of attack and efforts: the sweep cannot steer its body"
+            f"the sweep cannot steer this bird: even just below its back stop "
+            f"({math.degrees(hi):.3g} deg) sweeping further back does not turn its nose down at "
+            "every speed, angle of attack and effort where its wing carries half its weight; "
+            "try another cg shift (control.cg_shift_limit) or other sweep stops "
+            "(control.sweep_limits_deg)"
         )
     command_low = float(sweeps[first])
     out = np.maximum(out, command_low)
