@@ -11,9 +11,9 @@ command is
 within the sweep's stops, followed by a fast servo: the body rate fed to the sweep damps the
 body's pitch oscillation (the beat-mean pitch mode of the flapping bird lies near the beat
 frequency and is lightly damped, so the beat rocks the body).  Outside, once a control cycle
-(``AttitudeLoop``), the trim sweep zeta_ff moves with the body-angle set-point by the
-quasi-static trim gradient (feedforward) and integrates the beat-mean body-angle error.  The
-gains come from the beat-mean pitch model
+(``AttitudeLoop``), the trim sweep zeta_ff is read from the bird's trim-sweep table at the
+commanded angle of attack, speed and effort (feedforward) and corrected by the integral of the
+beat-mean body-angle error.  The gains come from the beat-mean pitch model
 
     I theta'' = M_zeta zeta + M_alpha alpha + M_q theta'
 
@@ -40,8 +40,8 @@ BEAT_SAMPLES = 24
 #: (rad/s).  Central differences; the beat-mean moment is smooth over these.
 D_ZETA, D_ALPHA, D_RATE = math.radians(3.0), math.radians(2.0), 0.2
 #: The sweep servo's natural frequency over the pitch mode's: three times, so its lag at the
-#: pitch mode stays below about 30 deg (the usual separation of an inner loop from the one
-#: it serves; Stevens & Lewis, Aircraft Control and Simulation, Ch. 4).
+#: pitch mode stays below about 30 deg (standard practice puts an inner loop 3-5 times faster
+#: than the loop it serves; docs/model.md).
 SERVO_RATIO = 3.0
 #: Half-width (rad) of the angles of attack about the trim where the design asks for static
 #: stability (``_design``).
