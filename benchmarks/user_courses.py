@@ -2,14 +2,18 @@
 
     .venv/bin/python benchmarks/user_courses.py [--courses 200] [--angles 25 10] \
         [--models moment sweep] [--search energy] [--seed 0] [--jobs 2] [--set KEY=VALUE ...]
+        [--unset KEY ...]
 
 A course is 3 or 4 targets drawn from a seed: the first 40-70 m ahead of the scenario's start,
 each next one 20-45 m further on, every leg climbing or descending at an angle drawn uniformly
 from +-ANGLE deg.  Each course is laid from the shipped scenario of the model
 (scenarios/eagle_<model>.toml), everything else unchanged but ``control.search`` and the
-``--set`` overrides.  A flight works when it does not blow up, passes every target within 2 m,
-keeps its speed within 5-25 m/s and its body within 60 deg of its path.  Prints the rates per
-model and angle range, and writes out/benchmarks/user_courses.json.
+``--set`` overrides and
+``--unset`` removals.  A flight works when it does not blow up, passes every target within 2 m,
+keeps its speed within 5-25 m/s and its body within 60 deg of its path up to the landing (the
+land phase's start; the landing guidance then flies the bird down, and how each flight ended,
+landed or crashed, is counted apart).  Prints the rates per model and angle range, and writes
+out/benchmarks/user_courses.json.
 """
 
 from __future__ import annotations
@@ -50,19 +54,25 @@ def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
     data[last] = value
 
 
-def fly_course(job: tuple[str, float, int, str, list[str]]) -> dict[str, Any]:
+def fly_course(job: tuple[str, float, int, str, list[str], list[str]]) -> dict[str, Any]:
     """Fly one course; the figures that decide whether it works."""
     import numpy as np
 
     from birdflight.core.flight import FlightError, fly
     from birdflight.scenario import from_dict
 
-    model, angle, seed, search, sets = job
+    model, angle, seed, search, sets, unsets = job
     data = tomllib.loads((ROOT / f"scenarios/eagle_{model}.toml").read_text())
     data["control"]["search"] = search
     for kv in sets:
         key, value = kv.split("=", 1)
         _set(data, key, tomllib.loads(f"v = {value}")["v"])
+    for dotted in unsets:
+        *path, last = dotted.split(".")
+        node = data
+        for key in path:
+            node = node.get(key, {})
+        node.pop(last, None)
     ini = data["initial"]
     rng = random.Random(f"{model}-{angle}-{seed}")
     data["targets"] = course(rng, tuple(ini["position"]), ini.get("heading", 1), angle)
@@ -85,8 +95,15 @@ def fly_course(job: tuple[str, float, int, str, list[str]]) -> dict[str, Any]:
         f = fly(scn)
     except FlightError as err:
         f, blew = err.flight, str(err)
-    speed = f.speed
-    off = np.degrees(np.abs(f.body_angle - f.climb_angle))
+    # The course is judged up to the landing: from the land phase on, the landing guidance
+    # flies the bird down to its touchdown (reported apart: end and touchdown).
+    from birdflight.core.landing import land_start, touchdown_of
+
+    t_land = land_start(scn)
+    course_rows = f.t < t_land if t_land is not None else np.ones(len(f.t), dtype=bool)
+    speed = f.speed[course_rows]
+    off = np.degrees(np.abs(f.body_angle - f.climb_angle))[course_rows]
+    touch = touchdown_of(scn, f.rec, f.end)
     misses = [t.closest_distance for t in f.targets]
     works = (
         blew is None
@@ -107,6 +124,8 @@ def fly_course(job: tuple[str, float, int, str, list[str]]) -> dict[str, Any]:
         "speed": [float(speed.min()), float(speed.max())],
         "body_off_path_max_deg": float(off.max()),
         "blew_up": blew,
+        "end": f.end,
+        "touchdown": None if touch is None else touch.to_dict()["what"],
         "cpu_per_second": f.cpu_seconds / max(f.duration, 1e-9),
         "causes": [t.cause for t in f.targets if t.cause],
         "verdicts": verdicts,
@@ -123,10 +142,17 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument(
+        "--unset",
+        action="append",
+        default=[],
+        metavar="KEY",
+        help="drop a key of the shipped scenario (its default applies), e.g. control.cg_shift_limit",
+    )
     ap.add_argument("--list", action="store_true", help="print every course")
     args = ap.parse_args()
     jobs = [
-        (m, a, args.seed * 100_000 + i, args.search, args.set)
+        (m, a, args.seed * 100_000 + i, args.search, args.set, args.unset)
         for m in args.models
         for a in args.angles
         for i in range(args.courses)
@@ -160,12 +186,18 @@ def main() -> None:
                 / n
             )
             blow = sum(r["blew_up"] is not None for r in rs)
+            ends: dict[str, int] = {}
+            for r in rs:
+                ends[r["end"]] = ends.get(r["end"], 0) + 1
             miss = sorted(d for r in rs for d in r["misses_m"])
             lo = min(r["speed"][0] for r in rs)
             hi = max(r["speed"][1] for r in rs)
             print(
                 f"{m:8s} {a:6.0f} {works:7.1%} {hit:8.1%} {sp:9.1%} {blow:9d} "
                 f"{miss[len(miss) // 2]:10.2f} m {lo:6.1f}-{hi:5.1f} m/s"
+            )
+            print(
+                f"{'':8s} {'':6s} ends: " + ", ".join(f"{k} {v}" for k, v in sorted(ends.items()))
             )
             if args.list:
                 for r in rs:

@@ -122,8 +122,13 @@ S_X, S_Y, S_VX, S_VY, S_TH, S_DTH, S_ZC, S_DZC, S_EFF, S_DEFF = range(10)
     P_ETA,
     P_CDCF,
     P_AMASS,
-) = range(53)
-N_P = 53
+    P_SATT,
+    P_ZFF,
+    P_KQ,
+    P_SV0,
+    P_ZCLO,
+) = range(58)
+N_P = 58
 #: Lag states of the unsteady model per station (one wing: the other mirrors it in the plane).
 N_LAG = 3
 #: After them, the unsteady model's added mass keeps a memory of the last step (offsets
@@ -242,7 +247,21 @@ def wing_stations(b: Bird, w: Wing) -> tuple[np.ndarray, np.ndarray]:
 
 
 def pack(scn: Scenario) -> KernelModel:
-    """Pack a validated scenario into kernel arrays (the only bridge from params to kernel)."""
+    """Pack a validated scenario into kernel arrays (the only bridge from params to kernel).
+
+    The sweep model's values the scenario leaves to the bird are derived here
+    (``sweep_attitude.complete``): L of Eq. 14 when ``cg_shift_limit`` is absent, and under
+    energy control the attitude loop's gains and the sweep's stops."""
+    km = pack_given(scn)
+    if scn.control.model == "sweep":
+        from .sweep_attitude import complete  # it packs the bird itself: imported when needed
+
+        complete(scn, km)
+    return km
+
+
+def pack_given(scn: Scenario) -> KernelModel:
+    """``pack`` with only the scenario's own values (L of Eq. 14 absent: 0)."""
     b, w, a, bt, c = scn.bird, scn.wing, scn.aero, scn.beat, scn.control
     m = b.mass
     xbh, ybh, ibh = bird_body_mass_properties(b)
@@ -509,7 +528,10 @@ def air_frame(km_p, keys, turb, s, t, wv):
     if model == MODEL_SWEEP:
         # Eq. 14, scaled by the flap weight: the shift trims the beating wing; a held wing
         # (glide, dive, landing) trims about the cg itself (docs/model.md, "Sweep model").
-        x_ref += wv[W_FLAP] * cg_shift(airspeed, p[P_E], p[P_F], p[P_G14], p[P_L])
+        # Under energy control's attitude loop the shift stays whatever the effort: it is the
+        # moment reference the loop was designed about (core/sweep_attitude.py).
+        w = 1.0 if p[P_SATT] > 0.5 else wv[W_FLAP]
+        x_ref += w * cg_shift(airspeed, p[P_E], p[P_F], p[P_G14], p[P_L])
     return th, dth, ddth_key, uf, uy, airspeed, climb, x_ref
 
 
@@ -706,7 +728,20 @@ def derivatives(
         moment = ddth * inertia
     else:
         ddth = moment / inertia  # Eq. 3
-        ddzc = pd_servo(s[S_ZC], s[S_DZC], setpoint, p[P_KPS], p[P_KDS])  # Eq. 13
+        if p[P_SATT] > 0.5:
+            # Energy control's attitude loop (docs/model.md, "Sweep model under energy
+            # control"): the set-point is a body angle, turned into the trim sweep P_ZFF each
+            # control cycle (sweep_attitude.AttitudeLoop); the sweep command is that plus K_q
+            # times the body rate, from the least sweep with the normal sign of control
+            # (P_ZCLO) to the back stop, and a fast servo (P_KPS, P_KDS) follows it, so the
+            # sweep damps the body's pitch oscillation.
+            cmd = min(max(p[P_ZFF] + p[P_KQ] * dth, p[P_ZCLO]), p[P_ZHI])
+            # The pitch mode's frequency grows with the airspeed (its stiffness with V^2), and
+            # the servo's with it, so it stays three times as fast.
+            r = max(airspeed, 0.5 * p[P_SV0]) / p[P_SV0]
+            ddzc = pd_servo(s[S_ZC], s[S_DZC], cmd, p[P_KPS] * r * r, p[P_KDS] * r)
+        else:
+            ddzc = pd_servo(s[S_ZC], s[S_DZC], setpoint, p[P_KPS], p[P_KDS])  # Eq. 13
     ddeff = 0.0
     if p[P_EFFORT] > 0.5:
         # The effort follows its command as a critically damped second-order actuator, so the

@@ -634,7 +634,7 @@ class Control(Frozen):
     cg_shift_limit: Finite | None = _f(
         None,
         "m",
-        "L of Eq. 14 (required by the sweep model)",
+        "L of Eq. 14 (None: derived from the bird, docs/model.md, Sweep model under energy control)",
         ge=-2,
         le=2,
     )
@@ -648,7 +648,7 @@ class Control(Frozen):
     )
     search: Literal["line", "closest", "energy"] = Field(
         "line",
-        description="How each cycle's desired value is chosen: bisection so the cycle ends on the line to the target (line, the paper's), the trial value whose path over the horizon passes closest to the target (closest), or energy control of speed and path together, with the flapping effort as a second control (energy; docs/model.md, Energy control).  Default: energy for the moment model, closest for the sweep model, line (unused) for the hand-crafted one",
+        description="How each cycle's desired value is chosen: bisection so the cycle ends on the line to the target (line, the paper's), the trial value whose path over the horizon passes closest to the target (closest), or energy control of speed and path together, with the flapping effort as a second control (energy; docs/model.md, Energy control).  Default: energy for the moment and sweep models, line (unused) for the hand-crafted one",
     )
     cruise_speed: Finite | None = _f(
         None,
@@ -723,7 +723,7 @@ class Control(Frozen):
         if isinstance(data, dict) and "search" not in data:
             model = data.get("model")  # validated after this: here it may be anything
             best = (
-                {"moment": "energy", "sweep": "closest"}.get(model, "line")
+                {"moment": "energy", "sweep": "energy"}.get(model, "line")
                 if isinstance(model, str)
                 else "line"
             )
@@ -759,23 +759,6 @@ class Control(Frozen):
                     ("sweep_limits",),
                     "sweep_limits must be (low, high): its low end is not below its high end",
                     "[low, high] with low < high",
-                )
-            )
-        if self.model == "sweep" and self.search == "energy":
-            rules.append(
-                Rule(
-                    ("search",),
-                    "energy control flies the moment model only: under it the sweep model's "
-                    "body swings with the beat and tumbles (docs/model.md, Energy control)",
-                    "line or closest with the sweep model; energy with the moment model",
-                )
-            )
-        if self.model == "sweep" and self.cg_shift_limit is None:
-            rules.append(
-                Rule(
-                    ("cg_shift_limit",),
-                    "the sweep model needs cg_shift_limit (L of Eq. 14); it is missing",
-                    "from -2 to 2 m",
                 )
             )
         _raise(rules)

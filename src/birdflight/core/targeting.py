@@ -372,11 +372,25 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         lander = Lander(scn, energy)
     # While landing, a cycle lasts no longer than LAND_CYCLE (the flare takes about a second).
     n_land = max(1, min(n_cycle, int(round(LAND_CYCLE / dt))))
+    attitude = None
+    if c.search == "energy" and c.model == "sweep":
+        from .sweep_attitude import AttitudeLoop
+
+        attitude = AttitudeLoop(scn, dt)
+        if energy is not None:
+            # The body follows its set-point through the attitude loop, a type-1 loop that
+            # follows a ramp one integral time behind: energy control's lead for the servo and
+            # its path time constant take that lag instead of the moment servo's.
+            energy.servo_lag = attitude.d.integral_time
+            energy.tau_path = 2.0 * (energy.servo_lag + 0.125 / scn.beat.frequency)
     effort = 1.0
     state = K.initial_state(scn)
     free = c.free_setpoint
     if free is None:
-        free = scn.initial.body_angle if c.model == "moment" else scn.beat.sweep_secondaries_init
+        # Under energy control the set-point is a body angle in either model (the sweep
+        # model's attitude loop turns it into the sweep: core/sweep_attitude.py).
+        body = c.model == "moment" or c.search == "energy"
+        free = scn.initial.body_angle if body else scn.beat.sweep_secondaries_init
     setpoint = free
     level_y: float | None = None  # altitude held after the last target (after_last_target = level)
     level_x = 0.0  # where energy control's path to the level line meets it
@@ -426,6 +440,9 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
             setpoint, effort = energy.choose(state[0], aim, ahead)
         elif aim is not None:
             setpoint = steer.choose(state[0].copy(), done, n, aim, stats)
+        if attitude is not None and energy is not None:
+            v_air, gamma_air = energy.measure(state[0])
+            km.p[K.P_ZFF] = attitude.command(setpoint, v_air, gamma_air, effort, n * dt)
         stats.cycles += 1
         rec, status, fail = run_segment(
             km,
@@ -470,6 +487,8 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         state[0] = K.state_of_record(r0[end])
         final_cycle = landed or blown is not None or done + n >= n_total
         rows = r0 if final_cycle else r0[:-1]
+        if attitude is not None:
+            attitude.record(r0[:n, 1 + K.S_TH], setpoint)
         if taken_at is None:
             taken_at = rows[0]
         parts.append(rows)

@@ -1,0 +1,423 @@
+"""The sweep model's values derived from the bird (docs/model.md, "Sweep model under energy
+control"): L of Eq. 14 when the scenario does not give it, and under energy control the
+attitude loop that turns the controller's body-angle set-point into the sweep of the
+secondaries.
+
+The loop is a cascade.  Inside, in the kernel every step (``kernel.derivatives``), the sweep
+command is
+
+    zeta_cmd = zeta_ff + K_q theta'
+
+within the sweep's stops, followed by a fast servo: the body rate fed to the sweep damps the
+body's pitch oscillation (the beat-mean pitch mode of the flapping bird lies near the beat
+frequency and is lightly damped, so the beat rocks the body).  Outside, once a control cycle
+(``AttitudeLoop``), the trim sweep zeta_ff is read from the bird's trim-sweep table at the
+commanded angle of attack, speed and effort (feedforward) and corrected by the integral of the
+beat-mean body-angle error.  The gains come from the beat-mean pitch model
+
+    I theta'' = M_zeta zeta + M_alpha alpha + M_q theta'
+
+whose derivatives are measured from the flight kernel itself at the bird's cruise: its
+beat-mean pitching moment (about the point Eq. 14 shifts the cg to) over sweep, angle of
+attack and pitch rate, like the trim table's forces (``energy.trim_table``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernel as K
+from .energy import UnflyableError
+from .params import Scenario
+
+#: Samples of one wingbeat for each beat mean (as the trim table).
+BEAT_SAMPLES = 24
+#: Finite-difference steps of the derivatives: sweep and angle of attack (rad), pitch rate
+#: (rad/s).  Central differences; the beat-mean moment is smooth over these.
+D_ZETA, D_ALPHA, D_RATE = math.radians(3.0), math.radians(2.0), 0.2
+#: The sweep servo's natural frequency over the pitch mode's: three times, so its lag at the
+#: pitch mode stays below about 30 deg (standard practice puts an inner loop 3-5 times faster
+#: than the loop it serves; docs/model.md).
+SERVO_RATIO = 3.0
+#: Half-width (rad) of the angles of attack about the trim where the design asks for static
+#: stability (``_design``).
+STABLE_WINDOW = math.radians(12.0)
+
+
+class SweepDesignError(UnflyableError):
+    """The sweep model's values cannot be derived for this bird; the message says why (an
+    ``UnflyableError``: refused before the flight, as energy control refuses a bird)."""
+
+
+@dataclass(frozen=True)
+class SweepDesign:
+    """The design point, the measured pitch derivatives and what follows from them (SI)."""
+
+    speed: float  # m/s, the cruise of energy control
+    alpha: float  # rad, the angle of attack carrying the weight there
+    effort: float  # the level-flight effort under energy control, else 1 (the full beat)
+    cg_shift: float  # m, L of Eq. 14 (the scenario's, or derived)
+    cg_shift_derived: bool
+    trim_sweep: float  # rad, the controlled sweep with zero beat-mean moment at the point
+    inertia: float  # kg m^2, beat mean
+    m_sweep: float  # N m/rad, dM/dzeta_c
+    m_alpha: float  # N m/rad, dM/dalpha
+    m_rate: float  # N m s/rad, dM/dq
+    omega: float  # rad/s, the open-loop beat-mean pitch mode sqrt(-M_alpha / I)
+    damping: float  # the damping ratio the rate feedback gives it
+    k_q: float  # s, sweep per body rate
+    servo_omega: float  # rad/s, the sweep servo's natural frequency (damping 0.7)
+    trim_gain: float  # d alpha_trim / d zeta = -M_zeta / M_alpha (negative)
+    integral_time: float  # s, the trim sweep's integral time constant
+    poles: tuple[complex, ...]  # the inner loop's four poles on the beat-mean model
+    limits: tuple[float, float]  # rad, the sweep's stops under energy control
+
+
+def _packed(scn: Scenario, shift: float | None) -> K.KernelModel:
+    """The scenario packed with its own values; with ``shift`` (m) Eq. 14 held at that shift
+    at every speed (E = F = L = shift), else the scenario's Eq. 14."""
+    km = K.pack_given(scn)
+    p = km.p.copy()
+    if shift is not None:
+        p[K.P_E], p[K.P_F], p[K.P_L] = shift, shift, shift
+    p[K.P_EFFORT] = 1.0  # the effort state is read: the design point's effort
+    if scn.control.search == "energy":
+        p[K.P_SATT] = 1.0  # the shift whatever the effort; the loop's gains do not matter here
+        p[K.P_SV0] = 1.0
+    p[K.P_EOMEGA] = 3.36 * scn.beat.frequency
+    return km._replace(p=p)
+
+
+def _means(km: K.KernelModel, scn: Scenario, rows: Sequence[tuple[float, ...]]) -> np.ndarray:
+    """Beat-mean (moment N m, normal force N, inertia kg m^2) of each held state (speed,
+    angle of attack, sweep, effort, pitch rate) in level air, at the start's height."""
+    n = len(rows)
+    st = np.zeros((n, K.N_STATE))
+    st[:, K.S_Y] = round(scn.initial.position[1], -2)
+    for b, (v, a, z, e, q) in enumerate(rows):
+        st[b, K.S_VX] = scn.initial.heading * v
+        st[b, K.S_TH] = a  # level freestream: the body angle is the angle of attack
+        st[b, K.S_ZC], st[b, K.S_EFF], st[b, K.S_DTH] = z, e, q
+    ns = BEAT_SAMPLES
+    out = np.zeros((n, ns, K.N_DIAG))
+    period = 1.0 / scn.beat.frequency
+    K.march_held(*km, st, st[:, K.S_TH].copy(), period / ns, 2 * ns, out)
+    return np.stack(
+        [out[:, :, c].mean(axis=1) for c in (K.D_MOMENT, K.D_NORMAL, K.D_INERTIA)], axis=1
+    )
+
+
+def pitch_derivatives(
+    km: K.KernelModel, scn: Scenario, v: float, alpha: float, zeta: float, effort: float
+) -> tuple[float, float, float, float]:
+    """Beat-mean dM/dzeta, dM/dalpha (N m/rad), dM/dq (N m s/rad) and the beat-mean pitch
+    inertia (kg m^2) of the held bird at speed ``v``, angle of attack ``alpha``, controlled
+    sweep ``zeta`` and ``effort`` (central differences)."""
+    rows = [
+        (v, alpha, zeta + D_ZETA, effort, 0.0),
+        (v, alpha, zeta - D_ZETA, effort, 0.0),
+        (v, alpha + D_ALPHA, zeta, effort, 0.0),
+        (v, alpha - D_ALPHA, zeta, effort, 0.0),
+        (v, alpha, zeta, effort, D_RATE),
+        (v, alpha, zeta, effort, -D_RATE),
+        (v, alpha, zeta, effort, 0.0),
+    ]
+    r = _means(km, scn, rows)
+    m_z = (r[0, 0] - r[1, 0]) / (2 * D_ZETA)
+    m_a = (r[2, 0] - r[3, 0]) / (2 * D_ALPHA)
+    m_q = (r[4, 0] - r[5, 0]) / (2 * D_RATE)
+    return float(m_z), float(m_a), float(m_q), float(r[6, 2])
+
+
+_DESIGNS: dict[str, SweepDesign] = {}
+
+
+def _key(scn: Scenario) -> str:
+    parts = (scn.bird, scn.wing, scn.aero, scn.beat, scn.atmosphere, scn.phases[0], scn.control)
+    h = round(scn.initial.position[1], -2)
+    return "|".join(p.model_dump_json() for p in parts) + f"|{h}|{scn.initial.heading}"
+
+
+def design(scn: Scenario) -> SweepDesign:
+    """The sweep model's derived values for this bird (cached per bird, beat, air and control)."""
+    key = _key(scn)
+    if key not in _DESIGNS:
+        if len(_DESIGNS) >= 32:
+            _DESIGNS.pop(next(iter(_DESIGNS)))
+        _DESIGNS[key] = _design(scn)
+    return _DESIGNS[key]
+
+
+def _design(scn: Scenario) -> SweepDesign:
+    from .energy import EnergyControl
+
+    c = scn.control
+    energy = c.search == "energy"
+    try:
+        ec = EnergyControl(scn)
+    except UnflyableError as err:
+        raise SweepDesignError(
+            f"the sweep model's cg shift and gains come from the bird's cruise, and {err}"
+        ) from None
+    tab = ec.table
+    v = ec.cruise
+    if energy:
+        level = tab.level(v)
+        assert level is not None  # EnergyControl checked that the cruise holds level flight
+        alpha, effort = level[0], level[1]
+    else:  # the closest and line searches beat the full beat throughout
+        alpha, effort = float(tab.forces(v, tab.weight)[0][-1]), 1.0
+    z0 = scn.beat.sweep_secondaries_init
+    if c.cg_shift_limit is None:
+        # L: the shift that trims the beating wing at its own initial sweep (the moment is
+        # affine in the reference point: two evaluations give its zero).
+        test = 0.1 * scn.wing.semispan_secondaries
+        m0, m1 = (
+            _means(_packed(scn, k), scn, [(v, alpha, z0, effort, 0.0)])[0, 0] for k in (0.0, test)
+        )
+        if m1 == m0:
+            raise SweepDesignError("the beat-mean moment does not change with the cg shift")
+        shift = -m0 * test / (m1 - m0)
+        if not -2.0 <= shift <= 2.0:
+            raise SweepDesignError(
+                f"the cg shift that trims this bird at its initial sweep would be {shift:.3g} m, "
+                "outside -2 to 2 m; give control.cg_shift_limit"
+            )
+        derived = True
+    else:
+        shift, derived = c.cg_shift_limit, False
+    km = _packed(scn, None)
+    km.p[K.P_L] = shift
+    lo, hi = c.sweep_limits if c.sweep_limits is not None else default_limits(scn)
+    # The trim sweep at the design point: the zero of the beat-mean moment over the stops.
+    grid = np.linspace(lo, hi, 11)
+    mg = _means(km, scn, [(v, alpha, z, effort, 0.0) for z in grid])[:, 0]
+    trim = z0
+    for i in range(len(grid) - 1):
+        if mg[i] == 0.0 or mg[i] * mg[i + 1] < 0.0:
+            trim = float(grid[i] - mg[i] * (grid[i + 1] - grid[i]) / (mg[i + 1] - mg[i]))
+            break
+    m_z, m_a, m_q, inertia = pitch_derivatives(km, scn, v, alpha, trim, effort)
+    if m_z >= 0.0:
+        raise SweepDesignError(
+            f"sweeping the secondaries back does not pitch this bird nose-down at its cruise "
+            f"({v:.3g} m/s): dM/dzeta = {m_z:.3g} N m/rad, so the sweep cannot steer its body"
+        )
+    if m_a >= 0.0:
+        raise SweepDesignError(
+            f"this bird's beat-mean pitch is statically unstable at its cruise ({v:.3g} m/s): "
+            f"dM/dalpha = {m_a:.3g} N m/rad; the sweep model needs a tail ([bird.tail]) or a "
+            "larger cg shift (control.cg_shift_limit)"
+        )
+    # Static stability where the flight takes the body: the beat rocks it by up to about
+    # STABLE_WINDOW about its trim (measured: +-5-15 deg on the eagle), at any effort.
+    rows = [
+        (v, alpha + da, trim, e, 0.0)
+        for da in (-STABLE_WINDOW, STABLE_WINDOW)
+        for e in (0.0, effort, 1.0)
+        for da in (da - D_ALPHA, da + D_ALPHA)
+    ]
+    mm = _means(km, scn, rows)[:, 0].reshape(-1, 2)
+    slopes = (mm[:, 1] - mm[:, 0]) / (2 * D_ALPHA)
+    if (slopes >= 0.0).any():
+        worst = float(slopes.max())
+        raise SweepDesignError(
+            f"this bird's beat-mean pitch is statically unstable within "
+            f"{math.degrees(STABLE_WINDOW):.0f} deg of its trim angle of attack at its cruise "
+            f"({v:.3g} m/s; dM/dalpha up to {worst:.3g} N m/rad): the beat would rock it over; "
+            "the sweep model needs a tail there ([bird.tail] enabled = true) or another cg "
+            "shift (control.cg_shift_limit)"
+        )
+    omega = math.sqrt(-m_a / inertia)  # the beat-mean pitch mode, open loop
+    zeta = K.SERVO_DAMPING
+    # Rate feedback: the closed loop I s^2 + (-M_q - M_zeta K_q) s - M_alpha has damping zeta.
+    k_q = (2.0 * zeta * omega * inertia + m_q) / -m_z
+    omega_f = SERVO_RATIO * omega
+    poly = np.polymul([inertia, -m_q, -m_a], [1.0, 2.0 * zeta * omega_f, omega_f**2])
+    poly[-2] -= m_z * omega_f**2 * k_q
+    poles = tuple(complex(r) for r in np.roots(poly))
+    if max(p.real for p in poles) >= 0.0:
+        raise SweepDesignError(
+            f"no stable rate loop for this bird (dM/dzeta {m_z:.3g}, dM/dalpha {m_a:.3g} N m/rad, "
+            f"dM/dq {m_q:.3g} N m s/rad, I {inertia:.3g} kg m^2)"
+        )
+    period = 1.0 / scn.beat.frequency
+    delay = 0.5 * period + 0.125 * period  # the beat mean's half beat and half a cycle
+    return SweepDesign(
+        speed=v,
+        alpha=alpha,
+        effort=effort,
+        cg_shift=float(shift),
+        cg_shift_derived=derived,
+        trim_sweep=trim,
+        inertia=inertia,
+        m_sweep=float(m_z),
+        m_alpha=float(m_a),
+        m_rate=float(m_q),
+        omega=omega,
+        damping=zeta,
+        k_q=float(k_q),
+        servo_omega=omega_f,
+        trim_gain=float(-m_z / m_a),
+        integral_time=6.0 * delay / math.pi,
+        poles=poles,
+        limits=(float(lo), float(hi)),
+    )
+
+
+def default_limits(scn: Scenario) -> tuple[float, float]:
+    """The sweep's stops when the scenario gives none: the range the beat itself sweeps the
+    secondaries through, zeta_si -+ A_zeta_s (rad)."""
+    z0, a = scn.beat.sweep_secondaries_init, scn.beat.sweep_amplitude_secondaries
+    return z0 - a, z0 + a
+
+
+def complete(scn: Scenario, km: K.KernelModel) -> None:
+    """Fill in the sweep model's derived values in a packed ``km`` (``kernel.pack``)."""
+    c = scn.control
+    energy = c.search == "energy"
+    if c.cg_shift_limit is not None and not energy:
+        return  # the paper's sweep model with the scenario's own values: nothing to derive
+    d = design(scn)
+    km.p[K.P_L] = d.cg_shift
+    if energy:
+        km.p[K.P_SATT] = 1.0
+        km.p[K.P_KPS] = d.servo_omega**2
+        km.p[K.P_KDS] = 2.0 * d.damping * d.servo_omega
+        km.p[K.P_KQ] = d.k_q
+        km.p[K.P_SV0] = d.speed
+        km.p[K.P_ZCLO] = trim_sweeps(scn, d).command_low
+        km.p[K.P_ZFF] = d.trim_sweep
+        km.p[K.P_ZLIM] = 1.0
+        km.p[K.P_ZLO], km.p[K.P_ZHI] = d.limits
+
+
+#: Grid of the trim-sweep table: speeds as multiples of the cruise, angles of attack (rad),
+#: efforts (those of the trim table) and controlled sweeps (fractions of the stops' range).
+TRIM_SPEEDS = np.array([0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.9])
+TRIM_ALPHAS = np.radians(np.arange(-12.0, 42.1, 4.0))
+TRIM_SWEEPS = np.linspace(0.0, 1.0, 11)
+
+
+@dataclass(frozen=True)
+class TrimSweeps:
+    """The controlled sweep that zeroes the beat-mean pitching moment over (speed, angle of
+    attack, effort), from the kernel (``march_held``); where no sweep within the stops trims
+    the bird, the stop nearer to it."""
+
+    speeds: np.ndarray
+    alphas: np.ndarray
+    efforts: np.ndarray
+    sweep: np.ndarray  # (nv, na, ne) rad
+    #: The least sweep (rad) from which on, up to the back stop, sweeping further back turns
+    #: the nose down in every cell of the table: below it the sweep can lose its authority or
+    #: reverse, so the attitude loop commands no less.
+    command_low: float
+
+    def at(self, v: float, alpha: float, effort: float) -> float:
+        """Trilinear interpolation, clamped to the grid."""
+        out = self.sweep
+        for grid, x in ((self.speeds, v), (self.alphas, alpha), (self.efforts, effort)):
+            x = min(max(x, grid[0]), grid[-1])
+            i = min(max(int(np.searchsorted(grid, x)) - 1, 0), len(grid) - 2)
+            u = (x - grid[i]) / (grid[i + 1] - grid[i])
+            out = (1 - u) * out[i] + u * out[i + 1]
+        return float(out)
+
+
+def trim_sweeps(scn: Scenario, d: SweepDesign) -> TrimSweeps:
+    """The bird's trim-sweep table about the design's moment reference (cached with it)."""
+    from .energy import EFFORTS
+
+    key = _key(scn)
+    if key in _TRIMS:
+        return _TRIMS[key]
+    km = _packed(scn, None)
+    km.p[K.P_L] = d.cg_shift
+    lo, hi = d.limits
+    speeds = TRIM_SPEEDS * d.speed
+    sweeps = lo + TRIM_SWEEPS * (hi - lo)
+    grid = np.stack(np.meshgrid(speeds, TRIM_ALPHAS, EFFORTS, sweeps, indexing="ij"), axis=-1)
+    flat = grid.reshape(-1, 4)
+    rows = [(v, a, z, e, 0.0) for v, a, e, z in flat]
+    means = _means(km, scn, rows)
+    m = means[:, 0].reshape(grid.shape[:-1])  # (nv, na, ne, nz)
+    normal = means[:, 1].reshape(grid.shape[:-1])
+    out = np.empty(m.shape[:-1])
+    for idx in np.ndindex(out.shape):
+        mz = m[idx]
+        z = sweeps[0] if mz[0] < 0.0 else sweeps[-1]  # nose-down everywhere: the front stop
+        for i in range(len(sweeps) - 1):
+            if mz[i] >= 0.0 > mz[i + 1]:  # the first stable crossing from the front
+                z = sweeps[i] + mz[i] * (sweeps[i + 1] - sweeps[i]) / (mz[i] - mz[i + 1])
+                break
+        out[idx] = z
+    # Below the least angle of attack it trims, the bird wants the sweep further back, never
+    # forward: the trim sweep is made non-increasing in the angle of attack (the largest of it
+    # and the trims at every larger angle), so the feedforward never turns the nose up when
+    # the body is to come down.
+    out = np.maximum.accumulate(out[:, ::-1, :], axis=1)[:, ::-1, :]
+    # Where the wing carries at least half the weight (a push-over to half a g, no less),
+    # sweeping back moves its lift aft: the sign of control the loop relies on.
+    lifting = normal >= 0.5 * scn.bird.mass * scn.atmosphere.gravity
+    lifting = lifting[..., 1:] & lifting[..., :-1]
+    falls: np.ndarray = np.asarray(((np.diff(m, axis=-1) < 0.0) | ~lifting).all(axis=(0, 1, 2)))
+    first = len(falls)
+    while first > 0 and falls[first - 1]:
+        first -= 1
+    if first == len(falls):
+        raise SweepDesignError(
+            f"the sweep cannot steer this bird: even just below its back stop "
+            f"({math.degrees(hi):.3g} deg) sweeping further back does not turn its nose down at "
+            "every speed, angle of attack and effort where its wing carries half its weight; "
+            "try another cg shift (control.cg_shift_limit) or other sweep stops "
+            "(control.sweep_limits_deg)"
+        )
+    command_low = float(sweeps[first])
+    out = np.maximum(out, command_low)
+    if len(_TRIMS) >= 32:
+        _TRIMS.pop(next(iter(_TRIMS)))
+    _TRIMS[key] = TrimSweeps(speeds, TRIM_ALPHAS.copy(), EFFORTS.copy(), out, command_low)
+    return _TRIMS[key]
+
+
+_TRIMS: dict[str, TrimSweeps] = {}
+
+
+class AttitudeLoop:
+    """The outer part of the cascade: the trim sweep zeta_ff each control cycle: the table's
+    trim sweep for the commanded angle of attack (the body-angle set-point less the path
+    angle), speed and effort (feedforward), plus the integral of the beat-mean body-angle
+    error (time constant ``SweepDesign.integral_time``), within the stops."""
+
+    def __init__(self, scn: Scenario, dt: float) -> None:
+        self.d = d = design(scn)
+        self.table = trim_sweeps(scn, d)
+        self.integral = 0.0
+        self.window = max(1, int(round(1.0 / (scn.beat.frequency * dt))))  # one beat of steps
+        self.theta: list[float] = []
+        self.setpoint: list[float] = []
+
+    def record(self, theta: np.ndarray, setpoint: float) -> None:
+        """The body angles (rad) of the steps just flown under ``setpoint``."""
+        self.theta.extend(float(x) for x in theta)
+        self.setpoint.extend([setpoint] * len(theta))
+        del self.theta[: -self.window], self.setpoint[: -self.window]
+
+    def command(
+        self, setpoint: float, speed: float, gamma: float, effort: float, cycle: float
+    ) -> float:
+        """The trim sweep (rad) for the next ``cycle`` s under body-angle ``setpoint`` (rad),
+        at airspeed ``speed``, air-path angle ``gamma`` and commanded ``effort``."""
+        d = self.d
+        lo, hi = d.limits
+        if len(self.theta) == self.window:
+            err = float(np.mean(self.setpoint) - np.mean(self.theta))
+            self.integral += cycle / d.integral_time * err / d.trim_gain
+            self.integral = min(max(self.integral, lo - hi), hi - lo)
+        ff = self.table.at(speed, setpoint - gamma, effort)
+        return min(max(ff + self.integral, self.table.command_low), hi)
