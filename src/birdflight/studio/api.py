@@ -24,6 +24,11 @@ is wrong (malformed, too big, a path outside the roots, an unknown flight) or th
     POST /api/open      OpenRequest    ScenarioOut     load a scenario file (inside a root)
     POST /api/parse     ParseRequest   ScenarioOut     validate an uploaded TOML text
     POST /api/simulate  SimulateRequest FlightOut      validate and fly
+    POST /api/envelope  EnvelopeRequest EnvelopeOut    the bird's flight envelope and each
+                                                        target's verdict (``core.envelope``),
+                                                        without flying: a request of its own
+                                                        so the flight's round trip keeps its
+                                                        time
     POST /api/toml      TomlRequest    TomlOut         the scenario as TOML (``scenario.dumps``)
     POST /api/save      SaveRequest    SavedOut        write that TOML inside a root (409 if
                                                         the file exists and not overwrite)
@@ -57,6 +62,12 @@ class Message(BaseModel):
 
 class SimulateRequest(Message):
     """Fly this scenario (file form)."""
+
+    scenario: dict[str, Any] = Field(description="Scenario in file form (degrees in *_deg keys)")
+
+
+class EnvelopeRequest(Message):
+    """The flight envelope of this scenario's bird and the verdict of each leg (file form)."""
 
     scenario: dict[str, Any] = Field(description="Scenario in file form (degrees in *_deg keys)")
 
@@ -236,6 +247,64 @@ class FlightOut(Message):
     downloads: DownloadsOut
 
 
+Verdict = Literal["reachable", "marginal", "out of reach"]
+
+
+class LegOut(Message):
+    """``core.envelope.Leg``: the leg from the previous target (or the start) to target
+    ``index``, judged against the bird's envelope before any flight."""
+
+    index: int
+    target_m: tuple[float, float]
+    verdict: Verdict
+    cause: str | None = Field(description="Why not (None when reachable), in the user's terms")
+    line_angle_deg: float = Field(description="Climb angle of the straight line to the target")
+    speed_start_mps: float
+    speed_end_mps: float = Field(description="Speed at the target, or where the leg failed")
+    path: list[tuple[float, float]] = Field(
+        description="The planned path (world X, Y m) as the envelope's model flies it"
+    )
+
+
+class EnvelopeFiguresOut(Message):
+    """The envelope's key figures (``core.envelope.Envelope``); speeds m/s, angles deg."""
+
+    min_level_speed_mps: float
+    floor_speed_mps: float
+    cruise_speed_mps: float
+    top_speed_mps: float
+    best_climb_deg: float
+    best_climb_speed_mps: float
+    best_brake_deg: float
+    best_glide_deg: float
+
+
+class EnvelopeTimingOut(Message):
+    envelope_ms: float = Field(
+        description="Validation, trim table and envelope (the last two cached per bird)"
+    )
+    course_ms: float
+    region_ms: float = Field(description="0 when the region came from the cache")
+    server_ms: float
+
+
+class EnvelopeOut(Message):
+    """The bird's envelope for the page's side view and target verdicts."""
+
+    ok: Literal[True] = True
+    region: list[tuple[float, float]] = Field(
+        description="Closed polygon (world X, Y m) of what the bird can reach from its start "
+        "(``core.envelope.reach_region``)"
+    )
+    region_key: str = Field(
+        description="Changes whenever anything the region depends on does (all but the targets)"
+    )
+    legs: list[LegOut]
+    figures: EnvelopeFiguresOut
+    targets: list[tuple[float, float]] = Field(description="The targets the legs were judged for")
+    timing: EnvelopeTimingOut
+
+
 class ScenarioOut(Message):
     ok: Literal[True] = True
     scenario: dict[str, Any]
@@ -336,11 +405,16 @@ class ControlsOut(Message):
         description="Held wing pose of each phase mode (file form, degrees)"
     )
     models: list[str]
+    default_search: dict[str, str] = Field(
+        description="The search each model gets when the file does not name one "
+        "(``Control.search``): what the page switches to when the model is switched"
+    )
     limits: Limits
 
 
 REQUESTS: tuple[type[Message], ...] = (
     SimulateRequest,
+    EnvelopeRequest,
     OpenRequest,
     ParseRequest,
     TomlRequest,
@@ -350,6 +424,7 @@ REQUESTS: tuple[type[Message], ...] = (
 RESPONSES: tuple[type[Message], ...] = (
     ErrorResponse,
     FlightOut,
+    EnvelopeOut,
     ScenarioOut,
     TomlOut,
     SavedOut,

@@ -15,9 +15,9 @@ working range for the sliders of fields the schema leaves unbounded.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, get_args
 
-from ..core.params import MODE_DEFAULTS, Aero, Scenario
+from ..core.params import MODE_DEFAULTS, Aero, Control, Scenario
 from .api import ControlGroup, ControlSpec
 
 RAD2DEG = 180.0 / math.pi
@@ -487,3 +487,10 @@ def mode_poses() -> dict[str, dict[str, float]]:
 def all_keys() -> set[str]:
     """Every file-form key the panel has a control for."""
     return {c.key for g in groups() for c in g.controls}
+
+
+def default_searches() -> dict[str, str]:
+    """The search of each control model when the file names none (``Control``'s own rule, so
+    the page never keeps a copy of it)."""
+    models = get_args(Control.model_fields["model"].annotation)
+    return {str(m): str(Control._default_search({"model": m})["search"]) for m in models}

@@ -316,6 +316,8 @@ class Studio:
         self.videos = VideoJobs(limits)
         self.limiter = anyio.CapacityLimiter(WORKERS)
         self.parsers = anyio.CapacityLimiter(PARSERS)
+        self.envelopes = anyio.CapacityLimiter(1)
+        self.envelope_waiting = 0
         self.waiting = 0
         self.parsing = 0
         self.initial_path = scenario
@@ -412,6 +414,7 @@ class Studio:
                 pose_controls=pose,
                 mode_poses=controls.mode_poses(),
                 models=["handcrafted", "moment", "sweep"],
+                default_search=controls.default_searches(),
                 limits=self.limits,
             )
             self._controls = out.model_dump_json().encode()
@@ -461,6 +464,28 @@ class Studio:
         out: api.FlightOut = await self.in_worker(self._simulate, raw)
         out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
         return _json(out)
+
+    async def envelope(self, request: Request) -> Response:
+        """The envelope in a worker of its own (one at a time, the newest request of a tab
+        wins on the page), so it never holds a simulation's place."""
+        t0 = time.perf_counter()
+        raw = await self.raw_body(request)
+        if self.envelope_waiting >= MAX_WAITING:
+            raise fail(
+                "busy", f"{self.envelope_waiting} envelopes are waiting; try again shortly", 429
+            )
+        self.envelope_waiting += 1
+        try:
+            out: api.EnvelopeOut = await anyio.to_thread.run_sync(
+                _guarded, self._envelope, raw, limiter=self.envelopes
+            )
+        finally:
+            self.envelope_waiting -= 1
+        out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
+        return _json(out)
+
+    def _envelope(self, raw: bytes) -> api.EnvelopeOut:
+        return self.service.envelope(decode(raw, api.EnvelopeRequest).scenario)
 
     def _simulate(self, raw: bytes) -> api.FlightOut:
         return self.service.simulate(decode(raw, api.SimulateRequest).scenario)
@@ -542,6 +567,7 @@ class Studio:
 
                     scn = load(self.initial_path)
             self.warm_up_s = await anyio.to_thread.run_sync(self.service.warm_up, scn)
+            threading.Thread(target=self.service.warm_envelope, args=(scn,), daemon=True).start()
             yield
             self.videos.close()
 
@@ -553,6 +579,7 @@ class Studio:
             Route("/api/open", self.open, methods=["POST"]),
             Route("/api/parse", self.parse, methods=["POST"]),
             Route("/api/simulate", self.simulate, methods=["POST"]),
+            Route("/api/envelope", self.envelope, methods=["POST"]),
             Route("/api/toml", self.toml, methods=["POST"]),
             Route("/api/save", self.save, methods=["POST"]),
             Route("/api/flights/{fid:str}/flight.glb", self.glb),

@@ -18,6 +18,8 @@ strings with control characters are refused before validation, and never written
 
 from __future__ import annotations
 
+import contextlib
+import json
 import math
 import threading
 import time
@@ -35,7 +37,11 @@ from ..scenario import ScenarioError, from_dict, to_dict
 from .api import (
     ApiError,
     DownloadsOut,
+    EnvelopeFiguresOut,
+    EnvelopeOut,
+    EnvelopeTimingOut,
     FlightOut,
+    LegOut,
     Limits,
     PhaseOut,
     Problem,
@@ -63,6 +69,10 @@ KEEP_FLIGHTS = 16
 KEEP_GLB = 4
 #: The series sent to the page hold at most this many samples (every ``stride``-th step).
 MAX_SERIES = 6_000
+#: Reach regions kept (one per bird, start and control: a drag of a target reuses its region).
+KEEP_REGIONS = 16
+#: Most points of a leg's planned path sent to the page (the path is a drawing).
+MAX_PATH_POINTS = 80
 #: Decimals of the series sent to the page (0.1 mm, 1e-4 deg, 1e-4 N: far below what a plot or
 #: a readout shows; the downloads carry full precision).
 SERIES_DECIMALS = 4
@@ -344,6 +354,7 @@ class Service:
         self.limits = limits
         self.flights = _Cache(KEEP_FLIGHTS)
         self._glb = _Cache(KEEP_GLB)
+        self._regions = _Cache(KEEP_REGIONS)
         self._glb_locks: dict[str, threading.Lock] = {}
         self._lock = threading.Lock()
 
@@ -359,6 +370,14 @@ class Service:
         except (FlightError, ValueError):
             fly(Scenario.model_validate({"simulation": {"duration": 0.2}}))
         return time.perf_counter() - t0
+
+    def warm_envelope(self, scn: Scenario | None) -> None:
+        """Build the start scenario's trim table and envelope (``core.envelope``) ahead of the
+        page's first /api/envelope; a bird without an envelope is left to that request."""
+        from ..core import envelope as E
+
+        with contextlib.suppress(Exception):
+            E.envelope(scn if scn is not None else Scenario())
 
     def simulate(self, data: Any) -> FlightOut:
         """Validate and fly a file-form scenario; raises ``StudioError``."""
@@ -394,6 +413,95 @@ class Service:
         fid = uuid.uuid4().hex[:16]
         self.flights.put(fid, flight)
         return self._result(fid, flight, scn, t0, t1, t2)
+
+    def envelope(self, data: Any) -> EnvelopeOut:
+        """The bird's envelope, its reach region and each leg's verdict (``core.envelope``),
+        without flying; raises ``StudioError``.
+
+        The trim table and the envelope are cached by the core (per bird, wing, beat, air and
+        controller speeds); the region, which does not depend on the targets, is cached here
+        by everything else of the scenario, so a target being dragged costs the course only."""
+        from ..core import envelope as E
+
+        t0 = time.perf_counter()
+        scn = validate(data, self.limits)
+        try:
+            env = E.envelope(scn)
+        except ValueError as err:  # UnflyableError included: the bird holds no level flight
+            raise fail(
+                "scenario",
+                f"no flight envelope for this bird: {err}",
+                problems=[Problem(key="", message=f"no flight envelope for this bird: {err}")],
+            ) from None
+        t1 = time.perf_counter()
+        legs = E.course(scn, env)
+        t2 = time.perf_counter()
+        file_form = to_dict(scn)
+        key_data = {
+            k: v for k, v in file_form.items() if k not in ("targets", "name", "description")
+        }
+        key = uuid.uuid5(uuid.NAMESPACE_OID, json.dumps(key_data, sort_keys=True)).hex[:16]
+        region = self._regions.get(key)
+        cached = region is not None
+        if region is None:
+            pts = E.reach_region(scn, env)
+            region = [
+                (round(float(x), 2), round(float(y), 2))
+                for x, y in pts
+                if np.isfinite([x, y]).all()
+            ]
+            self._regions.put(key, region)
+        t3 = time.perf_counter()
+
+        def deg(a: float) -> float:
+            return round(math.degrees(a), 2) if math.isfinite(a) else 0.0
+
+        def path(p: np.ndarray) -> list[tuple[float, float]]:
+            p = np.asarray(p, dtype=float)
+            p = p[np.isfinite(p).all(axis=1)] if p.ndim == 2 else np.zeros((0, 2))
+            if len(p) > MAX_PATH_POINTS:
+                p = p[np.unique(np.linspace(0, len(p) - 1, MAX_PATH_POINTS).round().astype(int))]
+            return [(round(float(x), 2), round(float(y), 2)) for x, y in p]
+
+        def finite(v: float) -> float:
+            return round(float(v), 3) if math.isfinite(v) else 0.0
+
+        out = EnvelopeOut(
+            region=region,
+            region_key=key,
+            legs=[
+                LegOut(
+                    index=leg.index,
+                    target_m=leg.target,
+                    verdict=leg.verdict,  # type: ignore[arg-type]
+                    cause=leg.cause,
+                    line_angle_deg=deg(leg.line_angle),
+                    speed_start_mps=finite(leg.speed_start),
+                    speed_end_mps=finite(leg.speed_end),
+                    path=path(leg.path),
+                )
+                for leg in legs
+            ],
+            figures=EnvelopeFiguresOut(
+                min_level_speed_mps=finite(env.min_level_speed),
+                floor_speed_mps=finite(env.floor_speed),
+                cruise_speed_mps=finite(env.cruise_speed),
+                top_speed_mps=finite(env.top_speed),
+                best_climb_deg=deg(env.best_climb),
+                best_climb_speed_mps=finite(env.best_climb_speed),
+                best_brake_deg=deg(env.best_brake),
+                best_glide_deg=deg(env.best_glide),
+            ),
+            targets=[(float(x), float(y)) for x, y in scn.targets],
+            timing=EnvelopeTimingOut(
+                envelope_ms=round((t1 - t0) * 1e3, 3),  # with the validation
+                course_ms=round((t2 - t1) * 1e3, 3),
+                region_ms=0.0 if cached else round((t3 - t2) * 1e3, 3),
+                server_ms=0.0,
+            ),
+        )
+        out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
+        return out
 
     def _result(
         self, fid: str, flight: Flight, scn: Scenario, t0: float, t1: float, t2: float

@@ -56,6 +56,8 @@ export interface ControlsOut {
   /** Held wing pose of each phase mode (file form, degrees) */
   mode_poses: Record<string, Record<string, number>>;
   models: string[];
+  /** The search each model gets when the file does not name one (``Control.search``): what the page switches to when the model is switched */
+  default_search: Record<string, string>;
   limits: Limits;
 }
 
@@ -63,6 +65,47 @@ export interface DownloadsOut {
   glb: string;
   csv: string;
   video: string;
+}
+
+/** The envelope's key figures (``core.envelope.Envelope``); speeds m/s, angles deg. */
+export interface EnvelopeFiguresOut {
+  min_level_speed_mps: number;
+  floor_speed_mps: number;
+  cruise_speed_mps: number;
+  top_speed_mps: number;
+  best_climb_deg: number;
+  best_climb_speed_mps: number;
+  best_brake_deg: number;
+  best_glide_deg: number;
+}
+
+/** The bird's envelope for the page's side view and target verdicts. */
+export interface EnvelopeOut {
+  ok: true;
+  /** Closed polygon (world X, Y m) of what the bird can reach from its start (``core.envelope.reach_region``) */
+  region: [number, number][];
+  /** Changes whenever anything the region depends on does (all but the targets) */
+  region_key: string;
+  legs: LegOut[];
+  figures: EnvelopeFiguresOut;
+  /** The targets the legs were judged for */
+  targets: [number, number][];
+  timing: EnvelopeTimingOut;
+}
+
+/** The flight envelope of this scenario's bird and the verdict of each leg (file form). */
+export interface EnvelopeRequest {
+  /** Scenario in file form (degrees in *_deg keys) */
+  scenario: Record<string, unknown>;
+}
+
+export interface EnvelopeTimingOut {
+  /** Validation, trim table and envelope (the last two cached per bird) */
+  envelope_ms: number;
+  course_ms: number;
+  /** 0 when the region came from the cache */
+  region_ms: number;
+  server_ms: number;
 }
 
 export interface ErrorResponse {
@@ -110,6 +153,23 @@ export interface JobOut {
   /** Download of the finished video */
   url: string | null;
   size_bytes: number | null;
+}
+
+/** ``core.envelope.Leg``: the leg from the previous target (or the start) to target
+ * ``index``, judged against the bird's envelope before any flight. */
+export interface LegOut {
+  index: number;
+  target_m: [number, number];
+  verdict: "reachable" | "marginal" | "out of reach";
+  /** Why not (None when reachable), in the user's terms */
+  cause: string | null;
+  /** Climb angle of the straight line to the target */
+  line_angle_deg: number;
+  speed_start_mps: number;
+  /** Speed at the target, or where the leg failed */
+  speed_end_mps: number;
+  /** The planned path (world X, Y m) as the envelope's model flies it */
+  path: [number, number][];
 }
 
 export interface Limits {
