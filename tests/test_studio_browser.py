@@ -564,3 +564,122 @@ def test_save_says_why_it_failed_and_asks_before_replacing(tab: Page, root: Path
     # The refused save (403) and the two answers "it exists" (409) are all the console shows.
     assert len(tab.errors) == 3 and all(("403" in e or "409" in e) for e in tab.errors)
     tab.errors.clear()
+
+
+def _world_to_screen(tab: Page):
+    """Side view: world (X, Y) m -> page pixels, from where P1 and P2 are drawn."""
+    box = tab.page.locator("#view").bounding_box()
+    targets = tab.hooks("scenario()")["targets"]
+    p1, p2 = tab.hooks("targetScreen(0)"), tab.hooks("targetScreen(1)")
+    k = (p2["x"] - p1["x"]) / (targets[1][0] - targets[0][0])  # px per m (X grows rightwards)
+
+    def at(x: float, y: float) -> tuple[float, float]:
+        return box["x"] + p1["x"] + (x - targets[0][0]) * k, box["y"] + p1["y"] - (
+            y - targets[0][1]
+        ) * k
+
+    return at
+
+
+def test_a_target_dragged_out_of_reach_says_so_at_once(tab: Page):
+    """The envelope in the side view; a target dragged where the bird cannot climb shows its
+    verdict and cause beside it while the pointer is still down, in red."""
+    tab.hooks("setMode('side')")
+    tab.page.wait_for_function("window.__studio.envelope !== null", timeout=20_000)
+    env = tab.hooks("envelope")
+    assert len(env["region"]) > 10 and all(leg["verdict"] == "reachable" for leg in env["legs"])
+    assert tab.page.locator("#verdicts .verdict-label:visible").count() == 0
+    tab.shot("20_envelope_side_view.png", "#view")
+    at = _world_to_screen(tab)
+    # P2 from (-70, 45) to 10 m past P1 and 60 m above it: a 80 deg climb.
+    x0, y0 = at(-70.0, 45.0)
+    x1, y1 = at(-55.0, 90.0)
+    tab.page.evaluate("window.__studio.envelopeMs.length = 0")  # from here: the drag's own
+    tab.page.mouse.move(x0, y0)
+    tab.page.mouse.down()
+    tab.page.mouse.move(x1, y1, steps=8)
+    label = tab.page.locator('#verdicts .verdict-label[data-target="1"]')
+    label.wait_for(state="visible", timeout=5_000)  # the pointer is still down
+    text = label.inner_text()
+    assert text.startswith("P2 out of reach") and "needs a" in text and "deg climb" in text, text
+    assert "sustains at most" in text
+    tab.shot("21_target_out_of_reach_while_dragging.png", "#view")
+    tab.page.mouse.up()
+    tab.wait_idle()
+    leg = tab.hooks("envelope")["legs"][1]
+    moved = tab.hooks("scenario()")["targets"][1]
+    assert leg["verdict"] == "out of reach" and leg["target_m"] == moved
+    # Beside its target, and the target drawn in the verdict's red.
+    p = tab.hooks("targetScreen(1)")
+    lb = label.bounding_box()
+    box = tab.page.locator("#view").bounding_box()
+    assert (
+        abs(lb["y"] - box["y"] - p["y"]) < 40
+        and min(abs(lb["x"] - box["x"] - p["x"]), abs(lb["x"] + lb["width"] - box["x"] - p["x"]))
+        < 40
+    )
+    px = tab.view_pixels()[int(p["y"]), int(p["x"])]
+    assert px[0] > 150 and px[1] < 90 and px[2] < 90, px
+    row = tab.page.locator('#targets-panel [data-target="1"] .ahead')
+    assert row.get_attribute("data-verdict") == "out of reach" and "needs a" in row.inner_text()
+    tab.shot("22_target_out_of_reach_page.png")
+    # Drag-to-message latency, the page's own clock (each envelope answered for the scenario
+    # as it then stood).
+    ms = tab.hooks("envelopeMs")
+    assert ms and np.median(ms) < 1000, ms
+    print(
+        f"drag -> verdict shown: median {np.median(ms):.0f} ms, max {max(ms):.0f} ms, n {len(ms)}"
+    )
+    # Dragged back, the message goes.
+    tab.page.locator("#undo").click()
+    tab.page.wait_for_function(
+        "window.__studio.envelope && window.__studio.envelope.legs[1].verdict === 'reachable'"
+        " && JSON.stringify(window.__studio.envelope.targets) === JSON.stringify(window.__studio.scenario().targets)",
+        timeout=10_000,
+    )
+    assert not label.is_visible()
+
+
+def test_switching_the_model_switches_the_search_and_says_so(tab: Page):
+    """moment -> sweep: the search follows to the sweep model's default (the file's line
+    search was not chosen here), the search control shows it, and the answer is a flight or,
+    while the sweep model cannot fly this scenario (on this branch it needs cg_shift_limit),
+    a message saying so; never a crash.  A search the person chose stays."""
+    tab.open_group("control")
+    defaults = tab.page.evaluate("fetch('/api/controls').then((r) => r.json())")["default_search"]
+    search = tab.field("control.search")
+    assert search.locator("select").input_value() == "line"  # eagle_moment.toml says so
+    n = tab.count()
+    tab.field("control.model").locator("select").select_option("sweep")
+    tab.wait_idle(n, glb=False)
+    assert tab.hooks("scenario()")["control"]["search"] == defaults["sweep"] == "closest"
+    assert search.locator("select").input_value() == "closest"
+    assert "switched from line to closest" in search.locator(".note").inner_text()
+    if tab.hooks("lastError") is None:
+        assert tab.flight()["summary"]["model"] == "sweep"
+    else:
+        banner = tab.page.locator("#banner")
+        assert banner.is_visible()
+        text = banner.inner_text()
+        assert text.startswith("Switched to the sweep model (search: closest)"), text
+        assert "cg_shift_limit" in text or "blew up" in text or "tumbled" in text, text
+    tab.shot("23_switched_to_sweep.png")
+    # Back to moment: its own default (energy control), and it flies.
+    n = tab.count()
+    tab.field("control.model").locator("select").select_option("moment")
+    tab.wait_idle(n, glb=False)
+    assert search.locator("select").input_value() == defaults["moment"] == "energy"
+    assert tab.hooks("lastError") is None and tab.flight()["summary"]["model"] == "moment"
+    assert not tab.page.locator("#banner").is_visible()
+    # A search chosen by the person is kept across a switch, and the note says so.
+    n = tab.count()
+    search.locator("select").select_option("closest")
+    tab.wait_idle(n, glb=False)
+    n = tab.count()
+    tab.field("control.model").locator("select").select_option("handcrafted")
+    tab.wait_idle(n, glb=False)
+    n = tab.count()
+    tab.field("control.model").locator("select").select_option("moment")
+    tab.wait_idle(n, glb=False)
+    assert tab.hooks("scenario()")["control"]["search"] == "closest"
+    assert "kept closest" in search.locator(".note").inner_text()

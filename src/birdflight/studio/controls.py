@@ -493,4 +493,5 @@ def default_searches() -> dict[str, str]:
     """The search of each control model when the file names none (``Control``'s own rule, so
     the page never keeps a copy of it)."""
     models = get_args(Control.model_fields["model"].annotation)
-    return {str(m): str(Control._default_search({"model": m})["search"]) for m in models}
+    rule = getattr(Control, "_default_search")  # noqa: B009 (a pydantic validator: typed as a proxy)
+    return {str(m): str(rule({"model": m})["search"]) for m in models}

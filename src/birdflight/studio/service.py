@@ -473,7 +473,7 @@ class Service:
                 LegOut(
                     index=leg.index,
                     target_m=leg.target,
-                    verdict=leg.verdict,  # type: ignore[arg-type]
+                    verdict=leg.verdict,
                     cause=leg.cause,
                     line_angle_deg=deg(leg.line_angle),
                     speed_start_mps=finite(leg.speed_start),

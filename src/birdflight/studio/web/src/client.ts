@@ -6,6 +6,8 @@ import schema from "./generated/api.schema.json";
 import type {
   ApiError,
   ControlsOut,
+  EnvelopeOut,
+  EnvelopeRequest,
   ErrorResponse,
   FilesOut,
   FlightOut,
@@ -103,6 +105,7 @@ export const api = {
   open: (req: OpenRequest) => post<OpenRequest, ScenarioOut>("/api/open", "OpenRequest", req, "ScenarioOut"),
   parse: (req: ParseRequest) => post<ParseRequest, ScenarioOut>("/api/parse", "ParseRequest", req, "ScenarioOut"),
   simulate: (req: SimulateRequest) => post<SimulateRequest, FlightOut>("/api/simulate", "SimulateRequest", req, "FlightOut"),
+  envelope: (req: EnvelopeRequest) => post<EnvelopeRequest, EnvelopeOut>("/api/envelope", "EnvelopeRequest", req, "EnvelopeOut"),
   toml: (req: TomlRequest) => post<TomlRequest, TomlOut>("/api/toml", "TomlRequest", req, "TomlOut"),
   save: (req: SaveRequest) => post<SaveRequest, SavedOut>("/api/save", "SaveRequest", req, "SavedOut"),
   video: (url: string, req: VideoRequest) => post<VideoRequest, JobOut>(url, "VideoRequest", req, "JobOut"),

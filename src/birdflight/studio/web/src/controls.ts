@@ -11,6 +11,8 @@ export interface Handle {
   refresh(): void;
   /** The element to reveal when it has an error. */
   el: HTMLElement;
+  /** Show (or clear) a note under the control: what the page did to it, and why. */
+  setNote?(msg: string | null): void;
 }
 
 function h<K extends keyof HTMLElementTagNameMap>(
@@ -43,6 +45,9 @@ export class ControlPanel {
   readonly handles = new Map<string, Handle>();
   private phasesBox!: HTMLElement;
   private phaseHandles: string[] = [];
+  /** The search was chosen by the person in this session (not just read from the file): a
+   * switch of model then keeps it. */
+  private searchChosen = false;
 
   constructor(
     private readonly root: HTMLElement,
@@ -51,6 +56,10 @@ export class ControlPanel {
   ) {
     this.build();
     store.onChange((reason) => {
+      if (reason === "load") {
+        this.searchChosen = false;
+        this.handles.get("control.search")?.setNote?.(null);
+      }
       if (reason === "load" || reason === "undo") this.refreshAll();
       else if (reason === "phases") this.buildPhases();
       if (reason === "load" || reason === "undo" || reason === "control.model" || reason === "control.search") this.applyShowWhen();
@@ -64,8 +73,23 @@ export class ControlPanel {
     if (v !== undefined && v !== null) return String(v);
     const model = String(this.store.get("control.model") ?? "handcrafted");
     if (key === "control.model") return "handcrafted";
-    if (key === "control.search") return ({ moment: "energy", sweep: "closest" } as Record<string, string>)[model] ?? "line";
+    if (key === "control.search") return this.spec.default_search[model] ?? "line";
     return "";
+  }
+
+  /** Switch the control model; the search follows to the new model's default (ControlsOut.
+   * default_search) unless the person chose one in this session.  One undo step; the search
+   * control shows the new value and says why it changed. */
+  switchModel(model: string): void {
+    const note = this.handles.get("control.search");
+    const search = this.valueOf("control.search");
+    const own = this.spec.default_search[model];
+    if (!this.searchChosen && own !== undefined && model !== "handcrafted") {
+      this.store.setQuiet("control.search", own);
+      note?.setNote?.(own === search ? null : `switched from ${search} to ${own}, the ${model} model's default (choose one to keep it across switches)`);
+    } else if (model !== "handcrafted") note?.setNote?.(`kept ${search}: you chose it`);
+    this.store.set("control.model", model);
+    note?.refresh();
   }
 
   /** Show only the controls of the chosen control model (and search method). */
@@ -117,7 +141,8 @@ export class ControlPanel {
     const row = h("div", { class: "ctl-row" });
     const meta = h("div", { class: "ctl-meta" });
     const error = h("div", { class: "error" });
-    box.append(label, row, meta, error);
+    const note = h("div", { class: "note" });
+    box.append(label, row, meta, note, error);
     const setError = (msg: string | null) => {
       error.textContent = msg ?? "";
       box.classList.toggle("has-error", !!msg);
@@ -211,11 +236,19 @@ export class ControlPanel {
         row.append(sel);
         sel.addEventListener("change", () => {
           const ch = c.choices.find((x) => String(x) === sel.value);
+          if (key === "control.model") {
+            this.switchModel(String(ch));
+            return;
+          }
+          if (key === "control.search") {
+            this.searchChosen = true;
+            note.textContent = "";
+          }
           this.store.set(key, ch);
         });
         refresh = () => {
           const v = this.store.get(key);
-          sel.value = String(v === undefined ? c.default : v);
+          sel.value = v === undefined || v === null ? this.valueOf(key) || String(c.default) : String(v);
         };
         break;
       }
@@ -320,7 +353,10 @@ export class ControlPanel {
     }
     if (c.allowed && c.kind !== "text" && c.kind !== "boolean") meta.append(h("span", { class: "allowed" }, c.allowed));
 
-    this.handles.set(key, { el: box, setError, refresh });
+    const setNote = (msg: string | null) => {
+      note.textContent = msg ?? "";
+    };
+    this.handles.set(key, { el: box, setError, refresh, setNote });
     return box;
   }
 

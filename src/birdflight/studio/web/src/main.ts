@@ -1,11 +1,11 @@
 // The studio page: controls -> scenario -> /api/simulate -> view, timeline, plots, report.
 import { api, ApiFailure, type FileScenario } from "./client";
 import { ControlPanel } from "./controls";
-import type { ControlsOut, FlightOut, JobOut } from "./generated/api";
+import type { ControlsOut, EnvelopeOut, FlightOut, JobOut } from "./generated/api";
 import { nearest, Plot, type Band, type Marker } from "./plot";
 import { clone, fmt, ScenarioStore } from "./state";
 import { TargetsPanel } from "./targets";
-import { View3D, type CameraMode } from "./view3d";
+import { VERDICT_COLORS, View3D, type CameraMode } from "./view3d";
 
 const $ = <T extends HTMLElement = HTMLElement>(id: string) => document.getElementById(id) as T;
 const STROKES = ["none", "downstroke", "upstroke"];
@@ -32,6 +32,12 @@ interface StudioHooks {
   idle(): boolean;
   /** Resolves once a simulation answered (a flight drawn or an error shown) after ``n``. */
   answered(n: number): Promise<number>;
+  /** The last envelope answer (/api/envelope) and how many came (or failed). */
+  envelope: EnvelopeOut | null;
+  envelopes: number;
+  /** Milliseconds from a change to its envelope verdicts drawn, one per answer that matched
+   * the scenario as it then stood (benchmarks/studio_roundtrip.py, the drag test). */
+  envelopeMs: number[];
 }
 
 declare global {
@@ -63,6 +69,15 @@ class Studio {
   private changedAt = 0;
   private glbTimer = 0;
   private lastPhases: Record<string, number> = {};
+  // the envelope (/api/envelope): its own request, one at a time, the newest scenario wins
+  envelope: EnvelopeOut | null = null;
+  private envInflight = false;
+  private envDirty = false;
+  private envChangedAt = 0;
+  private envError: string | null = null;
+  private readonly verdictLabels = $("verdicts");
+  /** The model was just switched: a refusal says so (cleared by the next flight). */
+  private switchedModel: string | null = null;
   private waiters: Array<{ n: number; resolve: (done: number) => void }> = [];
 
   private wake(): void {
@@ -91,7 +106,10 @@ class Studio {
       }
       if (reason === "name" || reason === "undo") this.showName();
       this.changedAt = performance.now();
+      if (reason === "control.model") this.switchedModel = String(this.store.get("control.model") ?? "");
       void this.simulate();
+      this.envChangedAt = this.changedAt;
+      void this.requestEnvelope();
       // Added or removed targets show at once; moved ones with the flight that answers
       // (a drag moves its marker itself), so a change costs one frame of the 3-D view.
       if (reason === "targets-list" || reason === "load" || reason === "undo") this.drawTargets();
@@ -107,6 +125,9 @@ class Studio {
       lastError: null,
       roundTripMs: [],
       phases: [],
+      envelope: null,
+      envelopes: 0,
+      envelopeMs: [],
       time: () => this.t,
       setTime: (t) => {
         this.seek(t);
@@ -172,7 +193,86 @@ class Studio {
     }
   }
 
+  // --- the envelope: the region in the side view, each target's verdict at once ------------
+  async requestEnvelope(): Promise<void> {
+    if (this.envInflight) {
+      this.envDirty = true;
+      return;
+    }
+    this.envInflight = true;
+    this.envDirty = false;
+    const started = this.envChangedAt || performance.now();
+    const sent = JSON.stringify(this.store.targets());
+    try {
+      const e = await api.envelope({ scenario: clone(this.store.data) });
+      this.envelope = e;
+      this.envError = null;
+      this.hooks.envelope = e;
+      this.view.setRegion(e.region as Array<[number, number]>);
+      this.showVerdicts();
+      this.drawTrajectory();
+      this.targets.setEnvelope(e, null);
+      if (!this.envDirty && sent === JSON.stringify(this.store.targets())) this.hooks.envelopeMs.push(performance.now() - started);
+    } catch (err) {
+      // A scenario the server refuses is shown by the flight's answer (the same message);
+      // an envelope-only failure (a bird that holds no level flight, flown by a search) here.
+      this.envelope = null;
+      this.hooks.envelope = null;
+      this.envError = err instanceof ApiFailure ? err.error.message : String(err);
+      this.view.setRegion([]);
+      this.showVerdicts();
+      this.drawTrajectory();
+      this.targets.setEnvelope(null, err instanceof ApiFailure && err.error.kind === "scenario" ? null : this.envError);
+    } finally {
+      this.hooks.envelopes++;
+      this.envInflight = false;
+      if (this.envDirty) void this.requestEnvelope();
+    }
+  }
+
+  /** Each target's verdict next to it in the side view (and its colour in every view). */
+  private showVerdicts(): void {
+    const e = this.envelope;
+    const targets = this.store.targets();
+    const legs = targets.map((_, i) => e?.legs.find((l) => l.index === i) ?? null);
+    this.view.setVerdicts(legs.map((l) => l?.verdict ?? ""));
+    const boxes = legs.map((l, i) => {
+      const div = document.createElement("div");
+      div.className = "verdict-label";
+      div.dataset.target = String(i);
+      if (!l || l.verdict === "reachable") {
+        div.hidden = true;
+        return div;
+      }
+      div.dataset.verdict = l.verdict;
+      const head = document.createElement("b");
+      head.textContent = `P${i + 1} ${l.verdict}`;
+      div.append(head, ` ${l.cause ?? ""}`);
+      return div;
+    });
+    this.verdictLabels.replaceChildren(...boxes);
+    this.placeVerdicts();
+  }
+
+  /** Keep each verdict beside its target (after every draw of the view). */
+  private placeVerdicts(): void {
+    const side = this.view.mode === "side";
+    this.verdictLabels.hidden = !side;
+    if (!side) return;
+    const w = this.verdictLabels.clientWidth;
+    for (const div of this.verdictLabels.children as HTMLCollectionOf<HTMLElement>) {
+      if (div.hidden) continue;
+      const p = this.view.targetScreen(Number(div.dataset.target));
+      if (!p) continue;
+      // Right of the target, or left of it near the right edge.
+      const left = p.x + 18 + div.offsetWidth > w ? p.x - 18 - div.offsetWidth : p.x + 18;
+      div.style.left = `${Math.max(4, left)}px`;
+      div.style.top = `${Math.max(4, p.y - 14)}px`;
+    }
+  }
+
   private onFlight(f: FlightOut): void {
+    this.switchedModel = null;
     this.flight = f;
     this.hooks.flight = f;
     this.hooks.lastError = null;
@@ -259,6 +359,17 @@ class Studio {
       busy: "The server is busy; try again.",
     };
     const lines = [what[err.kind] ?? `The request failed: ${err.message}`, ...left.map((p) => p.message)];
+    if (this.switchedModel && (err.kind === "scenario" || err.kind === "flight")) {
+      // Right after a switch of model: say what the switch did and why it does not fly, in
+      // full (the marked controls may be in a closed group).
+      const search = String(this.store.get("control.search") ?? "");
+      lines.splice(
+        0,
+        lines.length,
+        `Switched to the ${this.switchedModel} model (search: ${search}); it does not fly this scenario as it stands:`,
+        ...(err.kind === "flight" ? [err.message] : err.problems.map((p) => p.message)),
+      );
+    }
     if (err.kind === "flight" || err.kind === "timeout" || err.kind === "busy") lines.push(err.message);
     if (this.flight) lines.push("Showing the last good flight.");
     this.banner(lines.join("\n"), err.kind);
@@ -296,6 +407,7 @@ class Studio {
     }
     this.view.onTargetDrag = (i, x, y, done) => this.dragTarget(i, x, y, done);
     this.view.onAddTarget = (x, y) => this.targets.add([x, y]);
+    this.view.onDrawn = () => this.placeVerdicts();
     this.setMode("follow");
   }
 
@@ -496,11 +608,16 @@ class Studio {
     const f = this.flight;
     const targets = this.store.targets();
     const radius = f?.target_radius_m ?? 2;
+    const env = this.envelope;
     const markers: Marker[] = targets.map(([x, y], i) => {
       const r = f?.targets.find((q) => q.index === i);
       const color = r ? (r.reached ? "#1f9a3c" : "#d02828") : "#777";
-      return { x: Number(x), y: Number(y), radius, color, fill: "rgba(255,212,0,0.25)", label: `P${i + 1}`, draggable: true, id: i };
+      const verdict = env?.legs.find((l) => l.index === i)?.verdict ?? "reachable";
+      const fill = verdict === "reachable" ? "rgba(255,212,0,0.25)" : VERDICT_COLORS[verdict];
+      const label = verdict === "reachable" ? `P${i + 1}` : `P${i + 1} ${verdict}`;
+      return { x: Number(x), y: Number(y), radius, color, fill, label, draggable: true, id: i };
     });
+    const polygons = env && env.region.length >= 3 ? [{ x: env.region.map((p) => p[0]), y: env.region.map((p) => p[1]), fill: "rgba(47,127,216,0.07)", stroke: "rgba(47,127,216,0.55)", label: "reach from the start (envelope)" }] : [];
     const lines = [];
     const segments: Array<[number, number, number, number, string]> = [];
     if (f) {
@@ -530,6 +647,7 @@ class Studio {
       lines,
       markers,
       segments,
+      polygons,
       equal: true,
       legend: false,
     });

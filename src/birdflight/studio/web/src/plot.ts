@@ -31,6 +31,15 @@ export interface Band {
   label?: string;
 }
 
+/** A filled outline in data units, drawn under the lines; it does not set the axes' range. */
+export interface Polygon {
+  x: number[];
+  y: number[];
+  fill: string;
+  stroke?: string;
+  label?: string;
+}
+
 export interface PlotSpec {
   title: string;
   xLabel: string;
@@ -38,6 +47,7 @@ export interface PlotSpec {
   y2Label?: string;
   lines: Line[];
   bands?: Band[];
+  polygons?: Polygon[];
   markers?: Marker[];
   segments?: Array<[number, number, number, number, string]>;
   equal?: boolean;
@@ -292,6 +302,28 @@ export class Plot {
           g.lineTo(Math.round(a) + 0.5, bottom);
           g.stroke();
         }
+      }
+    }
+    for (const p of spec.polygons ?? []) {
+      if (p.x.length < 3) continue;
+      g.beginPath();
+      g.moveTo(this.sx(p.x[0]), this.sy(p.y[0]));
+      for (let i = 1; i < p.x.length; i++) g.lineTo(this.sx(p.x[i]), this.sy(p.y[i]));
+      g.closePath();
+      g.fillStyle = p.fill;
+      g.fill();
+      if (p.stroke) {
+        g.strokeStyle = p.stroke;
+        g.lineWidth = 1;
+        g.setLineDash([4, 3]);
+        g.stroke();
+        g.setLineDash([]);
+      }
+      if (p.label) {
+        g.fillStyle = p.stroke ?? "#667";
+        g.font = "10px system-ui, sans-serif";
+        g.textAlign = "right";
+        g.fillText(p.label, right - 4, top + 12);
       }
     }
     g.restore();

@@ -1,7 +1,7 @@
 // The target list (add, type, remove) with each target's report beside it, the search
 // statistics and the flight's summary figures.
 import type { Handle } from "./controls";
-import type { FlightOut, SearchOut } from "./generated/api";
+import type { EnvelopeOut, FlightOut, SearchOut } from "./generated/api";
 import { fmt, type ScenarioStore } from "./state";
 
 function el<K extends keyof HTMLElementTagNameMap>(tag: K, cls = "", text = ""): HTMLElementTagNameMap[K] {
@@ -14,8 +14,10 @@ function el<K extends keyof HTMLElementTagNameMap>(tag: K, cls = "", text = ""):
 export class TargetsPanel {
   readonly handles = new Map<string, Handle>();
   private flight: FlightOut | null = null;
+  private envelope: EnvelopeOut | null = null;
   private list!: HTMLElement;
   private generalError!: HTMLElement;
+  private envelopeBox!: HTMLElement;
 
   constructor(
     root: HTMLElement,
@@ -32,7 +34,8 @@ export class TargetsPanel {
     head.append(add);
     this.generalError = el("div", "error");
     this.list = el("div", "targets");
-    root.append(head, this.generalError, this.list, el("p", "hint", "Drag targets in the side view or on the trajectory plot; double-click there to add one."));
+    this.envelopeBox = el("div", "envelope-facts");
+    root.append(head, this.generalError, this.envelopeBox, this.list, el("p", "hint", "Drag targets in the side view or on the trajectory plot; double-click there to add one."));
     this.handles.set("targets", {
       el: root,
       setError: (msg) => {
@@ -83,6 +86,22 @@ export class TargetsPanel {
     yi.value = fmt(p[1]);
   }
 
+  /** The envelope's verdicts (before any flight), or why there is none. */
+  setEnvelope(e: EnvelopeOut | null, error: string | null): void {
+    this.envelope = e;
+    const box = this.envelopeBox;
+    box.replaceChildren();
+    if (e) {
+      const f = e.figures;
+      box.append(
+        `Envelope (model, still air): climbs at most ${fmt(f.best_climb_deg, 2)}\u00b0 (at ${fmt(f.best_climb_speed_mps, 3)} m/s), ` +
+          `glides at ${fmt(-f.best_glide_deg, 2)}\u00b0 down; speed band ${fmt(f.floor_speed_mps, 3)}-${fmt(f.top_speed_mps, 3)} m/s, cruise ${fmt(f.cruise_speed_mps, 3)} m/s. ` +
+          "The side view shows what it reaches from the start.",
+      );
+    } else if (error) box.append(el("span", "error", `No envelope: ${error}`));
+    this.render();
+  }
+
   setFlight(f: FlightOut): void {
     this.flight = f;
     this.render();
@@ -128,8 +147,15 @@ export class TargetsPanel {
         report.append(` closest ${fmt(r.closest_distance_m, 3)} m at ${fmt(r.closest_time_s, 4)} s`);
         if (r.cause) report.append(el("div", "cause", r.cause));
       } else report.append(el("span", "pending", "not simulated yet"));
+      const leg = this.envelope?.legs.find((l) => l.index === i);
+      const ahead = el("div", "ahead");
+      if (leg) {
+        ahead.dataset.verdict = leg.verdict;
+        ahead.append(el("span", "verdict-word", leg.verdict === "reachable" ? "within reach" : leg.verdict));
+        ahead.append(leg.verdict === "reachable" ? ` (envelope: about ${fmt(leg.speed_end_mps, 3)} m/s there)` : `: ${leg.cause ?? ""}`);
+      }
       const error = el("div", "error");
-      row.append(coords, report, error);
+      row.append(coords, ahead, report, error);
       this.list.append(row);
       this.handles.set(`targets[${i}]`, {
         el: row,

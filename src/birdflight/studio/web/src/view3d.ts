@@ -23,6 +23,11 @@ const SKY_HORIZON = new THREE.Color("#cfe4f5");
 const TRAIL_COLOR = "#e8452c";
 const TARGET_COLOR = "#ffd400";
 const TARGET_SPHERE = 0.6;
+// The envelope's reach region in the side view: faint, under the trail and the targets.
+const REGION_FILL = "#ffffff";
+const REGION_OPACITY = 0.22;
+/** Target colours by the envelope's verdict (core.envelope): inside, marginal, out of reach. */
+export const VERDICT_COLORS: Record<string, string> = { reachable: TARGET_COLOR, marginal: "#ff9a1f", "out of reach": "#e0262a" };
 
 /** World (X, Y) in the flight plane -> glTF/three coordinates. */
 export function w2t(x: number, y: number): THREE.Vector3 {
@@ -133,6 +138,9 @@ export class View3D {
   private readonly trailDone: Line2;
   private readonly targetsGroup = new THREE.Group();
   private targetMeshes: THREE.Mesh[] = [];
+  private verdicts: string[] = [];
+  private readonly region: THREE.Mesh;
+  private readonly regionEdge: Line2;
   private readonly birdHolder = new THREE.Group();
   private readonly birdMarker: THREE.Mesh;
   private mixer: THREE.AnimationMixer | null = null;
@@ -153,6 +161,8 @@ export class View3D {
 
   /** A target moved in the side view (done: the pointer was let go). */
   onTargetDrag: ((index: number, x: number, y: number, done: boolean) => void) | null = null;
+  /** Called after every draw (labels laid over the view follow the camera). */
+  onDrawn: (() => void) | null = null;
   /** A double click on an empty spot of the side view: add a target there. */
   onAddTarget: ((x: number, y: number) => void) | null = null;
 
@@ -210,6 +220,19 @@ export class View3D {
     this.sideGround.rotation.y = -Math.PI / 2;
     this.sideGround.visible = false;
     this.scene.add(this.sideGround);
+
+    // Behind the trail (x_gltf 0) and in front of the side view's ground band (x_gltf 5).
+    this.region = new THREE.Mesh(
+      new THREE.BufferGeometry(),
+      new THREE.MeshBasicMaterial({ color: REGION_FILL, transparent: true, opacity: REGION_OPACITY, depthWrite: false, side: THREE.DoubleSide, fog: false }),
+    );
+    this.region.rotation.y = -Math.PI / 2;
+    this.region.position.x = 2;
+    this.region.visible = false;
+    this.regionEdge = this.line("#ffffff", 1.2, 0.75);
+    this.regionEdge.position.x = 1.9;
+    this.regionEdge.visible = false;
+    this.scene.add(this.region, this.regionEdge);
 
     this.trailAll = this.line("#ffffff", 1.5, 0.55);
     this.trailDone = this.line(TRAIL_COLOR, 3, 1);
@@ -327,9 +350,48 @@ export class View3D {
       g.add(sphere, ring, label);
       this.targetsGroup.add(g);
       this.targetMeshes.push(sphere);
+      this.colourTarget(sphere, this.verdicts[i] ?? "");
     });
     this.scaleTargets();
     this.render();
+  }
+
+  /** The region the bird can reach from its start (world X, Y polygon; empty: none), shown
+   * in the side view only. */
+  setRegion(pts: Array<[number, number]>): void {
+    this.region.geometry.dispose();
+    if (pts.length >= 3) {
+      const shape = new THREE.Shape(pts.map(([x, y]) => new THREE.Vector2(x, y)));
+      this.region.geometry = new THREE.ShapeGeometry(shape);
+      const edge = new LineGeometry();
+      edge.setPositions(pts.flatMap(([x, y]) => [0, y, x]));
+      this.regionEdge.geometry.dispose();
+      this.regionEdge.geometry = edge;
+    } else this.region.geometry = new THREE.BufferGeometry();
+    this.hasRegion = pts.length >= 3;
+    this.showRegion();
+    this.render();
+  }
+
+  private hasRegion = false;
+
+  private showRegion(): void {
+    this.region.visible = this.regionEdge.visible = this.hasRegion && this.mode === "side";
+  }
+
+  /** Colour each target by its leg's verdict ("reachable", "marginal", "out of reach"; ""
+   * for none yet). */
+  setVerdicts(verdicts: string[]): void {
+    this.verdicts = verdicts;
+    this.targetMeshes.forEach((m, i) => this.colourTarget(m, verdicts[i] ?? ""));
+    this.render();
+  }
+
+  private colourTarget(m: THREE.Mesh, verdict: string): void {
+    const c = new THREE.Color(VERDICT_COLORS[verdict] ?? TARGET_COLOR);
+    const mat = m.material as THREE.MeshStandardMaterial;
+    mat.color.copy(c);
+    mat.emissive.copy(c);
   }
 
   /** Move target ``i`` without rebuilding (while dragging). */
@@ -418,6 +480,7 @@ export class View3D {
     this.sideGround.visible = side;
     this.ground.visible = !side;
     this.shadow.visible = !side;
+    this.showRegion();
     (this.trailAll.material as LineMaterial).color.set(side ? "#24406a" : "#ffffff");
     (this.trailAll.material as LineMaterial).opacity = side ? 0.9 : 0.55;
     if (mode === "orbit") {
@@ -547,6 +610,7 @@ export class View3D {
     }
     this.renderer.render(this.scene, this.camera);
     this.drawMs = performance.now() - t0;
+    this.onDrawn?.();
   }
 
   /** Where the bird's cg is drawn, in CSS pixels of the canvas (for tests). */
