@@ -13,6 +13,12 @@ target's coordinate to the page having drawn the new trail, plots and target rep
 page's own clock, ``performance.now()``), and, edits a moment apart, to the page having drawn
 the new flight's bird (its .glb built, fetched and parsed).
 
+The envelope (/api/envelope, core.envelope: the reach region and each target's verdict, which
+the page asks for beside every simulation) is timed too: over HTTP alone, a target moved (the
+region comes from the server's cache); the simulation's round trip with an envelope request
+sent at the same moment, as the page sends them; and with ``--browser`` from typing a target
+out of reach (or back) to its verdict drawn beside it.
+
 ``--clients N`` (default 8) then loads the server: N clients at once, each posting its own drags
 for ``--load-seconds``; it reports simulations per second, the latency of each, and the
 server's resident memory before and after (a leak shows as growth that does not level off:
@@ -115,6 +121,42 @@ def http_round_trip(url: str, repeats: int) -> dict[str, object]:
                 continue
             server.append(data["timing"]["server_ms"])
             sim.append(data["timing"]["simulate_ms"])
+        # The envelope alone (a target moved: the course is judged again, the region cached),
+        # then each simulation with an envelope request sent at the same moment (the page's
+        # way), on a second connection.
+        env, env_server, with_env, alone = [], [], [], []
+        with (
+            httpx.Client(base_url=url, timeout=30, headers=_headers(url)) as c2,
+            concurrent.futures.ThreadPoolExecutor(1) as pool,
+        ):
+            c2.post("/api/envelope", json={"scenario": scn})
+            for k in range(repeats):
+                # P1 moved, every time to a new place: all four legs are judged again (a drag
+                # of P4 re-judges its own leg only, the others come from the server's memo).
+                edit = copy.deepcopy(scn)
+                x, y = edit["targets"][0]
+                edit["targets"][0] = [x, y + 0.001 * (k + 1)]
+                t0 = time.perf_counter()
+                d = json.loads(c2.post("/api/envelope", json={"scenario": edit}).content)
+                env.append((time.perf_counter() - t0) * 1e3)
+                env_server.append(d["timing"]["server_ms"])
+            for k in range(repeats):
+                edit = copy.deepcopy(scn)
+                x, y = edit["targets"][0]
+                edit["targets"][0] = [x, y - 0.001 * (k + 1)]
+                t0 = time.perf_counter()
+
+                def flight(body: dict = edit, t0: float = t0) -> float:
+                    json.loads(c.post("/api/simulate", json={"scenario": body}).content)
+                    return (time.perf_counter() - t0) * 1e3
+
+                first = pool.submit(flight)  # the page sends the simulation first
+                time.sleep(0.0005)
+                c2.post("/api/envelope", json={"scenario": edit})
+                with_env.append(first.result())
+                # And alone, right after (the same load of the machine: it is shared).
+                t0 = time.perf_counter()
+                alone.append(flight(edit, t0))
         fid = c.post("/api/simulate", json={"scenario": scn}).json()["flight_id"]
         glb = []
         for _ in range(10):
@@ -133,6 +175,10 @@ def http_round_trip(url: str, repeats: int) -> dict[str, object]:
         "server_side": _stats(server),
         "simulation": _stats(sim),
         "failed_repeats": failures,
+        "envelope": _stats(env),
+        "envelope_server_side": _stats(env_server),
+        "round_trip_with_envelope": _stats(with_env),
+        "round_trip_alone_interleaved": _stats(alone),
         "glb_fresh": _stats(fresh),
         "glb_cached": _stats(glb[1:]),
         "response_bytes": len(r.content),
@@ -196,8 +242,35 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
             }""",
             max(5, repeats // 4),
         )
+        page.evaluate("window.__studio.setMode('side')")  # where the verdicts are drawn
+        verdict = page.evaluate(
+            """async (repeats) => {
+              const s = window.__studio;
+              const out = [];
+              const same = () => s.envelope && JSON.stringify(s.envelope.targets) === JSON.stringify(s.scenario().targets);
+              for (let k = 0; k < repeats + 2; k++) {
+                const far = k % 2 === 0;  // P2 60 m above P1: out of reach; back: within
+                const t0 = performance.now();
+                const box = document.querySelector('[data-target="1"] input[aria-label="targets[1][1]"]');
+                box.value = String(far ? 90 + 0.01 * k : 45 + 0.01 * k);
+                box.dispatchEvent(new Event('change', { bubbles: true }));
+                const label = () => document.querySelector('#verdicts .verdict-label[data-target="1"]');
+                while (!(same() && (far ? label() && !label().hidden : !label() || label().hidden)))
+                  await new Promise((r) => setTimeout(r, 1));
+                await new Promise((r) => requestAnimationFrame(() => r()));
+                if (k >= 2) out.push(performance.now() - t0);
+                await new Promise((r) => setTimeout(r, 150));
+              }
+              return out;
+            }""",
+            max(10, repeats // 3),
+        )
         ctx.close()
-    return {"change_to_drawn": _stats(ms), "change_to_bird": _stats(bird)}
+    return {
+        "change_to_drawn": _stats(ms),
+        "change_to_bird": _stats(bird),
+        "change_to_verdict": _stats(verdict),
+    }
 
 
 def _rss_mb(pid: int) -> float:
@@ -291,6 +364,10 @@ def main() -> None:
         ("round_trip", "POST /api/simulate, answer parsed"),
         ("server_side", "  of which in the server"),
         ("simulation", "  of which the simulation"),
+        ("envelope", "POST /api/envelope, P1 moved"),
+        ("envelope_server_side", "  of which in the server"),
+        ("round_trip_with_envelope", "simulate + envelope sent at once"),
+        ("round_trip_alone_interleaved", "  simulate alone, interleaved"),
         ("glb_fresh", "GET flight.glb, built"),
         ("glb_cached", "GET flight.glb, cached"),
     ):
@@ -304,6 +381,7 @@ def main() -> None:
         for key, label in (
             ("change_to_drawn", "in Chromium: change -> drawn"),
             ("change_to_bird", "in Chromium: change -> new bird"),
+            ("change_to_verdict", "in Chromium: target -> verdict shown"),
         ):
             s = b[key]
             print(

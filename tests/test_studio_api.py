@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import httpx
+import numpy as np
 import pytest
 
 from birdflight.core.flight import FlightError
@@ -543,3 +544,77 @@ def test_cli_studio_command_checks_the_scenario_first(tmp_path: Path):
     res = CliRunner().invoke(app, ["studio", "--port", "99999", "--no-browser"])
     assert res.exit_code != 0 and res.exception is None or isinstance(res.exception, SystemExit)
     assert "cannot start the studio: port 99999" in res.output and "Traceback" not in res.output
+
+
+# --- the envelope (/api/envelope): the side view's region and each target's verdict ----------
+
+
+def test_envelope_answers_the_region_and_the_cores_verdicts(client: httpx.Client, moment: dict):
+    from birdflight.core import envelope as E
+
+    r = client.post("/api/envelope", json={"scenario": moment})
+    assert r.status_code == 200, r.text
+    e = r.json()
+    assert e["ok"] is True and len(e["region"]) > 10
+    assert e["region"][0] == e["region"][-1] == list(moment["initial"]["position"])
+    assert [leg["verdict"] for leg in e["legs"]] == ["reachable"] * 4
+    # P2 dragged 60 m above P1: out of reach, with the core's own words.
+    far = copy.deepcopy(moment)
+    far["targets"][1] = [-55.0, 90.0]
+    e2 = client.post("/api/envelope", json={"scenario": far}).json()
+    scn = from_dict(far)
+    direct = E.course(scn)
+    assert [leg["verdict"] for leg in e2["legs"]] == [leg.verdict for leg in direct]
+    assert e2["legs"][1]["verdict"] == "out of reach"
+    assert e2["legs"][1]["cause"] == direct[1].cause and "needs a" in direct[1].cause
+    assert e2["legs"][1]["target_m"] == [-55.0, 90.0] and e2["targets"][1] == [-55.0, 90.0]
+    assert e2["figures"]["best_climb_deg"] == pytest.approx(
+        np.degrees(E.envelope(scn).best_climb), abs=0.01
+    )
+    # The region depends on all but the targets: cached across a drag, new for another bird.
+    assert e2["region_key"] == e["region_key"] and e2["timing"]["region_ms"] == 0.0
+    heavy = _changed(moment, "bird", "mass", 5.0)
+    e3 = client.post("/api/envelope", json={"scenario": heavy}).json()
+    assert e3["ok"] and e3["region_key"] != e["region_key"] and e3["region"] != e["region"]
+
+
+@pytest.mark.parametrize(
+    ("body", "status", "words"),
+    [
+        (b'{"scenario": ', 400, "not valid JSON"),
+        (b'{"scenario": {"simulation": {"dt": NaN}}}', 400, "NaN"),
+        (b"{}", 422, "scenario: Field required"),
+        (b'{"scenario": {}, "extra": 1}', 422, "extra"),
+        (b'{"scenario": 3}', 422, "EnvelopeRequest"),
+    ],
+)
+def test_envelope_refuses_a_malformed_request(
+    client: httpx.Client, body: bytes, status: int, words: str
+):
+    r = client.post("/api/envelope", content=body, headers={"content-type": "application/json"})
+    assert r.status_code == status
+    assert r.json()["ok"] is False and words in r.json()["error"]["message"]
+
+
+def test_envelope_of_a_bad_or_unflyable_scenario_is_a_clear_answer(
+    client: httpx.Client, moment: dict
+):
+    """A bad value is answered as /api/simulate answers it (ok: false, the key named; an answer
+    about the scenario, so HTTP 200, as every scenario answer of the API); a bird that holds no
+    level flight gets the core's reason in numbers; the server answers on."""
+    bad = _changed(moment, "bird", "mass", -1.0)
+    r = client.post("/api/envelope", json={"scenario": bad})
+    assert r.status_code == 200 and r.json()["ok"] is False
+    err = r.json()["error"]
+    assert err["kind"] == "scenario" and err["problems"][0]["key"] == "bird.mass"
+    lead = _changed(moment, "bird", "mass", 40.0)
+    err = client.post("/api/envelope", json={"scenario": lead}).json()["error"]
+    assert err["kind"] == "scenario" and "no flight envelope for this bird" in err["message"]
+    assert "cannot hold level flight" in err["message"]
+    assert client.post("/api/envelope", json={"scenario": moment}).json()["ok"] is True
+
+
+def test_controls_say_each_models_default_search(client: httpx.Client):
+    got = client.get("/api/controls").json()["default_search"]
+    assert got == {"handcrafted": "line", "moment": "energy", "sweep": "closest"}
+    assert Scenario.model_validate({"control": {"model": "moment"}}).control.search == got["moment"]

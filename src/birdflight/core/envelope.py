@@ -699,11 +699,13 @@ def _cause(
     )
 
 
-def course(scn: Scenario, env: Envelope | None = None) -> list[Leg]:
+def course(scn: Scenario, env: Envelope | None = None, memo: dict | None = None) -> list[Leg]:
     """Every target's leg of the scenario's course, judged against the bird's envelope.
 
     A leg starts where the last one ended: at the previous target (even one out of reach, as
-    if it had been reached), with the range of speeds the model can arrive there with."""
+    if it had been reached), with the range of speeds the model can arrive there with.
+    ``memo``: a dict the caller keeps for one scenario but its targets (the studio, while a
+    target is dragged); a leg whose start, speeds and target are unchanged comes from it."""
     env = envelope(scn) if env is None else env
     start = (float(scn.initial.position[0]), float(scn.initial.position[1]))
     v = float(scn.initial.speed)
@@ -712,7 +714,15 @@ def course(scn: Scenario, env: Envelope | None = None) -> list[Leg]:
     legs: list[Leg] = []
     for k in range(len(scn.targets)):
         prev = float(np.hypot(*(np.array(start) - legs[-1].start))) if legs else math.inf
-        leg, speeds, angles, t = _leg(env, scn, k, start, speeds, angles, t, prev)
+        key = (k, start, speeds, angles, t, prev, tuple(scn.targets[k]))
+        done = memo.get(key) if memo is not None else None
+        if done is None:
+            done = _leg(env, scn, k, start, speeds, angles, t, prev)
+            if memo is not None:
+                if len(memo) >= 1024:
+                    memo.clear()
+                memo[key] = done
+        leg, speeds, angles, t = done
         legs.append(leg)
         start = leg.target
     return legs

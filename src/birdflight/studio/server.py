@@ -71,6 +71,8 @@ PARSERS = 2
 MAX_PARSE_WAITING = 32
 #: Deepest nesting of arrays and objects a request body may have (a scenario needs 4).
 MAX_NESTING = 32
+#: Longest an envelope request waits for the simulations running to finish first.
+ENVELOPE_YIELD_S = 0.25
 #: Seconds a client has to send a request's head, and then its body.
 HEAD_TIMEOUT_S = 10.0
 BODY_TIMEOUT_S = 10.0
@@ -318,6 +320,7 @@ class Studio:
         self.parsers = anyio.CapacityLimiter(PARSERS)
         self.envelopes = anyio.CapacityLimiter(1)
         self.envelope_waiting = 0
+        self.simulating = 0
         self.waiting = 0
         self.parsing = 0
         self.initial_path = scenario
@@ -461,9 +464,13 @@ class Studio:
     async def simulate(self, request: Request) -> Response:
         t0 = time.perf_counter()
         raw = await self.raw_body(request)
-        out: api.FlightOut = await self.in_worker(self._simulate, raw)
-        out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
-        return _json(out)
+        self.simulating += 1
+        try:
+            out: api.FlightOut = await self.in_worker(self._simulate, raw)
+            out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
+            return _json(out)  # serialised before an envelope waiting for it starts
+        finally:
+            self.simulating -= 1
 
     async def envelope(self, request: Request) -> Response:
         """The envelope in a worker of its own (one at a time, the newest request of a tab
@@ -476,6 +483,11 @@ class Studio:
             )
         self.envelope_waiting += 1
         try:
+            # The flight first: the page sends both at once, and the envelope's pure-Python
+            # course would share the interpreter with the simulation (the GIL) and slow it.
+            with anyio.move_on_after(ENVELOPE_YIELD_S):
+                while self.simulating > 0:
+                    await anyio.sleep(0.001)
             out: api.EnvelopeOut = await anyio.to_thread.run_sync(
                 _guarded, self._envelope, raw, limiter=self.envelopes
             )

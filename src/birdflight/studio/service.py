@@ -355,6 +355,8 @@ class Service:
         self.flights = _Cache(KEEP_FLIGHTS)
         self._glb = _Cache(KEEP_GLB)
         self._regions = _Cache(KEEP_REGIONS)
+        self._legs = _Cache(KEEP_REGIONS)  # legs already judged, per scenario but its targets
+        self._legs_lock = threading.Lock()
         self._glb_locks: dict[str, threading.Lock] = {}
         self._lock = threading.Lock()
 
@@ -420,7 +422,8 @@ class Service:
 
         The trim table and the envelope are cached by the core (per bird, wing, beat, air and
         controller speeds); the region, which does not depend on the targets, is cached here
-        by everything else of the scenario, so a target being dragged costs the course only."""
+        by everything else of the scenario, and so are the legs already judged: a target being
+        dragged costs its own leg and those after it."""
         from ..core import envelope as E
 
         t0 = time.perf_counter()
@@ -434,13 +437,18 @@ class Service:
                 problems=[Problem(key="", message=f"no flight envelope for this bird: {err}")],
             ) from None
         t1 = time.perf_counter()
-        legs = E.course(scn, env)
-        t2 = time.perf_counter()
         file_form = to_dict(scn)
         key_data = {
             k: v for k, v in file_form.items() if k not in ("targets", "name", "description")
         }
         key = uuid.uuid5(uuid.NAMESPACE_OID, json.dumps(key_data, sort_keys=True)).hex[:16]
+        memo = self._legs.get(key)
+        if memo is None:
+            memo = {}
+            self._legs.put(key, memo)
+        with self._legs_lock:  # one course at a time fills a memo
+            legs = E.course(scn, env, memo)
+        t2 = time.perf_counter()
         region = self._regions.get(key)
         cached = region is not None
         if region is None:
