@@ -609,8 +609,13 @@ def test_envelope_of_a_bad_or_unflyable_scenario_is_a_clear_answer(
     assert err["kind"] == "scenario" and err["problems"][0]["key"] == "bird.mass"
     lead = _changed(moment, "bird", "mass", 40.0)
     err = client.post("/api/envelope", json={"scenario": lead}).json()["error"]
-    assert err["kind"] == "scenario" and "no flight envelope for this bird" in err["message"]
+    assert err["kind"] == "envelope" and "no flight envelope for this bird" in err["message"]
     assert "cannot hold level flight" in err["message"]
+    # A start at rest is outside the envelope model's range: said so, not a 500.
+    rest = _changed(moment, "initial", "speed", 0.0)
+    r = client.post("/api/envelope", json={"scenario": rest})
+    assert r.status_code == 200 and r.json()["error"]["kind"] == "envelope"
+    assert "cannot judge this scenario's course" in r.json()["error"]["message"]
     assert client.post("/api/envelope", json={"scenario": moment}).json()["ok"] is True
 
 

@@ -117,6 +117,7 @@ ErrorKind = Literal[
     "path",  # a file path outside the roots, or a file that cannot be read or written
     "not_found",  # an unknown flight, job or route
     "export",  # an export (glb, csv, video) failed
+    "envelope",  # a valid scenario whose flight envelope cannot be computed (core.envelope)
 ]
 
 

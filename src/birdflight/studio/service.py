@@ -90,7 +90,7 @@ class StudioError(Exception):
 #: Kinds of error that are an answer about the scenario (it was read, but is not valid, blew
 #: up, ran too long or is larger than the studio simulates): HTTP 200 with ``ok: false``, the
 #: answer a page expects while a person designs.  Everything else is a 4xx/5xx status.
-ANSWER_KINDS = {"scenario", "flight", "timeout", "limit"}
+ANSWER_KINDS = {"scenario", "flight", "timeout", "limit", "envelope"}
 
 
 def fail(
@@ -431,11 +431,7 @@ class Service:
         try:
             env = E.envelope(scn)
         except ValueError as err:  # UnflyableError included: the bird holds no level flight
-            raise fail(
-                "scenario",
-                f"no flight envelope for this bird: {err}",
-                problems=[Problem(key="", message=f"no flight envelope for this bird: {err}")],
-            ) from None
+            raise fail("envelope", f"no flight envelope for this bird: {err}") from None
         t1 = time.perf_counter()
         file_form = to_dict(scn)
         key_data = {
@@ -446,13 +442,20 @@ class Service:
         if memo is None:
             memo = {}
             self._legs.put(key, memo)
-        with self._legs_lock:  # one course at a time fills a memo
-            legs = E.course(scn, env, memo)
-        t2 = time.perf_counter()
-        region = self._regions.get(key)
-        cached = region is not None
-        if region is None:
-            pts = E.reach_region(scn, env)
+        try:
+            with self._legs_lock:  # one course at a time fills a memo
+                legs = E.course(scn, env, memo)
+            t2 = time.perf_counter()
+            region = self._regions.get(key)
+            cached = region is not None
+            pts = E.reach_region(scn, env) if region is None else None
+        except ArithmeticError as err:  # the envelope's model outside its range (e.g. at rest)
+            raise fail(
+                "envelope",
+                "the flight envelope cannot judge this scenario's course: its model failed "
+                f"({type(err).__name__}: {err}); the flight is simulated as usual",
+            ) from None
+        if pts is not None:
             region = [
                 (round(float(x), 2), round(float(y), 2))
                 for x, y in pts

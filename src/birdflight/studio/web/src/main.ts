@@ -74,7 +74,6 @@ class Studio {
   private envInflight = false;
   private envDirty = false;
   private envChangedAt = 0;
-  private envError: string | null = null;
   private readonly verdictLabels = $("verdicts");
   /** The model was just switched: a refusal says so (cleared by the next flight). */
   private switchedModel: string | null = null;
@@ -206,7 +205,6 @@ class Studio {
     try {
       const e = await api.envelope({ scenario: clone(this.store.data) });
       this.envelope = e;
-      this.envError = null;
       this.hooks.envelope = e;
       this.view.setRegion(e.region as Array<[number, number]>);
       this.showVerdicts();
@@ -218,11 +216,12 @@ class Studio {
       // an envelope-only failure (a bird that holds no level flight, flown by a search) here.
       this.envelope = null;
       this.hooks.envelope = null;
-      this.envError = err instanceof ApiFailure ? err.error.message : String(err);
+      const message = err instanceof ApiFailure ? err.error.message : String(err);
       this.view.setRegion([]);
       this.showVerdicts();
       this.drawTrajectory();
-      this.targets.setEnvelope(null, err instanceof ApiFailure && err.error.kind === "scenario" ? null : this.envError);
+      const kind = err instanceof ApiFailure ? err.error.kind : "request";
+      this.targets.setEnvelope(null, kind === "scenario" || kind === "limit" ? null : message);
     } finally {
       this.hooks.envelopes++;
       this.envInflight = false;

@@ -2,7 +2,7 @@
 // Do not edit: change the pydantic models and regenerate.
 
 export interface ApiError {
-  kind: "scenario" | "flight" | "limit" | "timeout" | "busy" | "request" | "path" | "not_found" | "export";
+  kind: "scenario" | "flight" | "limit" | "timeout" | "busy" | "request" | "path" | "not_found" | "export" | "envelope";
   message: string;
   problems: Problem[];
 }
