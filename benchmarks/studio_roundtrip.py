@@ -202,22 +202,29 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
             "window.__studio && window.__studio.ready && window.__studio.glbLoaded", timeout=60_000
         )
         page.evaluate("window.__studio.play(false)")
-        ms = page.evaluate(
+        # With the page's envelope requests (as it ships) and without, edit by edit in turn
+        # (the machine's load is shared by both); each edit starts once the last envelope
+        # answered, so neither waits for the other's.
+        ms, ms_off = page.evaluate(
             """async (repeats) => {
               const s = window.__studio;
-              const input = document.querySelector('[data-target="3"] input[aria-label="targets[3][1]"]');
-              const out = [];
-              for (let k = 0; k < repeats + 3; k++) {
+              const out = [], off = [];
+              const same = () => s.envelope && JSON.stringify(s.envelope.targets) === JSON.stringify(s.scenario().targets);
+              for (let k = 0; k < 2 * repeats + 4; k++) {
+                const on = k % 2 === 0;
+                s.setEnvelopeOn(on);
                 const n = s.flights + s.errors;
                 const t0 = performance.now();
                 const box = document.querySelector('[data-target="3"] input[aria-label="targets[3][1]"]');
-                box.value = String(40 + 0.01 * (k % 5));
+                box.value = String(40 + 0.001 * k);
                 box.dispatchEvent(new Event('change', { bubbles: true }));
                 await s.answered(n);  // trail, targets, plots and report updated
                 await new Promise((r) => requestAnimationFrame(() => r()));  // and the 3-D view drawn
-                if (k >= 3) out.push(performance.now() - t0);
+                if (k >= 4) (on ? out : off).push(performance.now() - t0);
+                while (on && !same()) await new Promise((r) => setTimeout(r, 1));
               }
-              return out;
+              s.setEnvelopeOn(true);
+              return [out, off];
             }""",
             repeats,
         )
@@ -268,6 +275,7 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
         ctx.close()
     return {
         "change_to_drawn": _stats(ms),
+        "change_to_drawn_without_envelope": _stats(ms_off),
         "change_to_bird": _stats(bird),
         "change_to_verdict": _stats(verdict),
     }
@@ -380,6 +388,7 @@ def main() -> None:
         assert isinstance(b, dict)
         for key, label in (
             ("change_to_drawn", "in Chromium: change -> drawn"),
+            ("change_to_drawn_without_envelope", "  the same, no envelope requests"),
             ("change_to_bird", "in Chromium: change -> new bird"),
             ("change_to_verdict", "in Chromium: target -> verdict shown"),
         ):

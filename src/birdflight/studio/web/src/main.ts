@@ -38,6 +38,8 @@ interface StudioHooks {
   /** Milliseconds from a change to its envelope verdicts drawn, one per answer that matched
    * the scenario as it then stood (benchmarks/studio_roundtrip.py, the drag test). */
   envelopeMs: number[];
+  /** Ask for the envelope beside each simulation (the default), or not (benchmarks). */
+  setEnvelopeOn(on: boolean): void;
 }
 
 declare global {
@@ -74,6 +76,10 @@ class Studio {
   private envInflight = false;
   private envDirty = false;
   private envChangedAt = 0;
+  private shownRegion = "";
+  private shownVerdicts = "";
+  /** Off: no envelope requests (benchmarks/studio_roundtrip.py times the page both ways). */
+  envelopeOn = true;
   private readonly verdictLabels = $("verdicts");
   /** The model was just switched: a refusal says so (cleared by the next flight). */
   private switchedModel: string | null = null;
@@ -108,7 +114,7 @@ class Studio {
       if (reason === "control.model") this.switchedModel = String(this.store.get("control.model") ?? "");
       void this.simulate();
       this.envChangedAt = this.changedAt;
-      void this.requestEnvelope();
+      if (this.envelopeOn) void this.requestEnvelope();
       // Added or removed targets show at once; moved ones with the flight that answers
       // (a drag moves its marker itself), so a change costs one frame of the 3-D view.
       if (reason === "targets-list" || reason === "load" || reason === "undo") this.drawTargets();
@@ -127,6 +133,9 @@ class Studio {
       envelope: null,
       envelopes: 0,
       envelopeMs: [],
+      setEnvelopeOn: (on) => {
+        this.envelopeOn = on;
+      },
       time: () => this.t,
       setTime: (t) => {
         this.seek(t);
@@ -206,10 +215,16 @@ class Studio {
       const e = await api.envelope({ scenario: clone(this.store.data) });
       this.envelope = e;
       this.hooks.envelope = e;
-      this.view.setRegion(e.region as Array<[number, number]>);
-      this.showVerdicts();
-      this.drawTrajectory();
-      this.targets.setEnvelope(e, null);
+      // Redraw only what changed: while a target inside the envelope is dragged, nothing.
+      if (e.region_key !== this.shownRegion) this.view.setRegion(e.region as Array<[number, number]>);
+      const shown = JSON.stringify([e.region_key, e.legs.map((l) => [l.verdict, l.cause, l.speed_end_mps]), this.store.targets().length]);
+      if (shown !== this.shownVerdicts) {
+        this.showVerdicts();
+        this.drawTrajectory();
+        this.targets.setEnvelope(e, null);
+      }
+      this.shownRegion = e.region_key;
+      this.shownVerdicts = shown;
       if (!this.envDirty && sent === JSON.stringify(this.store.targets())) this.hooks.envelopeMs.push(performance.now() - started);
     } catch (err) {
       // A scenario the server refuses is shown by the flight's answer (the same message);
@@ -217,6 +232,7 @@ class Studio {
       this.envelope = null;
       this.hooks.envelope = null;
       const message = err instanceof ApiFailure ? err.error.message : String(err);
+      this.shownRegion = this.shownVerdicts = "";
       this.view.setRegion([]);
       this.showVerdicts();
       this.drawTrajectory();
@@ -226,6 +242,7 @@ class Studio {
       this.hooks.envelopes++;
       this.envInflight = false;
       if (this.envDirty) void this.requestEnvelope();
+      else if (this.glbWanted && !this.inflight && !this.dirty && !this.glbTimer) this.scheduleGlb();
     }
   }
 
@@ -302,7 +319,9 @@ class Studio {
     if (this.glbTimer) clearTimeout(this.glbTimer);
     this.glbTimer = setTimeout(() => {
       this.glbTimer = 0;
-      if (!this.inflight && !this.dirty) void this.loadGlb();
+      // The envelope's verdicts before the bird: building the .glb would share the server's
+      // interpreter with the envelope (requestEnvelope asks again once it answered).
+      if (!this.inflight && !this.dirty && !this.envInflight) void this.loadGlb();
     }, GLB_DELAY_MS);
   }
 
