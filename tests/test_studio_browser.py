@@ -594,7 +594,10 @@ def test_a_target_dragged_out_of_reach_says_so_at_once(tab: Page):
     # P2 from (-70, 45) to 10 m past P1 and 60 m above it: a 80 deg climb.
     x0, y0 = at(-70.0, 45.0)
     x1, y1 = at(-55.0, 90.0)
-    tab.page.evaluate("window.__studio.envelopeMs.length = 0")  # from here: the drag's own
+    # From here: the drag's own times (the verdicts' and, beside them, the flights').
+    tab.page.evaluate(
+        "window.__studio.envelopeMs.length = 0; window.__studio.roundTripMs.length = 0"
+    )
     tab.page.mouse.move(x0, y0)
     tab.page.mouse.down()
     tab.page.mouse.move(x1, y1, steps=8)
@@ -625,10 +628,11 @@ def test_a_target_dragged_out_of_reach_says_so_at_once(tab: Page):
     tab.shot("22_target_out_of_reach_page.png")
     # Drag-to-message latency, the page's own clock (each envelope answered for the scenario
     # as it then stood).
-    ms = tab.hooks("envelopeMs")
+    ms, flights = tab.hooks("envelopeMs"), tab.hooks("roundTripMs")
     assert ms and np.median(ms) < 1000, ms
     print(
-        f"drag -> verdict shown: median {np.median(ms):.0f} ms, max {max(ms):.0f} ms, n {len(ms)}"
+        f"drag -> verdict shown: median {np.median(ms):.0f} ms, max {max(ms):.0f} ms, n {len(ms)};"
+        f" drag -> flight drawn: median {np.median(flights):.0f} ms, n {len(flights)}"
     )
     # Dragged back, the message goes.
     tab.page.locator("#undo").click()

@@ -320,7 +320,8 @@ class Studio:
         self.parsers = anyio.CapacityLimiter(PARSERS)
         self.envelopes = anyio.CapacityLimiter(1)
         self.envelope_waiting = 0
-        self.simulating = 0
+        self.simulating: set[int] = set()  # the simulations running (an envelope waits)
+        self._sim_seq = 0
         self.waiting = 0
         self.parsing = 0
         self.initial_path = scenario
@@ -464,13 +465,15 @@ class Studio:
     async def simulate(self, request: Request) -> Response:
         t0 = time.perf_counter()
         raw = await self.raw_body(request)
-        self.simulating += 1
+        self._sim_seq += 1
+        me = self._sim_seq
+        self.simulating.add(me)
         try:
             out: api.FlightOut = await self.in_worker(self._simulate, raw)
             out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
             return _json(out)  # serialised before an envelope waiting for it starts
         finally:
-            self.simulating -= 1
+            self.simulating.discard(me)
 
     async def envelope(self, request: Request) -> Response:
         """The envelope in a worker of its own (one at a time, the newest request of a tab
@@ -485,8 +488,10 @@ class Studio:
         try:
             # The flight first: the page sends both at once, and the envelope's pure-Python
             # course would share the interpreter with the simulation (the GIL) and slow it.
+            # Only those already running: simulations keep coming while a target is dragged.
+            before = set(self.simulating)
             with anyio.move_on_after(ENVELOPE_YIELD_S):
-                while self.simulating > 0:
+                while before & self.simulating:
                     await anyio.sleep(0.001)
             out: api.EnvelopeOut = await anyio.to_thread.run_sync(
                 _guarded, self._envelope, raw, limiter=self.envelopes
