@@ -659,6 +659,7 @@ def test_switching_the_model_switches_the_search_and_says_so(tab: Page):
     assert tab.hooks("scenario()")["control"]["search"] == defaults["sweep"] == "closest"
     assert search.locator("select").input_value() == "closest"
     assert "switched from line to closest" in search.locator(".note").inner_text()
+    assert search.locator(".chip").inner_text() == "default closest"  # the model's own
     if tab.hooks("lastError") is None:
         assert tab.flight()["summary"]["model"] == "sweep"
     else:
@@ -668,6 +669,8 @@ def test_switching_the_model_switches_the_search_and_says_so(tab: Page):
         assert text.startswith("Switched to the sweep model (search: closest)"), text
         assert "cg_shift_limit" in text or "blew up" in text or "tumbled" in text, text
     tab.shot("23_switched_to_sweep.png")
+    search.scroll_into_view_if_needed()
+    tab.shot("24_search_follows_the_model.png", '.ctl[data-key="control.search"]')
     # Back to moment: its own default (energy control), and it flies.
     n = tab.count()
     tab.field("control.model").locator("select").select_option("moment")

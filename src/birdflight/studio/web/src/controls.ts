@@ -343,6 +343,22 @@ export class ControlPanel {
         refresh();
       });
       meta.prepend(chip);
+    } else if (key === "control.search") {
+      // The default search is the control model's own (ControlsOut.default_search).
+      const own = () => this.spec.default_search[String(this.store.get("control.model") ?? "handcrafted")] ?? String(c.default);
+      const chip = h("button", { class: "chip", title: "This control model's default; click to use it" });
+      chip.addEventListener("click", () => {
+        this.searchChosen = true;
+        note.textContent = "";
+        this.store.set(key, own());
+        refresh();
+      });
+      meta.prepend(chip);
+      const show = refresh;
+      refresh = () => {
+        chip.textContent = `default ${own()}`;
+        show();
+      };
     } else if (c.default !== null && c.default !== undefined && c.kind !== "keyframes" && c.kind !== "text") {
       const chip = h("button", { class: "chip", title: "The model's default; click to use it" }, `default ${Array.isArray(c.default) ? c.default.map((x) => fmt(x)).join(", ") : fmt(c.default)}`);
       chip.addEventListener("click", () => {
