@@ -17,7 +17,8 @@ The envelope (/api/envelope, core.envelope: the reach region and each target's v
 the page asks for beside every simulation) is timed too: over HTTP alone, a target moved (the
 region comes from the server's cache); the simulation's round trip with an envelope request
 sent at the same moment, as the page sends them; and with ``--browser`` from typing a target
-out of reach (or back) to its verdict drawn beside it.
+out of reach (or back), the page quiet, to its verdict drawn beside it, and the page's
+change -> drawn with and without its envelope requests.
 
 ``--clients N`` (default 8) then loads the server: N clients at once, each posting its own drags
 for ``--load-seconds``; it reports simulations per second, the latency of each, and the
@@ -150,10 +151,10 @@ def http_round_trip(url: str, repeats: int) -> dict[str, object]:
                     json.loads(c.post("/api/simulate", json={"scenario": body}).content)
                     return (time.perf_counter() - t0) * 1e3
 
-                first = pool.submit(flight)  # the page sends the simulation first
-                time.sleep(0.0005)
-                c2.post("/api/envelope", json={"scenario": edit})
-                with_env.append(first.result())
+                side = pool.submit(c2.post, "/api/envelope", json={"scenario": edit})
+                time.sleep(0.0005)  # the page sends the envelope first, then the simulation
+                with_env.append(flight(edit, t0))
+                side.result()
                 # And alone, right after (the same load of the machine: it is shared).
                 t0 = time.perf_counter()
                 alone.append(flight(edit, t0))
@@ -266,7 +267,11 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
                   await new Promise((r) => setTimeout(r, 1));
                 await new Promise((r) => requestAnimationFrame(() => r()));
                 if (k >= 2) out.push(performance.now() - t0);
-                await new Promise((r) => setTimeout(r, 150));
+                // From a quiet page: the new bird of the last edit loaded and drawn (its first
+                // frame compiles its shaders: a few hundred ms of the page's thread here).
+                while (!s.idle()) await new Promise((r) => setTimeout(r, 5));
+                for (let f = 0; f < 2; f++) await new Promise((r) => requestAnimationFrame(() => r()));
+                await new Promise((r) => setTimeout(r, 300));
               }
               return out;
             }""",

@@ -71,8 +71,8 @@ PARSERS = 2
 MAX_PARSE_WAITING = 32
 #: Deepest nesting of arrays and objects a request body may have (a scenario needs 4).
 MAX_NESTING = 32
-#: Longest an envelope request waits for the simulations running to finish first.
-ENVELOPE_YIELD_S = 0.25
+#: Longest a simulation waits for the envelope requests being answered to finish first.
+ENVELOPE_FIRST_S = 0.25
 #: Seconds a client has to send a request's head, and then its body.
 HEAD_TIMEOUT_S = 10.0
 BODY_TIMEOUT_S = 10.0
@@ -320,8 +320,8 @@ class Studio:
         self.parsers = anyio.CapacityLimiter(PARSERS)
         self.envelopes = anyio.CapacityLimiter(1)
         self.envelope_waiting = 0
-        self.simulating: set[int] = set()  # the simulations running (an envelope waits)
-        self._sim_seq = 0
+        self.enveloping: set[int] = set()  # envelopes being answered (a simulation waits)
+        self._env_seq = 0
         self.waiting = 0
         self.parsing = 0
         self.initial_path = scenario
@@ -465,15 +465,17 @@ class Studio:
     async def simulate(self, request: Request) -> Response:
         t0 = time.perf_counter()
         raw = await self.raw_body(request)
-        self._sim_seq += 1
-        me = self._sim_seq
-        self.simulating.add(me)
-        try:
-            out: api.FlightOut = await self.in_worker(self._simulate, raw)
-            out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
-            return _json(out)  # serialised before an envelope waiting for it starts
-        finally:
-            self.simulating.discard(me)
+        # The envelope's verdicts first: the page sends the envelope, then the simulation, for
+        # every change, and the course (pure Python, ~25 ms) and the simulation would share the
+        # interpreter (the GIL) if run together.  Only those already running are waited for
+        # (envelopes keep coming while a target is dragged), at most ENVELOPE_FIRST_S.
+        before = set(self.enveloping)
+        with anyio.move_on_after(ENVELOPE_FIRST_S):
+            while before & self.enveloping:
+                await anyio.sleep(0.001)
+        out: api.FlightOut = await self.in_worker(self._simulate, raw)
+        out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
+        return _json(out)
 
     async def envelope(self, request: Request) -> Response:
         """The envelope in a worker of its own (one at a time, the newest request of a tab
@@ -485,21 +487,18 @@ class Studio:
                 "busy", f"{self.envelope_waiting} envelopes are waiting; try again shortly", 429
             )
         self.envelope_waiting += 1
+        self._env_seq += 1
+        me = self._env_seq
+        self.enveloping.add(me)
         try:
-            # The flight first: the page sends both at once, and the envelope's pure-Python
-            # course would share the interpreter with the simulation (the GIL) and slow it.
-            # Only those already running: simulations keep coming while a target is dragged.
-            before = set(self.simulating)
-            with anyio.move_on_after(ENVELOPE_YIELD_S):
-                while before & self.simulating:
-                    await anyio.sleep(0.001)
             out: api.EnvelopeOut = await anyio.to_thread.run_sync(
                 _guarded, self._envelope, raw, limiter=self.envelopes
             )
+            out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
+            return _json(out)
         finally:
             self.envelope_waiting -= 1
-        out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
-        return _json(out)
+            self.enveloping.discard(me)
 
     def _envelope(self, raw: bytes) -> api.EnvelopeOut:
         return self.service.envelope(decode(raw, api.EnvelopeRequest).scenario)

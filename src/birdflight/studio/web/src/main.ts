@@ -38,6 +38,8 @@ interface StudioHooks {
   /** Milliseconds from a change to its envelope verdicts drawn, one per answer that matched
    * the scenario as it then stood (benchmarks/studio_roundtrip.py, the drag test). */
   envelopeMs: number[];
+  /** Where each of those went (ms): waiting for the last request, the answer, the drawing. */
+  envelopePhases: Array<Record<string, number>>;
   /** Ask for the envelope beside each simulation (the default), or not (benchmarks). */
   setEnvelopeOn(on: boolean): void;
 }
@@ -112,9 +114,18 @@ class Studio {
       if (reason === "name" || reason === "undo") this.showName();
       this.changedAt = performance.now();
       if (reason === "control.model") this.switchedModel = String(this.store.get("control.model") ?? "");
-      void this.simulate();
+      // The envelope first (the server answers it before the simulation: the verdict beside a
+      // dragged target comes at once, the flight ~25 ms later), one pair at a time: while
+      // either is on its way the newest scenario waits for both (a drag's pairs would
+      // otherwise overlap on the server and slow each other).
       this.envChangedAt = this.changedAt;
-      if (this.envelopeOn) void this.requestEnvelope();
+      if (this.inflight || this.envInflight) {
+        this.dirty = true;
+        this.envDirty = this.envelopeOn;
+      } else {
+        if (this.envelopeOn) void this.requestEnvelope();
+        void this.simulate();
+      }
       // Added or removed targets show at once; moved ones with the flight that answers
       // (a drag moves its marker itself), so a change costs one frame of the 3-D view.
       if (reason === "targets-list" || reason === "load" || reason === "undo") this.drawTargets();
@@ -133,6 +144,7 @@ class Studio {
       envelope: null,
       envelopes: 0,
       envelopeMs: [],
+      envelopePhases: [],
       setEnvelopeOn: (on) => {
         this.envelopeOn = on;
       },
@@ -153,7 +165,7 @@ class Studio {
         this.view.draw();
       },
       scenario: () => clone(this.store.data),
-      idle: () => !studio.inflight && !studio.dirty && !studio.glbBusy && !studio.glbTimer && !studio.glbWanted,
+      idle: () => !studio.inflight && !studio.dirty && !studio.envInflight && !studio.envDirty && !studio.glbBusy && !studio.glbTimer && !studio.glbWanted,
       answered: (n) =>
         new Promise<number>((resolve) => {
           const done = this.hooks.flights + this.hooks.errors;
@@ -196,9 +208,19 @@ class Studio {
       this.wake();
     } finally {
       this.inflight = false;
-      if (this.dirty) void this.simulate();
-      else this.scheduleGlb();
+      this.next();
     }
+  }
+
+  /** Once the envelope and the flight of a change have both answered: the newest scenario's
+   * pair, or (nothing newer) the bird's .glb. */
+  private next(): void {
+    if (this.inflight || this.envInflight) return;
+    const env = this.envDirty;
+    const sim = this.dirty;
+    if (env) void this.requestEnvelope();
+    if (sim) void this.simulate();
+    if (!env && !sim) this.scheduleGlb();
   }
 
   // --- the envelope: the region in the side view, each target's verdict at once ------------
@@ -212,20 +234,29 @@ class Studio {
     const started = this.envChangedAt || performance.now();
     const sent = JSON.stringify(this.store.targets());
     try {
+      const t0 = performance.now();
       const e = await api.envelope({ scenario: clone(this.store.data) });
+      const t1 = performance.now();
       this.envelope = e;
       this.hooks.envelope = e;
       // Redraw only what changed: while a target inside the envelope is dragged, nothing.
       if (e.region_key !== this.shownRegion) this.view.setRegion(e.region as Array<[number, number]>);
       const shown = JSON.stringify([e.region_key, e.legs.map((l) => [l.verdict, l.cause, l.speed_end_mps]), this.store.targets().length]);
       if (shown !== this.shownVerdicts) {
-        this.showVerdicts();
-        this.drawTrajectory();
+        // With a flight on its way, its drawing (a frame of the 3-D view, the plots) shows
+        // the targets' colours too: only the verdicts' text is laid out now.
+        const later = this.inflight;
+        this.showVerdicts(!later);
+        if (!later) this.drawTrajectory();
         this.targets.setEnvelope(e, null);
       }
       this.shownRegion = e.region_key;
       this.shownVerdicts = shown;
-      if (!this.envDirty && sent === JSON.stringify(this.store.targets())) this.hooks.envelopeMs.push(performance.now() - started);
+      if (!this.envDirty && sent === JSON.stringify(this.store.targets())) {
+        const now = performance.now();
+        this.hooks.envelopeMs.push(now - started);
+        this.hooks.envelopePhases.push({ wait: t0 - started, answer: t1 - t0, draw: now - t1, server: e.timing.server_ms });
+      }
     } catch (err) {
       // A scenario the server refuses is shown by the flight's answer (the same message);
       // an envelope-only failure (a bird that holds no level flight, flown by a search) here.
@@ -241,17 +272,16 @@ class Studio {
     } finally {
       this.hooks.envelopes++;
       this.envInflight = false;
-      if (this.envDirty) void this.requestEnvelope();
-      else if (this.glbWanted && !this.inflight && !this.dirty && !this.glbTimer) this.scheduleGlb();
+      this.next();
     }
   }
 
   /** Each target's verdict next to it in the side view (and its colour in every view). */
-  private showVerdicts(): void {
+  private showVerdicts(redraw = true): void {
     const e = this.envelope;
     const targets = this.store.targets();
     const legs = targets.map((_, i) => e?.legs.find((l) => l.index === i) ?? null);
-    this.view.setVerdicts(legs.map((l) => l?.verdict ?? ""));
+    this.view.setVerdicts(legs.map((l) => l?.verdict ?? ""), redraw);
     const boxes = legs.map((l, i) => {
       const div = document.createElement("div");
       div.className = "verdict-label";
@@ -319,8 +349,8 @@ class Studio {
     if (this.glbTimer) clearTimeout(this.glbTimer);
     this.glbTimer = setTimeout(() => {
       this.glbTimer = 0;
-      // The envelope's verdicts before the bird: building the .glb would share the server's
-      // interpreter with the envelope (requestEnvelope asks again once it answered).
+      // Not while a pair is on its way (next() asks again once both answered): building the
+      // .glb would share the server's interpreter with them.
       if (!this.inflight && !this.dirty && !this.envInflight) void this.loadGlb();
     }, GLB_DELAY_MS);
   }

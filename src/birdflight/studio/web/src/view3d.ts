@@ -381,10 +381,10 @@ export class View3D {
 
   /** Colour each target by its leg's verdict ("reachable", "marginal", "out of reach"; ""
    * for none yet). */
-  setVerdicts(verdicts: string[]): void {
+  setVerdicts(verdicts: string[], redraw = true): void {
     this.verdicts = verdicts;
     this.targetMeshes.forEach((m, i) => this.colourTarget(m, verdicts[i] ?? ""));
-    this.render();
+    if (redraw) this.render();
   }
 
   private colourTarget(m: THREE.Mesh, verdict: string): void {
