@@ -667,6 +667,12 @@ class Studio {
     });
     const polygons = env && env.region.length >= 3 ? [{ x: env.region.map((p) => p[0]), y: env.region.map((p) => p[1]), fill: "rgba(47,127,216,0.07)", stroke: "rgba(47,127,216,0.55)", label: "reach from the start (envelope)" }] : [];
     const lines = [];
+    // Where the envelope's model of the flight gives up on a leg out of reach (or marginal):
+    // its planned path, dashed in the verdict's colour.
+    for (const l of env?.legs ?? []) {
+      if (l.verdict === "reachable" || l.path.length < 2) continue;
+      lines.push({ x: l.path.map((p) => p[0]), y: l.path.map((p) => p[1]), color: VERDICT_COLORS[l.verdict], label: "", width: 1.2, dash: [5, 4] });
+    }
     const segments: Array<[number, number, number, number, string]> = [];
     if (f) {
       const s = f.series;
