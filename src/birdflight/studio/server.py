@@ -71,6 +71,8 @@ PARSERS = 2
 MAX_PARSE_WAITING = 32
 #: Deepest nesting of arrays and objects a request body may have (a scenario needs 4).
 MAX_NESTING = 32
+#: Longest a simulation waits for the envelope requests being answered to finish first.
+ENVELOPE_FIRST_S = 0.25
 #: Seconds a client has to send a request's head, and then its body.
 HEAD_TIMEOUT_S = 10.0
 BODY_TIMEOUT_S = 10.0
@@ -316,6 +318,10 @@ class Studio:
         self.videos = VideoJobs(limits)
         self.limiter = anyio.CapacityLimiter(WORKERS)
         self.parsers = anyio.CapacityLimiter(PARSERS)
+        self.envelopes = anyio.CapacityLimiter(1)
+        self.envelope_waiting = 0
+        self.enveloping: set[int] = set()  # envelopes being answered (a simulation waits)
+        self._env_seq = 0
         self.waiting = 0
         self.parsing = 0
         self.initial_path = scenario
@@ -412,6 +418,7 @@ class Studio:
                 pose_controls=pose,
                 mode_poses=controls.mode_poses(),
                 models=["handcrafted", "moment", "sweep"],
+                default_search=controls.default_searches(),
                 limits=self.limits,
             )
             self._controls = out.model_dump_json().encode()
@@ -458,9 +465,43 @@ class Studio:
     async def simulate(self, request: Request) -> Response:
         t0 = time.perf_counter()
         raw = await self.raw_body(request)
+        # The envelope's verdicts first: the page sends the envelope, then the simulation, for
+        # every change, and the course (pure Python, ~25 ms) and the simulation would share the
+        # interpreter (the GIL) if run together.  Only those already running are waited for
+        # (envelopes keep coming while a target is dragged), at most ENVELOPE_FIRST_S.
+        before = set(self.enveloping)
+        with anyio.move_on_after(ENVELOPE_FIRST_S):
+            while before & self.enveloping:
+                await anyio.sleep(0.001)
         out: api.FlightOut = await self.in_worker(self._simulate, raw)
         out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
         return _json(out)
+
+    async def envelope(self, request: Request) -> Response:
+        """The envelope in a worker of its own (one at a time, the newest request of a tab
+        wins on the page), so it never holds a simulation's place."""
+        t0 = time.perf_counter()
+        raw = await self.raw_body(request)
+        if self.envelope_waiting >= MAX_WAITING:
+            raise fail(
+                "busy", f"{self.envelope_waiting} envelopes are waiting; try again shortly", 429
+            )
+        self.envelope_waiting += 1
+        self._env_seq += 1
+        me = self._env_seq
+        self.enveloping.add(me)
+        try:
+            out: api.EnvelopeOut = await anyio.to_thread.run_sync(
+                _guarded, self._envelope, raw, limiter=self.envelopes
+            )
+            out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
+            return _json(out)
+        finally:
+            self.envelope_waiting -= 1
+            self.enveloping.discard(me)
+
+    def _envelope(self, raw: bytes) -> api.EnvelopeOut:
+        return self.service.envelope(decode(raw, api.EnvelopeRequest).scenario)
 
     def _simulate(self, raw: bytes) -> api.FlightOut:
         return self.service.simulate(decode(raw, api.SimulateRequest).scenario)
@@ -542,6 +583,7 @@ class Studio:
 
                     scn = load(self.initial_path)
             self.warm_up_s = await anyio.to_thread.run_sync(self.service.warm_up, scn)
+            threading.Thread(target=self.service.warm_envelope, args=(scn,), daemon=True).start()
             yield
             self.videos.close()
 
@@ -553,6 +595,7 @@ class Studio:
             Route("/api/open", self.open, methods=["POST"]),
             Route("/api/parse", self.parse, methods=["POST"]),
             Route("/api/simulate", self.simulate, methods=["POST"]),
+            Route("/api/envelope", self.envelope, methods=["POST"]),
             Route("/api/toml", self.toml, methods=["POST"]),
             Route("/api/save", self.save, methods=["POST"]),
             Route("/api/flights/{fid:str}/flight.glb", self.glb),
