@@ -614,5 +614,5 @@ def test_envelope_of_a_bad_or_unflyable_scenario_is_a_clear_answer(
 
 def test_controls_say_each_models_default_search(client: httpx.Client):
     got = client.get("/api/controls").json()["default_search"]
-    assert got == {"handcrafted": "line", "moment": "energy", "sweep": "closest"}
+    assert got == {"handcrafted": "line", "moment": "energy", "sweep": "energy"}
     assert Scenario.model_validate({"control": {"model": "moment"}}).control.search == got["moment"]

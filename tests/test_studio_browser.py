@@ -240,7 +240,8 @@ def test_play_and_scrub_move_the_bird(tab: Page):
     scrub = tab.page.locator("#scrub").bounding_box()
     tab.page.mouse.click(scrub["x"] + scrub["width"] * 0.25, scrub["y"] + scrub["height"] / 2)
     t1 = tab.hooks("time()")
-    assert 2.0 < t1 < 4.5
+    end = tab.flight()["summary"]["duration_s"]  # the flight ends at its touchdown
+    assert 0.15 * end < t1 < 0.35 * end
     pos1 = tab.hooks("birdScreen()")
     readout = tab.page.locator("#readout").inner_text()
     assert f"{t1:.2f} s" in readout and "speed" in readout and "stroke" in readout
@@ -389,7 +390,8 @@ def test_two_tabs_at_once(context, server: str):
         a.wait_idle(n_a)
         b.wait_idle(n_b)
         assert b.flight()["summary"]["duration_s"] == pytest.approx(8.0)
-        assert a.flight()["summary"]["duration_s"] == pytest.approx(12.2)
+        # a's flight runs to its touchdown, long past b's 8 s
+        assert a.flight()["summary"]["duration_s"] > 12.0
         assert a.flight()["target_radius_m"] == 3.0 and b.flight()["target_radius_m"] == 2.0
         assert a.errors == [] and b.errors == []
     finally:
@@ -647,8 +649,9 @@ def test_a_target_dragged_out_of_reach_says_so_at_once(tab: Page):
 def test_switching_the_model_switches_the_search_and_says_so(tab: Page):
     """moment -> sweep: the search follows to the sweep model's default (the file's line
     search was not chosen here), the search control shows it, and the answer is a flight or,
-    while the sweep model cannot fly this scenario (on this branch it needs cg_shift_limit),
-    a message saying so; never a crash.  A search the person chose stays."""
+    while the sweep model cannot fly this scenario (this eagle has no tail, and its beat-mean
+    pitch is unstable without one: refused before the flight), a message saying so; never a
+    crash.  A search the person chose stays."""
     tab.open_group("control")
     defaults = tab.page.evaluate("fetch('/api/controls').then((r) => r.json())")["default_search"]
     search = tab.field("control.search")
@@ -656,18 +659,18 @@ def test_switching_the_model_switches_the_search_and_says_so(tab: Page):
     n = tab.count()
     tab.field("control.model").locator("select").select_option("sweep")
     tab.wait_idle(n, glb=False)
-    assert tab.hooks("scenario()")["control"]["search"] == defaults["sweep"] == "closest"
-    assert search.locator("select").input_value() == "closest"
-    assert "switched from line to closest" in search.locator(".note").inner_text()
-    assert search.locator(".chip").inner_text() == "default closest"  # the model's own
+    assert tab.hooks("scenario()")["control"]["search"] == defaults["sweep"] == "energy"
+    assert search.locator("select").input_value() == "energy"
+    assert "switched from line to energy" in search.locator(".note").inner_text()
+    assert search.locator(".chip").inner_text() == "default energy"  # the model's own
     if tab.hooks("lastError") is None:
         assert tab.flight()["summary"]["model"] == "sweep"
     else:
         banner = tab.page.locator("#banner")
         assert banner.is_visible()
         text = banner.inner_text()
-        assert text.startswith("Switched to the sweep model (search: closest)"), text
-        assert "cg_shift_limit" in text or "blew up" in text or "tumbled" in text, text
+        assert text.startswith("Switched to the sweep model (search: energy)"), text
+        assert "needs a tail" in text, text
     tab.shot("23_switched_to_sweep.png")
     search.scroll_into_view_if_needed()
     tab.shot("24_search_follows_the_model.png", '.ctl[data-key="control.search"]')
