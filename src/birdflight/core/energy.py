@@ -368,21 +368,40 @@ class LegPlan:
         """The steepest climb angle (rad) of the planned path from ``s`` to the target."""
         if s >= self.span:
             return math.atan(self.end_slope)
-        q = np.linspace(s, self.span, 9)
-        y = np.array([self.height(float(v)) for v in q])
-        return float(np.max(np.arctan(np.diff(y) / np.diff(q))))
+        step = (self.span - s) / 6.0
+        ys = [self.height(s + k * step) for k in range(7)]
+        return math.atan(max(b - a for a, b in zip(ys, ys[1:], strict=False)) / step)
 
     def carrot(self, s: float, y: float, reach: float) -> tuple[float, float]:
         """The point of the path (along-track, up; m) ahead of the bird at (s, y) and
-        ``reach`` m from it (bisection along the path; the bird closer than ``reach`` to it)."""
-        lo, hi = s, s + reach
-        for _ in range(24):
-            mid = 0.5 * (lo + hi)
-            if math.hypot(mid - s, self.height(mid) - y) < reach:
-                lo = mid
+        ``reach`` m from it: the root of |point - bird| = reach in [s, s + reach] by the
+        Illinois variant of regula falsi, to a thousandth of ``reach`` (the bird closer than
+        ``reach`` to the path; farther off, the path's point at s + reach)."""
+
+        def gap(q: float) -> float:
+            return math.hypot(q - s, self.height(q) - y) - reach
+
+        a, b = s, s + reach
+        fa, fb = gap(a), gap(b)
+        if fa >= 0.0 or fb <= 0.0:
+            return b, self.height(b)
+        side = 0
+        for _ in range(20):
+            c = b - fb * (b - a) / (fb - fa)
+            fc = gap(c)
+            if abs(fc) <= 1e-3 * reach:
+                return c, self.height(c)
+            if fc > 0.0:  # the root lies in [a, c]
+                b, fb = c, fc
+                if side == 1:
+                    fa *= 0.5
+                side = 1
             else:
-                hi = mid
-        return hi, self.height(hi)
+                a, fa = c, fc
+                if side == -1:
+                    fb *= 0.5
+                side = -1
+        return b, self.height(b)
 
 
 def needed_speed(
@@ -501,7 +520,7 @@ class EnergyControl:
         if height <= 0.0:
             return 0.0
         lo, hi = -0.5 * math.pi, 0.0  # needed() grows as the dive steepens
-        for _ in range(30):
+        for _ in range(16):  # to 2.4e-5 rad
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if needed(mid) > height else (lo, mid)
         return hi  # the steepest angle still allowed
