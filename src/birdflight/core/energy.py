@@ -228,9 +228,21 @@ def stall_speed(scn: Scenario) -> float:
     return math.sqrt(2 * w / (scn.atmosphere.sea_level_density * scn.wing.area * cl))
 
 
-def _table_key(scn: Scenario) -> str:
+def _table_key(scn: Scenario, phase: Phase | None = None) -> str:
     parts = (scn.bird, scn.wing, scn.aero, scn.beat, scn.atmosphere, scn.phases[0])
-    return "|".join(p.model_dump_json() for p in parts) + f"|{_table_height(scn)}"
+    key = "|".join(p.model_dump_json() for p in parts) + f"|{_table_height(scn)}"
+    return key if phase is None else key + "|held " + _held_phase(scn, phase).model_dump_json()
+
+
+def _held_phase(scn: Scenario, phase: Phase) -> Phase:
+    """The table's one phase for a table of ``phase``: its pose and profile drag resolved (a
+    ``land`` phase's default pose and Cd0 of 0.40), beaten about with the effort."""
+    return Phase(
+        start=0.0,
+        mode="flap",
+        pose=phase.resolved_pose(),
+        profile_drag=phase.resolved_profile_drag(scn.aero.profile_drag),
+    )
 
 
 def _table_height(scn: Scenario) -> float:
@@ -239,10 +251,11 @@ def _table_height(scn: Scenario) -> float:
     return float(round(scn.initial.position[1], -2))
 
 
-def _trim_table(scn: Scenario) -> TrimTable:
+def _trim_table(scn: Scenario, phase: Phase | None = None) -> TrimTable:
+    one = Phase(start=0.0, mode="flap", pose=scn.phases[0].pose)
     held = scn.model_copy(
         update={
-            "phases": [Phase(start=0.0, mode="flap", pose=scn.phases[0].pose)],
+            "phases": [one if phase is None else _held_phase(scn, phase)],
             "control": scn.control.model_copy(
                 update={"model": "moment", "search": "energy", "body_angle": [(0.0, 0.0)]}
             ),
@@ -287,13 +300,17 @@ def _trim_table(scn: Scenario) -> TrimTable:
 _TABLES: dict[str, TrimTable] = {}
 
 
-def trim_table(scn: Scenario) -> TrimTable:
-    """The bird's trim table (computed once per bird, wing, beat and air; the last 32 kept)."""
-    key = _table_key(scn)
+def trim_table(scn: Scenario, phase: Phase | None = None) -> TrimTable:
+    """The bird's trim table (computed once per bird, wing, beat and air; the last 32 kept):
+    beating about the first phase's pose with the cruise profile drag, or, given ``phase``,
+    about that phase's pose with its profile drag (the landing's table of the ``land`` pose;
+    effort 0 is then the pose held with its drag, and the brake adds to that drag as it does
+    in flight)."""
+    key = _table_key(scn, phase)
     if key not in _TABLES:
         if len(_TABLES) >= 32:
             _TABLES.pop(next(iter(_TABLES)))
-        _TABLES[key] = _trim_table(scn)
+        _TABLES[key] = _trim_table(scn, phase)
     return _TABLES[key]
 
 

@@ -207,33 +207,24 @@ class Lander:
         self.scn = scn
         self.spec = spec(scn)
         self.energy = energy
-        if energy is not None:
-            self.table: TrimTable = energy.table
-        else:  # the forces of the land pose (its brake column: the pose with its drag)
-            pose = next((p for p in scn.phases if p.mode == "land"), scn.phases[0])
-            held = scn.model_copy(update={"phases": [pose.model_copy(update={"start": 0.0})]})
-            self.table = trim_table(held)
-        tab = self.table
         self.h = scn.initial.heading
         self.g = scn.atmosphere.gravity
         self.ground = scn.simulation.ground
         self.v_stall = stall_speed(scn)
-        glider = energy is None
-        self.v_app = (GLIDE_APPROACH_FACTOR if glider else APPROACH_FACTOR) * self.v_stall
-        self.v_hold = self._least_held_speed()
-        self.v_td = (
-            self.spec.touchdown_speed
-            if self.spec.touchdown_speed is not None
-            else HOLD_SHARE * self.v_hold
-        )
-        # The flare's speed loop brakes toward this, below what the wing holds, so the bird
-        # settles (over a given point it brakes to v_td there instead).
-        self.v_brake = min(self.v_td, TOUCHDOWN_FACTOR * self.v_stall)
-        t_lo, _ = tab.thrust_range(self.v_app, tab.weight)
-        braked = math.asin(min(max(-t_lo / tab.weight, 0.0), 1.0))
-        share = SLOPE_SHARE if energy is not None else 1.0
-        self.slope = self.spec.glide_slope if self.spec.glide_slope is not None else share * braked
-        self.slope = max(self.slope, math.radians(1.0))
+        # The trim table of the pose in force: under energy control the bird beats about the
+        # held pose of its phase, with that phase's profile drag (a ``land`` phase: 40 deg
+        # dihedral and Cd0 0.40, not the first phase's flapping pose and cruise drag), so each
+        # phase has its own table (``table_at``).  A glider holds the land pose.
+        self._tables: dict[int, TrimTable] = {}
+        self._phase = -1
+        land = next((i for i, p in enumerate(scn.phases) if p.mode == "land"), None)
+        self._land_held = land is not None
+        if energy is not None:  # the first phase's table until the bird flies into the next
+            self._adopt(energy.table, self._phase_table(0 if land is None else land))
+            self._phase = 0
+        else:
+            self._phase = 0 if land is None else land
+            self._adopt(self._phase_table(self._phase), self._phase_table(self._phase))
         period = 1.0 / scn.beat.frequency
         if energy is not None:
             self.tau_path = energy.tau_path
@@ -245,9 +236,6 @@ class Lander:
             # A lightly damped servo (the paper's has zeta = 0.19) takes longer than its ramp
             # lag to turn the body: at least 1 / omega, the time scale of its step response.
             self.tau_path = 2.0 * (max(self.servo_lag, 1.0 / om) + 0.125 * period)
-        # Angle of attack of the wing's largest beat-mean normal force with the brake on.
-        _, no, _ = tab._at_speed(self.v_app)
-        self.alpha_flare = float(tab.alphas[int(np.argmax(no[:, 0]))])
         self.point: tuple[float, float] | None = self.spec.point
         self.given = self.point is not None  # False once the bird lands ahead instead
         self.surface = self.point[1] if self.point is not None else self.ground
@@ -258,12 +246,74 @@ class Lander:
         # Hold-off height: what the touchdown sink rate loses in one wingbeat.
         self.hold_off = TOUCHDOWN_SINK / scn.beat.frequency
 
-    def _least_held_speed(self) -> float:
+    def _phase_table(self, k: int) -> TrimTable:
+        """The trim table of phase ``k``'s held pose and profile drag (cached)."""
+        if k not in self._tables:
+            if self.energy is not None and k == 0:
+                self._tables[k] = self.energy.table
+            else:
+                self._tables[k] = trim_table(self.scn, self.scn.phases[k])
+        return self._tables[k]
+
+    def _adopt(self, table: TrimTable, held: TrimTable) -> None:
+        """Take ``table`` as the forces the guidance inverts, and derive from it the speeds,
+        the glide slope and the flare's angle of attack; ``held`` is the table of the pose
+        the bird lands in (its slope and least held speed, fixed once the landing begins)."""
+        self.table = table
+        tab = held
+        self.v_hold = self._least_held_speed(tab)
+        # The approach speed is a factor over the stall speed of the pose that lands (V_SR is
+        # the stall speed in the landing configuration, 14 CFR 25.125): the wing's, or the
+        # least speed the landing pose holds the bird at, whichever is higher (the eagle's
+        # land pose, 40 deg dihedral and Cd0 0.40, holds it from 10.1 m/s, its wing from 9.25).
+        glider = self.energy is None
+        factor = GLIDE_APPROACH_FACTOR if glider else APPROACH_FACTOR
+        self.v_app = factor * (self.v_stall if glider else max(self.v_stall, self.v_hold))
+        self.v_td = (
+            self.spec.touchdown_speed
+            if self.spec.touchdown_speed is not None
+            else HOLD_SHARE * self.v_hold
+        )
+        # The flare's speed loop brakes toward this, below what the wing holds, so the bird
+        # settles (over a given point it brakes to v_td there instead).
+        self.v_brake = min(self.v_td, TOUCHDOWN_FACTOR * self.v_stall)
+        lo = self._column(tab)
+        # The slope: a share of the steepest descent in the landing configuration, the
+        # landing pose's drag: the full brake of a beating pose (the brake raises the profile
+        # drag to the landing pose's), the pose itself held when the table is a land phase's
+        # (its brake would double that drag).
+        cfg = lo if not self._land_held else int(np.flatnonzero(tab.efforts == 0.0)[0])
+        t_lo = float(tab.forces(self.v_app, tab.weight)[1][cfg])
+        braked = math.asin(min(max(-t_lo / tab.weight, 0.0), 1.0))
+        share = SLOPE_SHARE if self.energy is not None else 1.0
+        self.slope = self.spec.glide_slope if self.spec.glide_slope is not None else share * braked
+        self.slope = max(self.slope, math.radians(1.0))
+        # Angle of attack of the wing's largest beat-mean normal force held in its pose.
+        _, no, _ = tab._at_speed(self.v_app)
+        self.alpha_flare = float(tab.alphas[int(np.argmax(no[:, lo]))])
+
+    def _column(self, tab: TrimTable) -> int:
+        """The effort column of the least thrust the bird can give: the full brake under
+        energy control; a glider's pose held with its own drag (effort 0 of its table)."""
+        return 0 if self.energy is not None else int(np.flatnonzero(tab.efforts == 0.0)[0])
+
+    def table_at(self, t: float) -> TrimTable:
+        """The trim table of the phase in force at time ``t`` (a phase counts from the middle
+        of its blend), switched to as the bird flies into it."""
+        if self.energy is None:
+            return self.table
+        starts = [p.start + 0.5 * p.blend for p in self.scn.phases]
+        k = max((i for i, s0 in enumerate(starts) if t >= s0 - 1e-9), default=0)
+        if k != self._phase:
+            self._phase = k
+            self.table = self._phase_table(k)
+        return self.table
+
+    def _least_held_speed(self, tab: TrimTable) -> float:
         """The least speed at which the wing, at its largest beat-mean normal force with the
-        brake on, still carries the weight (m/s; the normal force grows as V^2 between the
-        table's speeds)."""
-        tab = self.table
-        n_max = tab.normal[:, :, 0].max(axis=1)  # over the angles of attack, per speed
+        brake on (a glider: its pose held), still carries the weight (m/s; the normal force
+        grows as V^2 between the table's speeds)."""
+        n_max = tab.normal[:, :, self._column(tab)].max(axis=1)  # over the angles of attack
         k = int(np.argmax(n_max >= tab.weight))
         if n_max[k] < tab.weight:
             return float(tab.speeds[-1])
@@ -303,7 +353,9 @@ class Lander:
         tab = self.table
         _, no, _ = tab._at_speed(v)
         # The largest normal force: with the full beat under energy control, else the pose's.
-        n_max = float(no.max()) if self.energy is not None else float(no[:, 0].max())
+        n_max = (
+            float(no.max()) if self.energy is not None else float(no[:, self._column(tab)].max())
+        )
         spare = max(n_max - tab.weight * math.cos(gamma), 0.05 * tab.weight)
         radius = tab.mass * v * v / spare
         g = abs(min(gamma, 0.0))
@@ -317,7 +369,7 @@ class Lander:
         tab, v = self.table, self.v_app
         h_f = self._flare_height(v, -self.slope)
         tau = max(h_f - self.hold_off, 0.1) / max(v * math.sin(self.slope) - FLARE_END_SINK, 0.3)
-        t_lo, _ = tab.thrust_range(v, tab.weight)
+        t_lo = float(tab.forces(v, tab.weight)[1][self._column(tab)])
         brake = max(-t_lo / tab.mass, 0.1)
         sink = v * math.sin(self.slope)
         run = tau * v * math.log(max(sink / FLARE_END_SINK, 1.0)) + max(
@@ -369,9 +421,10 @@ class Lander:
             # Without a beat to spend, a glider chooses its speed, not its path: the path
             # whose braked drag gives the speed change toward the approach speed over the
             # phugoid time (V' = T/m - g sin gamma); it lands where that glide takes it.
-            t_lo, _ = self.table.thrust_range(v, self.table.weight * math.cos(gamma))
+            tab = self.table
+            t_lo = float(tab.forces(v, tab.weight * math.cos(gamma))[1][self._column(tab)])
             v_rate = (self.v_app - v) / phugoid_time(v, self.g)
-            s = (t_lo / self.table.mass - v_rate) / self.g
+            s = (t_lo / tab.mass - v_rate) / self.g
             return math.asin(min(max(s, -1.0), 1.0)), self.v_app
         # Approach: a point on the glide slope LOOKAHEAD_TIME of flight ahead; the slope
         # meets the surface the flare's float before the landing point (``float_distance``).
@@ -393,11 +446,13 @@ class Lander:
         )
 
     # -- how -----------------------------------------------------------------------------
-    def choose_energy(self, state: np.ndarray) -> tuple[float, float]:
+    def choose_energy(self, state: np.ndarray, t: float | None = None) -> tuple[float, float]:
         """(body-angle set-point rad, effort) under energy control: the path and speed
-        commands of ``_guide`` through the trim table, as ``EnergyControl.choose`` does."""
+        commands of ``_guide`` through the trim table of the phase in force at time ``t``
+        (``table_at``; None: the table in use), as ``EnergyControl.choose`` does."""
         assert self.energy is not None
-        ec, tab = self.energy, self.table
+        ec = self.energy
+        tab = self.table if t is None else self.table_at(t)
         m, w = tab.mass, tab.weight
         v, gamma = ec.measure(state)
         gamma_cmd, v_cmd = self._guide(state, v, gamma)
@@ -419,15 +474,15 @@ class Lander:
     def body_setpoint(self, state: np.ndarray) -> float:
         """The moment model's body-angle set-point without energy control (the wings beat or
         hold their pose as the phases say): the angle of attack that gives the normal force
-        of the commanded turn, from the brake column of the trim table (the land pose's drag),
-        up to that of the wing's largest lift."""
+        of the commanded turn, from the trim table of the land pose held with its drag, up to
+        that of the wing's largest lift."""
         v = math.hypot(state[K.S_VX], state[K.S_VY])
         gamma = math.atan2(state[K.S_VY], self.h * state[K.S_VX])
         gamma_cmd, _ = self._guide(state, v, gamma)
         tab = self.table
         gamma_rate = (gamma_cmd - gamma) / self.tau_path
         normal = tab.weight * math.cos(gamma) + tab.mass * v * gamma_rate
-        alpha = float(tab.forces(v, normal)[0][0])
+        alpha = float(tab.forces(v, normal)[0][self._column(tab)])
         alpha = min(
             max(alpha + self.servo_lag * gamma_rate, float(tab.alphas[0])), self.alpha_flare
         )

@@ -389,7 +389,7 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         if lander is not None and lander.engaged(done * dt, k >= len(targets)):
             if energy is not None:
                 n = min(n, n_land)
-                setpoint, effort = lander.choose_energy(state[0])
+                setpoint, effort = lander.choose_energy(state[0], done * dt)
             else:
                 n = min(n, n_land)
                 if c.model == "moment":  # the body angle set directly (core.landing), ...
