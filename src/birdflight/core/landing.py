@@ -44,8 +44,10 @@ from .params import Landing, Scenario
 APPROACH_FACTOR = 1.23
 #: The same for a bird that cannot beat while landing (the moment model without energy
 #: control, in its land pose): it swoops in faster so its flare has lift to spare.  Chosen by
-#: trial on the moment eagle (1.23, 1.4, 1.6: sink at touchdown 3.9, 3.1, 2.1 m/s).
-GLIDE_APPROACH_FACTOR = 1.6
+#: trial on the moment eagle with the land pose's own table (factors 1.15, 1.23, 1.3, 1.4, 1.6:
+#: touchdown 9.45, 9.81, 9.96, 10.64, 11.91 m/s, sinking 3.03, 2.45, 2.16, 2.13, 2.69 m/s, body
+#: -0.5, 5.3, 7.6, 5.0, -2.1 deg; none below its stall speed of 9.25 m/s, see docs/model.md).
+GLIDE_APPROACH_FACTOR = 1.3
 #: The hold-off brakes toward this share of the stall speed, below what the wing holds, so
 #: the bird settles (the speed loop's target; toward a given point the braking is planned).
 TOUCHDOWN_FACTOR = 0.8
@@ -67,6 +69,11 @@ FLARE_END_SINK = 0.5 * TOUCHDOWN_SINK
 #: before it is over it).  Chosen by trial on eight perches 40-150 m past the pigeon's course,
 #: 2-20 m up: at 1.0 it met 1 of 8, at 2.0 and 3.0 all 8 (about 1.3 and 0.5 m short).
 PERCH_HOLD = 2.0
+#: The flare's time constant is at least this many times the path loop's (``_lag_floor``).
+#: Chosen by trial on the eagle under energy control landing at points 190-240 m past its
+#: last target (0 to 2.25: touchdown at 9.4-9.5 m/s, above its stall speed of 9.25 m/s;
+#: 2.5: 9.33; 2.75: 9.15; 3: 9.00 m/s); the pigeon's flare is higher anyway (unchanged).
+FLARE_LAG_FACTOR = 3.0
 #: Margin on the height the flare needs (as for the ground floor of energy control).
 FLARE_MARGIN = 1.5
 
@@ -361,6 +368,14 @@ class Lander:
         g = abs(min(gamma, 0.0))
         return FLARE_MARGIN * (radius * (1.0 - math.cos(g)) + v * self.tau_path * math.sin(g))
 
+    def _lag_floor(self, h_flare: float, sink: float) -> float:
+        """The flare height, raised so that the exponential flare's time constant is at least
+        FLARE_LAG_FACTOR times the path loop's own: a slow path loop (the eagle's, 0.62 s
+        against the pigeon's 0.31 s) would else lag the exponential and meet the surface still
+        on the slope."""
+        lag = self.hold_off + max(sink - FLARE_END_SINK, 0.0) * FLARE_LAG_FACTOR * self.tau_path
+        return max(h_flare, lag)
+
     def float_distance(self) -> float:
         """How far beyond the glide slope's foot the flare carries the bird (m): the exponential
         flare, tau ln(sink / v_end) at the approach speed, then the hold-off,
@@ -372,9 +387,11 @@ class Lander:
         t_lo = float(tab.forces(v, tab.weight)[1][self._column(tab)])
         brake = max(-t_lo / tab.mass, 0.1)
         sink = v * math.sin(self.slope)
-        run = tau * v * math.log(max(sink / FLARE_END_SINK, 1.0)) + max(
-            v * v - self.v_td**2, 0.0
-        ) / (2.0 * brake)
+        # The braking is flown during the exponential flare (``_guide``): the longer of the two.
+        run = max(
+            tau * v * math.log(max(sink / FLARE_END_SINK, 1.0)),
+            max(v * v - self.v_td**2, 0.0) / (2.0 * brake),
+        )
         return max(run - h_f / math.tan(self.slope), 0.0)
 
     def _guide(self, state: np.ndarray, v: float, gamma: float) -> tuple[float, float]:
@@ -388,6 +405,7 @@ class Lander:
             h_flare = self._flare_height(self.v_app, -self.slope)
         else:  # a glider's path is its own: the pull-out from where it is
             h_flare = self._flare_height(v, gamma)
+        h_flare = self._lag_floor(h_flare, sink)
         if not self.flaring and height <= h_flare and dist < 4 * height + 30:
             self.flaring = True
             self.tau_flare = max(height - self.hold_off, 0.1) / max(sink - FLARE_END_SINK, 0.3)
@@ -414,7 +432,15 @@ class Lander:
                 # Brake at the constant deceleration that reaches the touchdown speed at the
                 # point: the tau strategy's tau-dot = -0.5 (Lee et al. 1993) on the speed
                 # above the touchdown speed.
-                self.v_rate = -max(v * v - self.v_td**2, 0.0) / (2.0 * max(dist, 0.5))
+                # No later than where the flare reaches the hold-off height: the exponential
+                # gap' = -(gap / tau + v_end) gets there after tau ln(1 + gap / (tau v_end))
+                # (a draggy land pose that cannot float to the point settles short of it,
+                # slowly, rather than at its approach speed).
+                t_hold = self.tau_flare * math.log1p(
+                    max(gap, 0.0) / (self.tau_flare * FLARE_END_SINK)
+                )
+                reach = max(v * math.cos(gamma) * t_hold, 0.5)
+                self.v_rate = -max(v * v - self.v_td**2, 0.0) / (2.0 * max(min(dist, reach), 0.5))
             gamma_cmd = -math.asin(min(sink_cmd / max(v, 1.0), 1.0))
             return gamma_cmd, self.v_brake
         if self.energy is None:
@@ -466,8 +492,14 @@ class Lander:
         thrust = m * v_rate + w * math.sin(gamma)
         normal = w * math.cos(gamma) + m * v * gamma_rate
         alpha, effort, _ = tab.solve(v, normal, thrust)
+        # No higher than the angle of attack of the largest normal force at this effort (the
+        # lower of its two table columns'): past it the wing loses lift.  In the flapping pose
+        # that is the table's top at every effort; in the land pose the held wing's lift
+        # peaks at 18 deg, the full beat's at 42 deg.
         _, no, _ = tab._at_speed(v)
-        hi_a = float(tab.alphas[int(np.argmax(no[:, -1]))])
+        k = int(np.clip(np.searchsorted(tab.efforts, effort), 1, len(tab.efforts) - 1))
+        peaks = tab.alphas[np.argmax(no[:, k - 1 : k + 1], axis=0)]
+        hi_a = float(peaks.min())
         alpha = min(max(alpha + self.servo_lag * gamma_rate, float(tab.alphas[0])), hi_a)
         return gamma + alpha, effort
 
