@@ -133,8 +133,8 @@ def test_a_dive_into_the_ground_is_a_crash_and_says_why() -> None:
 def test_the_shipped_eagles_touch_down_and_keep_their_course() -> None:
     """The moment eagle (the paper's line search) still passes P1-P3 within 2 m and its flight
     ends at the ground in its landing phase, not 40 m up as before; it is judged by the same
-    bounds (measured: 9.88 m/s against its stall speed of 9.25 m/s: a crash, see
-    docs/model.md, "Landing")."""
+    bounds (measured: 9.96 m/s against its stall speed of 9.25 m/s, sinking 2.16 m/s, body
+    7.6 deg: a crash, see docs/model.md, "Landing")."""
     scn = load(SCENARIOS / "eagle_moment.toml")
     f = fly(scn)
     assert all(t.closest_distance <= 2.0 for t in f.targets[:3])
@@ -142,6 +142,85 @@ def test_the_shipped_eagles_touch_down_and_keep_their_course() -> None:
     assert f.t[-1] > scn.phases[-1].start and f.t[-1] < scn.simulation.duration
     td = touchdown_of(scn, f.rec, f.end)
     assert td is not None and td.sink_rate < 3.05 and td.body_angle > 0
+
+
+@pytest.fixture(scope="module")
+def eagle_energy() -> Scenario:
+    """The moment eagle's course under energy control, as a user's course flies it."""
+    scn = load(SCENARIOS / "eagle_moment.toml")
+    return with_(scn, control={"search": "energy"}, simulation={"duration": 45.0})
+
+
+def _table_value(tab, v: float, alpha: float, effort: float, which: int) -> float:  # type: ignore[no-untyped-def]
+    """Thrust (which = 0) or normal force (1) of the trim table, linear in alpha and effort."""
+    at = tab._at_speed(v)[which]
+    col = [float(np.interp(alpha, tab.alphas, at[:, k])) for k in range(len(tab.efforts))]
+    return float(np.interp(effort, tab.efforts, col))
+
+
+def test_in_the_land_phase_energy_control_inverts_the_land_pose_table(
+    eagle_energy: Scenario,
+) -> None:
+    """The land phase's beat-mean thrust is what the table of the land pose (40 deg dihedral,
+    Cd0 0.40) says, within 2 N, at the flown speed, angle of attack and effort; the first
+    phase's table, which the landing inverted before, is off by more than 20 N (measured:
+    -31.4 N flown, -31.0 N from the land pose's table, +1.7 N from the flapping pose's)."""
+    from birdflight.core.energy import trim_table
+    from birdflight.core.landing import Lander
+
+    scn = eagle_energy
+    f = fly(scn)
+    land = scn.phases[2]
+    lt, ft = trim_table(scn, land), trim_table(scn)
+    assert Lander(scn, None).table is lt  # the glider holds the same pose
+    n = int(round(1.0 / (scn.beat.frequency * scn.simulation.dt)))  # steps of one beat
+    alpha = f.body_angle - f.climb_angle
+    worst_old = 0.0
+    for t0 in (13.0, 15.0, 17.0, 19.0):
+        i = int(np.searchsorted(f.t, t0))
+        sl = slice(i, i + n)
+        v, a = float(f.speed[sl].mean()), float(alpha[sl].mean())
+        e = float(f.rec[sl, 1 + K.S_EFF].mean())
+        got = float(f.diag(K.D_THRUST)[sl].mean())
+        assert abs(got - _table_value(lt, v, a, e, 0)) < 2.0, (t0, got)
+        worst_old = max(worst_old, abs(got - _table_value(ft, v, a, e, 0)))
+    assert worst_old > 20.0
+
+
+@pytest.mark.parametrize("x", [None, -300.0, -350.0])
+def test_the_eagle_under_energy_control_lands(eagle_energy: Scenario, x: float | None) -> None:
+    """The eagle's course under energy control in its flapping pose (no land phase), then a
+    landing ahead or at a point 190-240 m past P4: a landing within the bounds (measured:
+    ahead 8.79 m/s, sinking 2.13 m/s, body 30.3 deg; at the points 9.00 m/s, 1.37 m/s, 24-27
+    deg, 11.7 m short of the point: the flare of this slow path loop carries it less far than
+    planned)."""
+    landing: dict[str, object] = {} if x is None else {"point": (x, 0.0)}
+    scn = with_(eagle_energy, phases=[{"start": 0.0, "mode": "flap"}], landing=landing)
+    f = fly(scn)
+    assert all(t.closest_distance <= 2.0 for t in f.targets[:2])
+    _check_landed(f)
+    td = touchdown_of(scn, f.rec, f.end)
+    assert td is not None and td.speed < 9.15 and td.body_angle > math.radians(15.0)
+    if x is not None:  # short of the point (the bird flies toward -X), by less than 15 m
+        assert 0.0 < td.position[0] - x < 15.0, td.position
+
+
+def test_an_eagle_that_misses_its_perch_lands_on_the_ground_beyond(
+    eagle_energy: Scenario,
+) -> None:
+    """The eagle does not yet reach a perch (10 m up, 180 m past P4): it comes down to the
+    perch's height some 13 m short of it, flies on beneath it and lands on the ground ahead
+    within the bounds instead (measured 45 m past, 8.78 m/s, sinking 2.18 m/s), never crashing
+    into the perch nor flying through the ground."""
+    scn = with_(
+        eagle_energy,
+        phases=[{"start": 0.0, "mode": "flap"}],
+        landing={"point": (-290.0, 10.0), "perch": True},
+    )
+    f = fly(scn)
+    _check_landed(f)
+    td = touchdown_of(scn, f.rec, f.end)
+    assert td is not None and td.on == "ground" and td.position[0] < -290.0
 
 
 M = '[control]\nmodel = "moment"\n'  # energy control, the moment model's default search

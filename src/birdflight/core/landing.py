@@ -3,12 +3,14 @@
 Once the landing begins (the first ``land`` phase has started, or the last target is dealt
 with when the scenario has a ``[landing]`` table) the guidance flies the bird:
 
-1. **Approach.**  Under energy control, down a straight glide slope at 1.23 V_s (V_s the
-   stall speed; 1.23 V_SR is an aircraft's reference landing speed, 14 CFR 25.125), the
-   slope half the steepest descent the air brake holds at that speed (trim table), pursuing
-   a point on it 1.5 s of flight ahead.  For a given point the slope ends the flare's float
+1. **Approach.**  Under energy control, down a straight glide slope at 1.23 times the stall
+   speed of the pose that lands (the wing's V_s, or the least speed that pose holds the bird
+   up at if higher; 1.23 V_SR is an aircraft's reference landing speed, 14 CFR 25.125), the
+   slope half the steepest descent the landing configuration holds at that speed, pursuing
+   a point on it 1.5 s of flight ahead.  The forces come from the trim table of the pose in
+   force (a ``land`` phase has its own: its pose and profile drag, ``table_at``).  For a given point the slope ends the flare's float
    before it.  A bird that cannot beat (the moment or sweep model in a ``land`` pose) flies
-   its speed, 1.6 V_s, not a path, and lands where that glide takes it.
+   its speed, 1.3 V_s, not a path, and lands where that glide takes it.
 2. **Flare**, from the height the pull-out needs: the commanded sink rate is proportional to
    the height above a hold-off height, plus 0.5 m/s, so the time to contact stays constant
    (the exponential flare of automatic landing, a form of the tau strategy: pigeons braking

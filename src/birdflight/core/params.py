@@ -879,7 +879,7 @@ class Landing(Frozen):
     )
     glide_slope: Finite | None = _a(
         None,
-        "Approach path below the horizon (none: half the steepest descent the bird's air brake holds at its approach speed, docs/model.md)",
+        "Approach path below the horizon (none: half the steepest descent the bird holds at its approach speed in the landing configuration, braked or in its land pose, docs/model.md)",
         gt=0,
         le=45,
     )
