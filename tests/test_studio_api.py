@@ -186,6 +186,86 @@ def test_simulate_answers_the_flight_and_its_report(client: httpx.Client, moment
     assert len(csv.text.strip().splitlines()) == len(direct.t) + 1
 
 
+def _animation(data: bytes) -> tuple[dict, dict[str, np.ndarray]]:
+    """``animation.bin`` (api.ANIMATION_FORMAT) read back: its header and arrays."""
+    import struct
+
+    assert data[:4] == b"BFAN"
+    version, h = struct.unpack_from("<II", data, 4)
+    assert version == 1 and h % 4 == 0
+    head = json.loads(data[12 : 12 + h])
+    n, j = head["frames"], len(head["joints"])
+    body = np.frombuffer(data, "<f4", offset=12 + h)
+    assert len(body) == n * (1 + 3 + 4 + 4 * j)  # nothing more, nothing less
+    cut = np.cumsum([n, 3 * n, 4 * n])
+    times, tr, rot, joints = np.split(body, cut)
+    return head, {
+        "times": times,
+        "translation": tr.reshape(n, 3),
+        "rotation": rot.reshape(n, 4),
+        "joints": joints.reshape(j, n, 4),
+    }
+
+
+def test_animation_payload_is_the_glb_flight_animation(client: httpx.Client, moment: dict):
+    """animation.bin carries the .glb's own ``flight`` keys (bit for bit), without the mesh and textures;
+    the geometry key changes with the bird's feathers and not with its course."""
+    import pygltflib
+
+    f = client.post("/api/simulate", json={"scenario": moment}).json()
+    r = client.get(f["downloads"]["animation"])
+    assert r.status_code == 200 and r.headers["content-type"] == "application/octet-stream"
+    head, a = _animation(r.content)
+    glb = client.get(f["downloads"]["glb"]).content
+    doc = pygltflib.GLTF2.load_from_bytes(glb)
+    blob = doc.binary_blob()
+    assert head["geometry_key"] == f["geometry_key"] and head["flight_id"] == f["flight_id"]
+    assert head["fps"] == doc.scenes[0].extras["frame_rate_fps"]
+    assert len(r.content) < 0.6 * len(glb)  # no mesh, skin, textures or other animations
+    nodes = {n.name: i for i, n in enumerate(doc.nodes)}
+    anim = next(x for x in doc.animations if x.name == "flight")
+
+    def keys(node: str, path: str) -> tuple[np.ndarray, np.ndarray]:
+        ch = next(
+            c for c in anim.channels if c.target.node == nodes[node] and c.target.path == path
+        )
+        s = anim.samplers[ch.sampler]
+
+        def acc(i: int) -> np.ndarray:
+            ac = doc.accessors[i]
+            view = doc.bufferViews[ac.bufferView]
+            width = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}[ac.type]
+            arr = np.frombuffer(blob, "<f4", ac.count * width, view.byteOffset or 0)
+            return arr.reshape(ac.count, width).squeeze()
+
+        return acc(s.input), acc(s.output)
+
+    t, tr = keys(head["rig"], "translation")
+    assert len(t) == head["frames"] > 500  # the whole 13 s flight at 50 fps
+    np.testing.assert_array_equal(a["times"], t)
+    np.testing.assert_array_equal(a["translation"], tr)
+    np.testing.assert_array_equal(a["rotation"], keys(head["rig"], "rotation")[1])
+    assert "wing.R.wrist" in head["joints"] and len(head["joints"]) == len(anim.channels) - 2
+    for k, name in enumerate(head["joints"]):
+        np.testing.assert_array_equal(a["joints"][k], keys(name, "rotation")[1], err_msg=name)
+    wrist = a["joints"][head["joints"].index("wing.R.wrist")]
+    assert np.ptp(wrist, axis=0).max() > 0.05  # the wing beats in it
+    # The key: the same for a moved target, another for a bigger bird.
+    moved = copy.deepcopy(moment)
+    moved["targets"][0] = [moved["targets"][0][0], moved["targets"][0][1] + 2.0]
+    g = client.post("/api/simulate", json={"scenario": moved}).json()
+    assert g["geometry_key"] == f["geometry_key"] and g["flight_id"] != f["flight_id"]
+    _, b = _animation(client.get(g["downloads"]["animation"]).content)
+    m = min(len(a["times"]), len(b["times"]))
+    assert np.abs(b["translation"][:m] - a["translation"][:m]).max() > 0.5  # another path
+    n_sec = moment.get("appearance", {}).get("secondaries", 14)
+    fewer = _changed(moment, "appearance", "secondaries", n_sec - 2)  # another mesh
+    h = client.post("/api/simulate", json={"scenario": fewer})
+    assert h.status_code == 200, h.text
+    assert h.json()["geometry_key"] != f["geometry_key"]
+    assert client.get("/api/flights/feedbeef/animation.bin").status_code == 404
+
+
 def test_handcrafted_flight_has_no_search(client: httpx.Client, root: Path):
     scn = client.post("/api/open", json={"path": "scenarios/eagle_handcrafted.toml"}).json()
     r = client.post("/api/simulate", json={"scenario": scn["scenario"]})

@@ -693,3 +693,88 @@ def test_switching_the_model_switches_the_search_and_says_so(tab: Page):
     tab.wait_idle(n, glb=False)
     assert tab.hooks("scenario()")["control"]["search"] == "closest"
     assert "kept closest" in search.locator(".note").inner_text()
+
+
+# --- the bird after an edit: its animation alone, or a new .glb ---------------------------------
+
+
+def _fetched(tab: Page, part: str) -> int:
+    """How many requests the page made for URLs containing ``part`` (resource timing)."""
+    return int(
+        tab.page.evaluate(
+            f"performance.getEntriesByType('resource').filter(e => e.name.includes({part!r})).length"
+        )
+    )
+
+
+def _edit_target(tab: Page, index: int, y: float) -> None:
+    box = tab.page.locator(f'[data-target="{index}"] input[aria-label="targets[{index}][1]"]')
+    box.fill(f"{y:g}")
+    box.press("Enter")
+
+
+JOINTS = ("bird.rig", "head", "wing.R.hand", "wing.L.primary.10", "tail.R.06", "foot.L")
+
+
+def test_an_edit_that_keeps_the_bird_animates_it_without_a_glb(tab: Page):
+    """A moved target changes the flight, not the bird: the page fetches only the flight's
+    animation.bin, keeps the loaded rig, and the bird flies the new path; the clip it builds
+    puts every joint where the .glb's own clip does (within 1e-4 m)."""
+    tab.page.evaluate("performance.setResourceTimingBufferSize(10000)")
+    before = tab.flight()
+    glbs, anims = _fetched(tab, "flight.glb"), _fetched(tab, "animation.bin")
+    x, y = tab.hooks("scenario()")["targets"][3]
+    n = tab.count()
+    _edit_target(tab, 3, y + 3.0)
+    tab.wait_idle(n)
+    after = tab.flight()
+    assert after["flight_id"] != before["flight_id"]
+    assert after["geometry_key"] == before["geometry_key"]
+    assert tab.hooks("birdLoads")[-1]["path"] == "animation"
+    assert tab.hooks("birdLoads")[-1]["flight"] == after["flight_id"]
+    assert _fetched(tab, "flight.glb") == glbs and _fetched(tab, "animation.bin") == anims + 1
+    # The bird flies the new path: at the step where the two paths are farthest apart its rig
+    # is at the new flight's cg (the rig node is the cg less the body-frame cg offset, cm).
+    s0, s1 = before["series"], after["series"]
+    m = min(len(s0["t"]), len(s1["t"]))
+    gap = np.hypot(np.subtract(s1["x"][:m], s0["x"][:m]), np.subtract(s1["y"][:m], s0["y"][:m]))
+    k = int(np.argmax(gap))
+    assert gap[k] > 1.0
+    t = s1["t"][k]
+    rig = np.array(tab.hooks(f"nodeWorld('bird.rig', {t})"))
+    assert np.hypot(rig[2] - s1["x"][k], rig[1] - s1["y"][k]) < 0.3
+    assert np.hypot(rig[2] - s0["x"][k], rig[1] - s0["y"][k]) > gap[k] - 0.3
+    # The same joints from the .glb of the same flight.
+    times = [0.0, 1.234, t, 0.5 * after["summary"]["duration_s"] + 0.011]
+    mine = [[tab.hooks(f"nodeWorld('{j}', {tt})") for j in JOINTS] for tt in times]
+    tab.hooks("setBirdUpdate('glb')")
+    tab.page.evaluate("window.__studio.reloadBird()")
+    tab.hooks("setBirdUpdate('auto')")
+    assert tab.hooks("birdLoads")[-1]["path"] == "glb"
+    assert _fetched(tab, "flight.glb") == glbs + 1
+    theirs = [[tab.hooks(f"nodeWorld('{j}', {tt})") for j in JOINTS] for tt in times]
+    diff = np.abs(np.array(mine, dtype=float) - np.array(theirs, dtype=float))
+    assert diff.max() < 1e-4, diff.max()
+    spread = np.ptp(np.array(theirs, dtype=float)[2], axis=0)  # the joints are apart (not 0)
+    assert spread.max() > 0.5
+    tab.hooks(f"setTime({t})")
+    tab.shot("20_bird_after_animation_update.png", "#view")
+
+
+def test_an_edit_of_the_bird_loads_its_new_glb(tab: Page):
+    """A longer hand (wing.semispan_primaries) is another mesh and skeleton: a new .glb."""
+    before = tab.flight()
+    glbs, anims = _fetched(tab, "flight.glb"), _fetched(tab, "animation.bin")
+    tab.open_group("wing")
+    box = tab.field("wing.semispan_primaries").locator("input.num")
+    box.scroll_into_view_if_needed()
+    value = float(box.input_value())
+    n = tab.count()
+    box.fill(f"{value + 0.03:g}")
+    box.press("Enter")
+    tab.wait_idle(n)
+    after = tab.flight()
+    assert after["scenario"]["wing"]["semispan_primaries"] == pytest.approx(value + 0.03)
+    assert after["geometry_key"] != before["geometry_key"]
+    assert tab.hooks("birdLoads")[-1]["path"] == "glb"
+    assert _fetched(tab, "flight.glb") == glbs + 1 and _fetched(tab, "animation.bin") == anims

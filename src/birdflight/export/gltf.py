@@ -37,13 +37,16 @@ carrying a small sphere.
 
 from __future__ import annotations
 
+import hashlib
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pygltflib as g
 
 from ..core.flight import Flight
+from ..core.params import Scenario
 from . import appearance as A
 from . import mesh as M
 from . import rig as R
@@ -103,11 +106,22 @@ def rotation_to_quaternion(rot: np.ndarray) -> np.ndarray:
 
 def _continuous(q: np.ndarray) -> np.ndarray:
     """Flip signs along axis 0 so consecutive quaternions are in the same hemisphere (the
-    shorter slerp between keyframes)."""
-    q = q.copy()
-    for i in range(1, len(q)):
-        flip = np.einsum("...k,...k->...", q[i], q[i - 1]) < 0
-        q[i][flip] *= -1
+    shorter slerp between keyframes).
+
+    Key i keeps its sign when its dot product with key i-1 (as already flipped) is >= 0: the
+    sign of key i is the running product of the signs of the raw dot products, restarting at
+    +1 after an exact 0 (one vectorised pass instead of a loop over the keys)."""
+    q = np.array(q, dtype=float)
+    if len(q) < 2:
+        return q
+    d = np.einsum("n...k,n...k->n...", q[1:], q[:-1])
+    if np.any(d == 0):  # a restart: the plain loop (never seen with real poses)
+        for i in range(1, len(q)):
+            flip = np.einsum("...k,...k->...", q[i], q[i - 1]) < 0
+            q[i][flip] *= -1
+        return q
+    sign = np.cumprod(np.where(d < 0, -1.0, 1.0), axis=0)
+    q[1:] *= sign[..., None]
     return q
 
 
@@ -191,21 +205,25 @@ def animation_frames(flight: Flight, fps: int) -> dict[str, int]:
     }
 
 
-def _clips(flight: Flight, fps: int) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]:
-    """Per animation: name, key times (s), rig-node transforms (n, 4, 4) in glTF axes, joints'
-    body-frame transforms (n, J, 4, 4)."""
-    scn = flight.scenario
-    frames = animation_frames(flight, fps)
-    out = []
-    # The flight, resampled at the frames.
-    n = frames["flight"]
+def _flight_clip(flight: Flight, fps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The whole flight resampled at the frames of ``fps``: key times (s), rig-node transforms
+    (n, 4, 4) in glTF axes, joints' body-frame transforms (n, J, 4, 4)."""
+    n = animation_frames(flight, fps)["flight"]
     times = np.arange(n + 1) / fps
     drive = M.flight_drive(flight).resample(flight.t - flight.t[0], times)
     rot, t = M.body_to_world_at(flight, times)
     rig = np.tile(np.eye(4), (n + 1, 1, 1))
     rig[:, :3, :3] = WORLD_TO_GLTF @ rot @ WORLD_TO_GLTF.T  # the body's turn, in glTF axes
     rig[:, :3, 3] = t @ WORLD_TO_GLTF.T
-    out.append(("flight", times, rig, R.pose(scn, drive)))
+    return times, rig, R.pose(flight.scenario, drive)
+
+
+def _clips(flight: Flight, fps: int) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]:
+    """Per animation: name, key times (s), rig-node transforms (n, 4, 4) in glTF axes, joints'
+    body-frame transforms (n, J, 4, 4)."""
+    scn = flight.scenario
+    frames = animation_frames(flight, fps)
+    out = [("flight", *_flight_clip(flight, fps))]
     # In place: the rig node at rest (the bird at the origin facing glTF +Z).
     still = np.eye(4)
     for name, drive in (
@@ -216,6 +234,59 @@ def _clips(flight: Flight, fps: int) -> list[tuple[str, np.ndarray, np.ndarray, 
         times = np.arange(k) / fps if name == "flap_cycle" else np.array([0.0, GLIDE_SECONDS])
         out.append((name, times, np.tile(still, (k, 1, 1)), R.pose(scn, drive)))
     return out
+
+
+@dataclass(frozen=True)
+class Tracks:
+    """One animation's keys as the .glb stores them (float32, glTF axes): the rig node's
+    translation (n, 3) and rotation (n, 4, quaternions x y z w), each joint's parent-relative
+    rotation (n, J, 4, joints in ``rig.skeleton`` order), at ``times`` (n,) s."""
+
+    times: np.ndarray
+    translation: np.ndarray
+    rotation: np.ndarray
+    joints: np.ndarray
+
+
+def _tracks(
+    parents: tuple[int, ...],
+    rest_local: np.ndarray,
+    times: np.ndarray,
+    rig: np.ndarray,
+    body: np.ndarray,
+    name: str,
+) -> Tracks:
+    local = _gltf_local(parents, body)
+    drift = np.abs(local[:, :, :3, 3] - rest_local[None, :, :3, 3]).max()
+    if drift > 1e-6:  # the rig's design: joints only turn (a bug if not)
+        raise RuntimeError(f"{name}: a joint's translation moves by {drift:.3g} m")
+    f32 = np.float32
+    return Tracks(
+        times=times.astype(f32),
+        translation=rig[:, :3, 3].astype(f32),
+        rotation=_continuous(rotation_to_quaternion(rig[:, :3, :3])).astype(f32),
+        joints=_continuous(rotation_to_quaternion(local[:, :, :3, :3])).astype(f32),
+    )
+
+
+def flight_tracks(flight: Flight, fps: int = DEFAULT_FPS) -> Tracks:
+    """The keys of the .glb's ``flight`` animation (``build`` writes these same arrays): what
+    the studio animates a loaded bird with when only the flight changed."""
+    if fps not in FRAME_RATES:
+        raise ValueError(f"frame rate {fps!r} fps: allowed {', '.join(map(str, FRAME_RATES))} fps")
+    scn = flight.scenario
+    skel = R.skeleton(scn)
+    rest_local = _gltf_local(skel.parents, R.rest_pose(scn))
+    return _tracks(skel.parents, rest_local, *_flight_clip(flight, fps), "flight")
+
+
+def geometry_key(scn: Scenario) -> str:
+    """What a .glb's mesh, skeleton, rest pose, skin and textures depend on (the bird, its wing
+    and its appearance; ``mesh.model``, ``rig.skeleton``, ``rig.rest_pose``,
+    ``appearance.textures``), hashed: two flights with one key differ only in their
+    animations and target markers."""
+    text = "|".join(m.model_dump_json() for m in (scn.bird, scn.wing, scn.appearance))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _gltf_local(parents: tuple[int, ...], body: np.ndarray) -> np.ndarray:
@@ -320,24 +391,19 @@ def build(flight: Flight, fps: int = DEFAULT_FPS) -> g.GLTF2:
 
     animations = []
     for name, times, rig, body in _clips(flight, fps):
-        local = _gltf_local(skel.parents, body)
-        drift = np.abs(local[:, :, :3, 3] - rest_local[None, :, :3, 3]).max()
-        if drift > 1e-6:  # the rig's design: joints only turn (a bug if not)
-            raise RuntimeError(f"{name}: a joint's translation moves by {drift:.3g} m")
-        t_acc = w.add(times.astype(np.float32), _FLOAT, bounds=True)
+        tr = _tracks(skel.parents, rest_local, times, rig, body, name)
+        t_acc = w.add(tr.times, _FLOAT, bounds=True)
         samplers, channels = [], []
-
-        quats = _continuous(rotation_to_quaternion(local[:, :, :3, :3]))
         tracks = [
-            (1, "translation", rig[:, :3, 3]),
-            (1, "rotation", _continuous(rotation_to_quaternion(rig[:, :3, :3]))),
-            *((first_joint + j, "rotation", quats[:, j]) for j in range(n_joints)),
+            (1, "translation", tr.translation),
+            (1, "rotation", tr.rotation),
+            *((first_joint + j, "rotation", tr.joints[:, j]) for j in range(n_joints)),
         ]
         for node, path, values in tracks:
             samplers.append(
                 g.AnimationSampler(
                     input=t_acc,
-                    output=w.add(values.astype(np.float32), _FLOAT),
+                    output=w.add(values, _FLOAT),
                     interpolation="LINEAR",
                 )
             )

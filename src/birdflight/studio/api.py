@@ -33,6 +33,10 @@ is wrong (malformed, too big, a path outside the roots, an unknown flight) or th
     POST /api/save      SaveRequest    SavedOut        write that TOML inside a root (409 if
                                                         the file exists and not overwrite)
     GET  /api/flights/{id}/flight.glb                  skinned, animated bird (``export.gltf``)
+    GET  /api/flights/{id}/animation.bin               the .glb's ``flight`` animation alone
+                                                        (``ANIMATION_FORMAT``): the page
+                                                        re-animates the bird it holds when the
+                                                        flight's ``geometry_key`` is unchanged
     GET  /api/flights/{id}/trajectory.csv              ``export.tables.write_csv``
     POST /api/flights/{id}/video  VideoRequest JobOut  start an MP4 render (``export.video``)
     GET  /api/jobs/{id}                JobOut          its progress
@@ -55,6 +59,17 @@ MAX_TOML_CHARS = 200_000
 
 class Message(BaseModel):
     model_config = ConfigDict(extra="forbid", json_schema_serialization_defaults_required=True)
+
+
+#: The layout of ``animation.bin`` (all little-endian): the 4 bytes ``BFAN``, a uint32
+#: format version (1), a uint32 header length h, h bytes of UTF-8 JSON (``frames`` n,
+#: ``fps``, ``rig`` the rig node's name, ``joints`` the J joint names in skeleton order,
+#: ``geometry_key``, ``flight_id``; padded with spaces to a multiple of 4), then float32
+#: arrays: key times (n) s; the rig node's translation (n x 3) m and rotation (n x 4,
+#: quaternion x y z w), glTF axes; per joint, in ``joints`` order, its rotation (n x 4).
+#: The very arrays ``export.gltf.build`` writes as the ``flight`` animation.
+ANIMATION_FORMAT = b"BFAN"
+ANIMATION_VERSION = 1
 
 
 # --- requests -------------------------------------------------------------------------------
@@ -223,6 +238,7 @@ class TimingOut(Message):
 
 class DownloadsOut(Message):
     glb: str
+    animation: str
     csv: str
     video: str
 
@@ -244,6 +260,10 @@ class FlightOut(Message):
     target_radius_m: float
     heading: int
     ground_y_m: float = Field(description="Height of the drawn ground (as in the video)")
+    geometry_key: str = Field(
+        description="What the .glb's mesh, skeleton and textures depend on "
+        "(export.gltf.geometry_key): equal keys, the same bird but its animation"
+    )
     timing: TimingOut
     downloads: DownloadsOut
 

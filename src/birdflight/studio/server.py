@@ -523,6 +523,10 @@ class Studio:
     async def glb(self, request: Request) -> Response:
         return await self._download(request, self.service.glb, "model/gltf-binary", "glb")
 
+    async def animation(self, request: Request) -> Response:
+        data = await self.in_worker(self.service.animation, request.path_params["fid"])
+        return Response(data, media_type="application/octet-stream")
+
     async def csv(self, request: Request) -> Response:
         return await self._download(request, self.service.csv, "text/csv", "csv")
 
@@ -599,6 +603,7 @@ class Studio:
             Route("/api/toml", self.toml, methods=["POST"]),
             Route("/api/save", self.save, methods=["POST"]),
             Route("/api/flights/{fid:str}/flight.glb", self.glb),
+            Route("/api/flights/{fid:str}/animation.bin", self.animation),
             Route("/api/flights/{fid:str}/trajectory.csv", self.csv),
             Route("/api/flights/{fid:str}/video", self.video_start, methods=["POST"]),
             Route("/api/jobs/{jid:str}", self.job),

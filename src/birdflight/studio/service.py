@@ -21,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import struct
 import threading
 import time
 import uuid
@@ -35,6 +36,8 @@ from ..core.flight import Flight, FlightError, fly
 from ..core.params import Scenario
 from ..scenario import ScenarioError, from_dict, to_dict
 from .api import (
+    ANIMATION_FORMAT,
+    ANIMATION_VERSION,
     ApiError,
     DownloadsOut,
     EnvelopeFiguresOut,
@@ -354,6 +357,7 @@ class Service:
         self.limits = limits
         self.flights = _Cache(KEEP_FLIGHTS)
         self._glb = _Cache(KEEP_GLB)
+        self._animations = _Cache(KEEP_GLB)
         self._regions = _Cache(KEEP_REGIONS)
         self._legs = _Cache(KEEP_REGIONS)  # legs already judged, per scenario but its targets
         self._legs_lock = threading.Lock()
@@ -518,6 +522,7 @@ class Service:
         self, fid: str, flight: Flight, scn: Scenario, t0: float, t1: float, t2: float
     ) -> FlightOut:
         from ..export import tables
+        from ..export.gltf import geometry_key
         from ..export.video import ground_level
 
         data = tables.summary(flight)
@@ -538,9 +543,11 @@ class Service:
             target_radius_m=scn.control.target_radius,
             heading=scn.initial.heading,
             ground_y_m=ground_level(flight),
+            geometry_key=geometry_key(scn),
             timing=TimingOut(validate_ms=0.0, simulate_ms=0.0, server_ms=0.0),
             downloads=DownloadsOut(
                 glb=f"/api/flights/{fid}/flight.glb",
+                animation=f"/api/flights/{fid}/animation.bin",
                 csv=f"/api/flights/{fid}/trajectory.csv",
                 video=f"/api/flights/{fid}/video",
             ),
@@ -582,6 +589,47 @@ class Service:
             self._glb.put(fid, data)
         with self._lock:
             self._glb_locks.pop(fid, None)
+        return data
+
+    def animation(self, fid: str) -> bytes:
+        """The .glb's ``flight`` animation alone (``api.ANIMATION_FORMAT``): the same keys,
+        without the mesh, skeleton and textures the page already holds."""
+        cached = self._animations.get(fid)
+        if cached is not None:
+            return cached
+        flight = self.flight(fid)
+        from ..export import gltf
+        from ..export import rig as R
+
+        try:
+            tr = gltf.flight_tracks(flight)
+        except Exception as err:  # an exporter bug must not take the server down
+            raise fail(
+                "export", f"animation export failed: {type(err).__name__}: {err}", 500
+            ) from None
+        header = json.dumps(
+            {
+                "frames": len(tr.times),
+                "fps": gltf.DEFAULT_FPS,
+                "rig": gltf.RIG_NAME,
+                "joints": list(R.skeleton(flight.scenario).names),
+                "geometry_key": gltf.geometry_key(flight.scenario),
+                "flight_id": fid,
+            }
+        ).encode()
+        header += b" " * (-len(header) % 4)
+        data = b"".join(
+            [
+                ANIMATION_FORMAT,
+                struct.pack("<II", ANIMATION_VERSION, len(header)),
+                header,
+                tr.times.astype("<f4").tobytes(),
+                tr.translation.astype("<f4").tobytes(),
+                tr.rotation.astype("<f4").tobytes(),
+                np.ascontiguousarray(tr.joints.transpose(1, 0, 2)).astype("<f4").tobytes(),
+            ]
+        )
+        self._animations.put(fid, data)
         return data
 
     def csv(self, fid: str) -> bytes:

@@ -5,7 +5,7 @@ import type { ControlsOut, EnvelopeOut, FlightOut, JobOut } from "./generated/ap
 import { nearest, Plot, type Band, type Marker } from "./plot";
 import { clone, fmt, ScenarioStore } from "./state";
 import { TargetsPanel } from "./targets";
-import { VERDICT_COLORS, View3D, type CameraMode } from "./view3d";
+import { parseAnimation, VERDICT_COLORS, View3D, type CameraMode } from "./view3d";
 
 const $ = <T extends HTMLElement = HTMLElement>(id: string) => document.getElementById(id) as T;
 const STROKES = ["none", "downstroke", "upstroke"];
@@ -15,7 +15,18 @@ interface StudioHooks {
   ready: boolean;
   flights: number;
   errors: number;
+  /** The flight whose bird is drawn (by its .glb or by its animation.bin). */
   glbLoaded: string | null;
+  /** How each new bird came: its .glb fetched and parsed, or only its animation (the loaded
+   * bird kept: its geometry key did not change), and the ms from asking to applied. */
+  birdLoads: Array<{ flight: string; path: "glb" | "animation"; ms: number }>;
+  /** "auto": a new .glb only when the geometry key changes; "glb": every flight (the old
+   * way; benchmarks/studio_roundtrip.py times both in one session). */
+  setBirdUpdate(mode: "auto" | "glb"): void;
+  /** Load the shown flight's bird again (by the current mode); resolves once drawn. */
+  reloadBird(): Promise<void>;
+  /** World position (glTF axes, m) of a node of the bird (glTF name) at time t. */
+  nodeWorld(name: string, t: number): [number, number, number] | null;
   flight: FlightOut | null;
   lastError: string | null;
   roundTripMs: number[];
@@ -72,6 +83,7 @@ class Studio {
   private glbWanted: FlightOut | null = null;
   private changedAt = 0;
   private glbTimer = 0;
+  private birdUpdate: "auto" | "glb" = "auto";
   private lastPhases: Record<string, number> = {};
   // the envelope (/api/envelope): its own request, one at a time, the newest scenario wins
   envelope: EnvelopeOut | null = null;
@@ -137,6 +149,18 @@ class Studio {
       flights: 0,
       errors: 0,
       glbLoaded: null,
+      birdLoads: [],
+      setBirdUpdate: (mode) => {
+        this.birdUpdate = mode;
+      },
+      reloadBird: async () => {
+        if (!this.flight) return;
+        this.glbWanted = this.flight;
+        while (this.glbBusy) await new Promise((r) => setTimeout(r, 5));
+        await this.loadGlb();
+        await new Promise((r) => requestAnimationFrame(() => r(undefined)));
+      },
+      nodeWorld: (name, t) => this.view.nodeWorld(name, t),
       flight: null,
       lastError: null,
       roundTripMs: [],
@@ -355,16 +379,26 @@ class Studio {
     }, GLB_DELAY_MS);
   }
 
-  /** Fetch the flight's .glb (export.gltf) once no newer simulation is waiting. */
+  /** The flight's bird once no newer simulation is waiting: when the bird held has the
+   * flight's geometry key (only the flight changed, not the bird, its wing or appearance),
+   * the flight's animation alone (animation.bin: the .glb's keys, ~1/3 of its bytes, no
+   * textures to decode, no rig to rebuild, no shaders to compile) on the bird held;
+   * otherwise its .glb (export.gltf). */
   private async loadGlb(): Promise<void> {
     if (this.glbBusy || !this.glbWanted) return;
     const f = this.glbWanted;
     this.glbWanted = null;
     this.glbBusy = true;
+    const t0 = performance.now();
     try {
-      const buf = await api.binary(f.downloads.glb);
-      await this.view.loadBird(buf, f.flight_id);
+      let path: "glb" | "animation" = "glb";
+      if (this.birdUpdate === "auto" && this.view.birdGeometryKey === f.geometry_key) {
+        const a = parseAnimation(await api.binary(f.downloads.animation));
+        if (this.view.animateBird(a)) path = "animation";
+      }
+      if (path === "glb") await this.view.loadBird(await api.binary(f.downloads.glb), f.flight_id, f.geometry_key);
       this.hooks.glbLoaded = f.flight_id;
+      this.hooks.birdLoads.push({ flight: f.flight_id, path, ms: performance.now() - t0 });
     } catch (e) {
       this.banner(`The bird could not be loaded: ${e instanceof Error ? e.message : String(e)}`);
     } finally {

@@ -13,6 +13,48 @@ import type { FlightOut, TargetOut } from "./generated/api";
 
 export type CameraMode = "follow" | "orbit" | "side";
 
+/** A flight's ``animation.bin`` (studio/api.py, ANIMATION_FORMAT): the .glb's ``flight``
+ * animation alone, as float32 views into the buffer. */
+export interface FlightAnimation {
+  frames: number;
+  rig: string;
+  joints: string[];
+  geometryKey: string;
+  flightId: string;
+  times: Float32Array;
+  translation: Float32Array;
+  rotation: Float32Array;
+  /** Per joint, in ``joints`` order: its rotation keys (x y z w per frame). */
+  jointRotations: Float32Array[];
+}
+
+export function parseAnimation(buf: ArrayBuffer): FlightAnimation {
+  const dv = new DataView(buf);
+  const magic = String.fromCharCode(...new Uint8Array(buf, 0, 4));
+  if (magic !== "BFAN" || dv.getUint32(4, true) !== 1) throw new Error(`not a version 1 animation (${magic})`);
+  const h = dv.getUint32(8, true);
+  const head = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 12, h))) as {
+    frames: number;
+    rig: string;
+    joints: string[];
+    geometry_key: string;
+    flight_id: string;
+  };
+  const n = head.frames;
+  let at = 12 + h;
+  const take = (k: number): Float32Array => {
+    const a = new Float32Array(buf, at, k);
+    at += 4 * k;
+    return a;
+  };
+  const times = take(n);
+  const translation = take(3 * n);
+  const rotation = take(4 * n);
+  const jointRotations = head.joints.map(() => take(4 * n));
+  if (at !== buf.byteLength) throw new Error(`animation: ${buf.byteLength} bytes, expected ${at}`);
+  return { frames: n, rig: head.rig, joints: head.joints, geometryKey: head.geometry_key, flightId: head.flight_id, times, translation, rotation, jointRotations };
+}
+
 // As in export/video.py (the picture of the video and of the studio agree).
 const CAMERA_DISTANCE = 7.0;
 const CAMERA_ELEVATION = (10 * Math.PI) / 180;
@@ -144,8 +186,14 @@ export class View3D {
   private readonly birdHolder = new THREE.Group();
   private readonly birdMarker: THREE.Mesh;
   private mixer: THREE.AnimationMixer | null = null;
+  private clip: THREE.AnimationClip | null = null;
   private clipDuration = 0;
+  private birdRoot: THREE.Object3D | null = null;
+  /** The loaded bird's nodes by their glTF names (three sanitises ``Object3D.name``). */
+  private birdNodes = new Map<string, THREE.Object3D>();
   birdFlightId: string | null = null;
+  /** FlightOut.geometry_key of the loaded .glb: its mesh, skeleton and textures. */
+  birdGeometryKey: string | null = null;
   private sideZoom = 1;
   private sidePan = new THREE.Vector2(0, 0);
   private lastBird = new THREE.Vector3();
@@ -402,27 +450,67 @@ export class View3D {
   }
 
   /** Load the bird of a flight's .glb (export.gltf) and play its animation at the time. */
-  async loadBird(buf: ArrayBuffer, flightId: string): Promise<void> {
+  async loadBird(buf: ArrayBuffer, flightId: string, geometryKey: string): Promise<void> {
     const gltf = await new GLTFLoader().parseAsync(buf, "");
     const root = gltf.scene;
+    const nodes = new Map<string, THREE.Object3D>();
     root.traverse((o) => {
       if (o.name.startsWith("target.")) o.visible = false; // drawn by the studio, with the report
       if ((o as THREE.SkinnedMesh).isSkinnedMesh || (o as THREE.Mesh).isMesh) {
         o.frustumCulled = false; // the skeleton moves the mesh far from its bind-pose bounds
       }
+      if (typeof o.userData.name === "string") nodes.set(o.userData.name as string, o);
     });
-    const clip = gltf.animations.find((a) => a.name === "flight") ?? gltf.animations[0];
-    const mixer = new THREE.AnimationMixer(root);
-    if (clip) {
-      const action = mixer.clipAction(clip);
-      action.play();
-      this.clipDuration = clip.duration;
-    }
+    const clip = gltf.animations.find((a) => a.name === "flight") ?? gltf.animations[0] ?? null;
     this.disposeBird();
     this.birdHolder.add(root);
-    this.mixer = mixer;
+    this.birdRoot = root;
+    this.birdNodes = nodes;
+    this.mixer = new THREE.AnimationMixer(root);
+    this.play(clip);
     this.birdFlightId = flightId;
+    this.birdGeometryKey = geometryKey;
     this.setTime(this.t);
+  }
+
+  private play(clip: THREE.AnimationClip | null): void {
+    if (!this.mixer) return;
+    this.mixer.stopAllAction();
+    if (this.clip) this.mixer.uncacheClip(this.clip);
+    this.clip = clip;
+    this.clipDuration = clip ? clip.duration : 0;
+    if (clip) this.mixer.clipAction(clip).play();
+  }
+
+  /** Animate the loaded bird with a flight's ``animation.bin`` instead of loading its .glb
+   * (the same keys, on the same nodes); false, and nothing changed, if the bird held is not
+   * the animation's (another geometry key, or a node missing). */
+  animateBird(a: FlightAnimation): boolean {
+    if (!this.birdRoot || !this.mixer || a.geometryKey !== this.birdGeometryKey) return false;
+    const rig = this.birdNodes.get(a.rig);
+    const joints = a.joints.map((n) => this.birdNodes.get(n));
+    if (!rig || joints.some((j) => !j)) return false;
+    const tracks: THREE.KeyframeTrack[] = [
+      new THREE.VectorKeyframeTrack(`${rig.name}.position`, a.times, a.translation),
+      new THREE.QuaternionKeyframeTrack(`${rig.name}.quaternion`, a.times, a.rotation),
+      ...joints.map((j, k) => new THREE.QuaternionKeyframeTrack(`${j!.name}.quaternion`, a.times, a.jointRotations[k])),
+    ];
+    this.play(new THREE.AnimationClip("flight", -1, tracks));
+    this.birdFlightId = a.flightId;
+    this.setTime(this.t);
+    return true;
+  }
+
+  /** World position (three/glTF axes, m) of the bird's node ``name`` (its glTF name) at time
+   * t, as drawn (tests compare the .glb's clip with the one built from animation.bin). */
+  nodeWorld(name: string, t: number): [number, number, number] | null {
+    const o = this.birdNodes.get(name);
+    if (!o || !this.mixer) return null;
+    this.mixer.setTime(Math.min(Math.max(t, 0), Math.max(0, this.clipDuration - 1e-6)));
+    this.birdHolder.updateMatrixWorld(true);
+    const p = o.getWorldPosition(new THREE.Vector3());
+    this.setTime(this.t);
+    return [p.x, p.y, p.z];
   }
 
   private disposeBird(): void {
@@ -438,6 +526,10 @@ export class View3D {
     }
     this.mixer?.stopAllAction();
     this.mixer = null;
+    this.clip = null;
+    this.birdRoot = null;
+    this.birdNodes = new Map();
+    this.birdGeometryKey = null;
   }
 
   setBirdVisible(v: boolean): void {

@@ -63,6 +63,7 @@ export interface ControlsOut {
 
 export interface DownloadsOut {
   glb: string;
+  animation: string;
   csv: string;
   video: string;
 }
@@ -138,6 +139,8 @@ export interface FlightOut {
   heading: number;
   /** Height of the drawn ground (as in the video) */
   ground_y_m: number;
+  /** What the .glb's mesh, skeleton and textures depend on (export.gltf.geometry_key): equal keys, the same bird but its animation */
+  geometry_key: string;
   timing: TimingOut;
   downloads: DownloadsOut;
 }
