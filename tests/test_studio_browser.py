@@ -747,6 +747,8 @@ def test_an_edit_that_keeps_the_bird_animates_it_without_a_glb(tab: Page):
     # The same joints from the .glb of the same flight.
     times = [0.0, 1.234, t, 0.5 * after["summary"]["duration_s"] + 0.011]
     mine = [[tab.hooks(f"nodeWorld('{j}', {tt})") for j in JOINTS] for tt in times]
+    tab.hooks(f"setTime({t})")
+    tab.shot("20_bird_after_animation_update.png", "#view")
     tab.hooks("setBirdUpdate('glb')")
     tab.page.evaluate("window.__studio.reloadBird()")
     tab.hooks("setBirdUpdate('auto')")
@@ -755,10 +757,11 @@ def test_an_edit_that_keeps_the_bird_animates_it_without_a_glb(tab: Page):
     theirs = [[tab.hooks(f"nodeWorld('{j}', {tt})") for j in JOINTS] for tt in times]
     diff = np.abs(np.array(mine, dtype=float) - np.array(theirs, dtype=float))
     assert diff.max() < 1e-4, diff.max()
+    print("max joint difference, client clip vs glb clip:", diff.max(), "m")
     spread = np.ptp(np.array(theirs, dtype=float)[2], axis=0)  # the joints are apart (not 0)
     assert spread.max() > 0.5
     tab.hooks(f"setTime({t})")
-    tab.shot("20_bird_after_animation_update.png", "#view")
+    tab.shot("21_same_flight_from_its_glb.png", "#view")
 
 
 def test_an_edit_of_the_bird_loads_its_new_glb(tab: Page):
