@@ -11,7 +11,7 @@ targeted simulation, the JSON of the series and the report, HTTP on the loopback
 ``--browser`` also measures the whole path inside Chromium (headless, Debian's): from typing a
 target's coordinate to the page having drawn the new trail, plots and target report (the
 page's own clock, ``performance.now()``), and, edits a moment apart, to the page having drawn
-the new flight's bird (its .glb built, fetched and parsed).
+the new flight's bird: by the page's own path (the bird held re-animated from animation.bin when its geometry key is unchanged) and, edit by edit in turn, by a new .glb every time; and after an edit of the bird's mass, which needs its new .glb.
 
 The envelope (/api/envelope, core.envelope: the reach region and each target's verdict, which
 the page asks for beside every simulation) is timed too: over HTTP alone, a target moved (the
@@ -229,11 +229,16 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
             }""",
             repeats,
         )
-        bird = page.evaluate(
+        # The new bird after an edit of a target, the two ways in turn, edit by edit: as the
+        # page ships ("auto": the bird held re-animated from the flight's animation.bin when its
+        # geometry key is unchanged) and the old way (its .glb fetched and parsed every time).
+        bird, bird_glb, paths = page.evaluate(
             """async (repeats) => {
               const s = window.__studio;
-              const out = [];
-              for (let k = 0; k < repeats + 3; k++) {
+              const out = [], glb = [], paths = [];
+              for (let k = 0; k < 2 * repeats + 4; k++) {
+                const auto = k % 2 === 0;
+                s.setBirdUpdate(auto ? 'auto' : 'glb');
                 const n = s.flights + s.errors;
                 const t0 = performance.now();
                 const box = document.querySelector('[data-target="3"] input[aria-label="targets[3][1]"]');
@@ -243,12 +248,38 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
                 const id = s.flight.flight_id;
                 while (s.glbLoaded !== id) await new Promise((r) => setTimeout(r, 2));
                 await new Promise((r) => requestAnimationFrame(() => r()));  // the new bird drawn
-                if (k >= 3) out.push(performance.now() - t0);
+                if (k >= 4) {
+                  (auto ? out : glb).push(performance.now() - t0);
+                  paths.push(s.birdLoads[s.birdLoads.length - 1].path);
+                }
                 await new Promise((r) => setTimeout(r, 300));  // one edit at a time, not a drag
+              }
+              s.setBirdUpdate('auto');
+              return [out, glb, paths];
+            }""",
+            max(5, repeats // 4),
+        )
+        # An edit of the bird itself (its mass: a new geometry key), which needs its new .glb.
+        bird_edit = page.evaluate(
+            """async (repeats) => {
+              const s = window.__studio;
+              const out = [];
+              for (let k = 0; k < repeats + 2; k++) {
+                const n = s.flights + s.errors;
+                const t0 = performance.now();
+                const box = document.querySelector('input[aria-label="bird.mass"]');
+                box.value = String(4.0 + 0.01 * (k % 2));
+                box.dispatchEvent(new Event('change', { bubbles: true }));
+                await s.answered(n);
+                const id = s.flight.flight_id;
+                while (s.glbLoaded !== id) await new Promise((r) => setTimeout(r, 2));
+                await new Promise((r) => requestAnimationFrame(() => r()));
+                if (k >= 2) out.push(performance.now() - t0);
+                await new Promise((r) => setTimeout(r, 300));
               }
               return out;
             }""",
-            max(5, repeats // 4),
+            max(5, repeats // 6),
         )
         page.evaluate("window.__studio.setMode('side')")  # where the verdicts are drawn
         verdict = page.evaluate(
@@ -282,6 +313,9 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
         "change_to_drawn": _stats(ms),
         "change_to_drawn_without_envelope": _stats(ms_off),
         "change_to_bird": _stats(bird),
+        "change_to_bird_by_glb": _stats(bird_glb),
+        "bird_paths": {p: paths.count(p) for p in sorted(set(paths))},
+        "bird_edit_to_bird": _stats(bird_edit),
         "change_to_verdict": _stats(verdict),
     }
 
@@ -395,6 +429,8 @@ def main() -> None:
             ("change_to_drawn", "in Chromium: change -> drawn"),
             ("change_to_drawn_without_envelope", "  the same, no envelope requests"),
             ("change_to_bird", "in Chromium: change -> new bird"),
+            ("change_to_bird_by_glb", "  the same, a .glb every time (old)"),
+            ("bird_edit_to_bird", "  bird's mass edited -> its new .glb"),
             ("change_to_verdict", "in Chromium: target -> verdict shown"),
         ):
             s = b[key]
