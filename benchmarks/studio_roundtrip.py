@@ -11,7 +11,9 @@ targeted simulation, the JSON of the series and the report, HTTP on the loopback
 ``--browser`` also measures the whole path inside Chromium (headless, Debian's): from typing a
 target's coordinate to the page having drawn the new trail, plots and target report (the
 page's own clock, ``performance.now()``), and, edits a moment apart, to the page having drawn
-the new flight's bird: by the page's own path (the bird held re-animated from animation.bin when its geometry key is unchanged) and, edit by edit in turn, by a new .glb every time; and after an edit of the bird's mass, which needs its new .glb.
+the new flight's bird: by the page's own path (the bird held re-animated from animation.bin
+when its geometry key is unchanged) and, edit by edit in turn, by a new .glb every time; and
+after an edit of the bird's mass, which needs its new .glb.
 
 The envelope (/api/envelope, core.envelope: the reach region and each target's verdict, which
 the page asks for beside every simulation) is timed too: over HTTP alone, a target moved (the
