@@ -10,7 +10,10 @@ targeted simulation, the JSON of the series and the report, HTTP on the loopback
 
 ``--browser`` also measures the whole path inside Chromium (headless, Debian's): from typing a
 target's coordinate to the page having drawn the new trail, plots and target report (the
-page's own clock, ``performance.now()``), and, edits a moment apart, to the page having drawn
+page's own clock, ``performance.now()``; "drawn" is the start of the second animation frame
+after the change: the first draws it, and the second begins once that frame was produced,
+which in software GL includes the GPU process's work, such as a new bird's texture upload),
+and, edits a moment apart, to the page having drawn
 the new flight's bird: by the page's own path (the bird held re-animated from animation.bin
 when its geometry key is unchanged) and, edit by edit in turn, by a new .glb every time; and
 after an edit of the bird's mass, which needs its new .glb.
@@ -222,7 +225,7 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
                 box.value = String(40 + 0.001 * k);
                 box.dispatchEvent(new Event('change', { bubbles: true }));
                 await s.answered(n);  // trail, targets, plots and report updated
-                await new Promise((r) => requestAnimationFrame(() => r()));  // and the 3-D view drawn
+                for (let f = 0; f < 2; f++) await new Promise((r) => requestAnimationFrame(() => r()));  // drawn, and that frame produced
                 if (k >= 4) (on ? out : off).push(performance.now() - t0);
                 while (on && !same()) await new Promise((r) => setTimeout(r, 1));
               }
@@ -249,7 +252,7 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
                 await s.answered(n);
                 const id = s.flight.flight_id;
                 while (s.glbLoaded !== id) await new Promise((r) => setTimeout(r, 2));
-                await new Promise((r) => requestAnimationFrame(() => r()));  // the new bird drawn
+                for (let f = 0; f < 2; f++) await new Promise((r) => requestAnimationFrame(() => r()));  // drawn, and that frame produced
                 if (k >= 4) {
                   (auto ? out : glb).push(performance.now() - t0);
                   paths.push(s.birdLoads[s.birdLoads.length - 1].path);
@@ -275,7 +278,7 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
                 await s.answered(n);
                 const id = s.flight.flight_id;
                 while (s.glbLoaded !== id) await new Promise((r) => setTimeout(r, 2));
-                await new Promise((r) => requestAnimationFrame(() => r()));
+                for (let f = 0; f < 2; f++) await new Promise((r) => requestAnimationFrame(() => r()));  // drawn, and that frame produced
                 if (k >= 2) out.push(performance.now() - t0);
                 await new Promise((r) => setTimeout(r, 300));
               }
@@ -298,7 +301,7 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
                 const label = () => document.querySelector('#verdicts .verdict-label[data-target="1"]');
                 while (!(same() && (far ? label() && !label().hidden : !label() || label().hidden)))
                   await new Promise((r) => setTimeout(r, 1));
-                await new Promise((r) => requestAnimationFrame(() => r()));
+                for (let f = 0; f < 2; f++) await new Promise((r) => requestAnimationFrame(() => r()));  // drawn, and that frame produced
                 if (k >= 2) out.push(performance.now() - t0);
                 // From a quiet page: the new bird of the last edit loaded and drawn (its first
                 // frame compiles its shaders: a few hundred ms of the page's thread here).

@@ -26,6 +26,7 @@ import threading
 import time
 import uuid
 from collections import OrderedDict
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -350,6 +351,36 @@ class _Cache:
             return self._items[key]
 
 
+def _animation_bin(flight: Flight, fid: str) -> bytes:
+    """``api.ANIMATION_FORMAT`` of the flight: the keys of its .glb's ``flight`` animation."""
+    from ..export import gltf
+    from ..export import rig as R
+
+    tr = gltf.flight_tracks(flight)
+    header = json.dumps(
+        {
+            "frames": len(tr.times),
+            "fps": gltf.DEFAULT_FPS,
+            "rig": gltf.RIG_NAME,
+            "joints": list(R.skeleton(flight.scenario).names),
+            "geometry_key": gltf.geometry_key(flight.scenario),
+            "flight_id": fid,
+        }
+    ).encode()
+    header += b" " * (-len(header) % 4)
+    return b"".join(
+        [
+            ANIMATION_FORMAT,
+            struct.pack("<II", ANIMATION_VERSION, len(header)),
+            header,
+            tr.times.astype("<f4").tobytes(),
+            tr.translation.astype("<f4").tobytes(),
+            tr.rotation.astype("<f4").tobytes(),
+            np.ascontiguousarray(tr.joints.transpose(1, 0, 2)).astype("<f4").tobytes(),
+        ]
+    )
+
+
 class Service:
     """Simulations and the flights they made, shared by every browser tab."""
 
@@ -569,68 +600,37 @@ class Service:
             )
         return flight
 
-    def glb(self, fid: str) -> bytes:
-        """The flight as a skinned, animated glTF binary (``export.gltf``), built once."""
+    def _once(self, cache: _Cache, kind: str, fid: str, build: Callable[[Flight], bytes]) -> bytes:
+        """``build(flight)`` of flight ``fid``, kept in ``cache``: two requests at once (two
+        tabs) build it once."""
         flight = self.flight(fid)
         with self._lock:
-            lock = self._glb_locks.setdefault(fid, threading.Lock())
-        with lock:  # two tabs asking at once build it once
-            cached = self._glb.get(fid)
+            lock = self._glb_locks.setdefault(f"{kind}/{fid}", threading.Lock())
+        with lock:
+            cached = cache.get(fid)
             if cached is not None:
                 return cached
-            from ..export import gltf
-
             try:
-                data = b"".join(gltf.build(flight).save_to_bytes())
+                data = build(flight)
             except Exception as err:  # an exporter bug must not take the server down
                 raise fail(
-                    "export", f"glTF export failed: {type(err).__name__}: {err}", 500
+                    "export", f"{kind} export failed: {type(err).__name__}: {err}", 500
                 ) from None
-            self._glb.put(fid, data)
+            cache.put(fid, data)
         with self._lock:
-            self._glb_locks.pop(fid, None)
+            self._glb_locks.pop(f"{kind}/{fid}", None)
         return data
+
+    def glb(self, fid: str) -> bytes:
+        """The flight as a skinned, animated glTF binary (``export.gltf``), built once."""
+        from ..export import gltf
+
+        return self._once(self._glb, "glTF", fid, lambda f: b"".join(gltf.build(f).save_to_bytes()))
 
     def animation(self, fid: str) -> bytes:
         """The .glb's ``flight`` animation alone (``api.ANIMATION_FORMAT``): the same keys,
         without the mesh, skeleton and textures the page already holds."""
-        cached = self._animations.get(fid)
-        if cached is not None:
-            return cached
-        flight = self.flight(fid)
-        from ..export import gltf
-        from ..export import rig as R
-
-        try:
-            tr = gltf.flight_tracks(flight)
-        except Exception as err:  # an exporter bug must not take the server down
-            raise fail(
-                "export", f"animation export failed: {type(err).__name__}: {err}", 500
-            ) from None
-        header = json.dumps(
-            {
-                "frames": len(tr.times),
-                "fps": gltf.DEFAULT_FPS,
-                "rig": gltf.RIG_NAME,
-                "joints": list(R.skeleton(flight.scenario).names),
-                "geometry_key": gltf.geometry_key(flight.scenario),
-                "flight_id": fid,
-            }
-        ).encode()
-        header += b" " * (-len(header) % 4)
-        data = b"".join(
-            [
-                ANIMATION_FORMAT,
-                struct.pack("<II", ANIMATION_VERSION, len(header)),
-                header,
-                tr.times.astype("<f4").tobytes(),
-                tr.translation.astype("<f4").tobytes(),
-                tr.rotation.astype("<f4").tobytes(),
-                np.ascontiguousarray(tr.joints.transpose(1, 0, 2)).astype("<f4").tobytes(),
-            ]
-        )
-        self._animations.put(fid, data)
-        return data
+        return self._once(self._animations, "animation", fid, lambda f: _animation_bin(f, fid))
 
     def csv(self, fid: str) -> bytes:
         """``export.tables.write_csv`` of the flight."""

@@ -187,6 +187,8 @@ export class View3D {
   private readonly birdMarker: THREE.Mesh;
   private mixer: THREE.AnimationMixer | null = null;
   private clip: THREE.AnimationClip | null = null;
+  /** The last bird's GPU resources, freed after the next draw (``disposeBird``). */
+  private stale: Array<() => void> = [];
   private clipDuration = 0;
   private birdRoot: THREE.Object3D | null = null;
   /** The loaded bird's nodes by their glTF names (three sanitises ``Object3D.name``). */
@@ -513,13 +515,24 @@ export class View3D {
     return [p.x, p.y, p.z];
   }
 
+  /** Take the loaded bird out of the scene. Its geometry, materials and textures are freed
+   * only after the next draw: by then the new bird's material has taken the same shader
+   * program, which freeing the old material first would have destroyed (the new bird's first
+   * frame then compiled it again, 130 ms of the page's thread here). Textures are freed too
+   * (a material's dispose leaves them). */
   private disposeBird(): void {
     for (const child of [...this.birdHolder.children]) {
       child.traverse((o) => {
         if (o instanceof THREE.Mesh) {
-          o.geometry.dispose();
-          const mats = Array.isArray(o.material) ? o.material : [o.material];
-          for (const m of mats) m.dispose();
+          const geometry = o.geometry as THREE.BufferGeometry;
+          const mats = (Array.isArray(o.material) ? o.material : [o.material]) as THREE.Material[];
+          this.stale.push(() => {
+            geometry.dispose();
+            for (const m of mats) {
+              for (const v of Object.values(m)) if (v instanceof THREE.Texture) v.dispose();
+              m.dispose();
+            }
+          });
         }
       });
       this.birdHolder.remove(child);
@@ -701,6 +714,7 @@ export class View3D {
       this.scene.fog = new THREE.Fog(SKY_HORIZON, 250, 1800);
     }
     this.renderer.render(this.scene, this.camera);
+    for (const free of this.stale.splice(0)) free(); // the last bird's, once the new one drew
     this.drawMs = performance.now() - t0;
     this.onDrawn?.();
   }
