@@ -255,6 +255,23 @@ def test_moving_cameras_keep_their_distance_in_wingspans(
     assert turn[-1] - turn[0] == pytest.approx(expected, abs=1e-9)
 
 
+@pytest.mark.parametrize("camera", ["follow", "side", "chase", "orbit"])
+def test_moving_cameras_stay_above_the_ground_through_a_landing(camera: str) -> None:
+    """The pigeon lands on the ground: the side camera (level with the bird) looked at it
+    from below the ground plane at the touchdown before the aim point was raised."""
+    from birdflight.scenario import load
+
+    f = fly(load(SCENARIOS / "pigeon.toml"))
+    assert f.end == "landed"
+    track = video.camera_track(f, camera)
+    span, ground = video.wingspan(f), video.ground_level(f)
+    assert track.eye[:, 1].min() >= ground + video.CAMERA_GROUND_CLEARANCE * span - 1e-9
+    high = f.y > ground + 3 * span  # far from the ground the camera aims at the bird as before
+    assert np.all(np.abs(track.focus[high, 1] - f.y[high]) < 0.5)
+    dist = np.linalg.norm(track.eye - track.focus, axis=1)
+    np.testing.assert_allclose(dist, video.CAMERAS[camera].distance * span, rtol=1e-12)
+
+
 def test_observer_stands_on_the_ground_and_zooms_on_the_bird(flight: Flight) -> None:
     track = video.camera_track(flight, "observer")
     assert np.all(track.eye == track.eye[0])  # standing still

@@ -123,6 +123,10 @@ SHADOW_LIGHT = 0.3
 #: Height of the shadow above the ground (m), against depth-buffer fighting.
 SHADOW_LIFT = 0.02
 
+#: Least height of a moving camera above the drawn ground (wingspans): near the ground (a
+#: landing) the point it aims at rises so that its eye stays this high, and the camera never
+#: looks at the ground from below it.
+CAMERA_GROUND_CLEARANCE = 0.25
 #: Ground below the lowest point of the flight (m) when the flight goes below Y = 0.
 GROUND_CLEARANCE = 3.0
 #: How far below simulation.ground the last step of a flight that met it may lie (m): one
@@ -366,7 +370,8 @@ def camera_track(flight: Flight, camera: str = "follow") -> CameraTrack:
     centred while its rise and fall within a beat shows.  A moving camera sits its preset's
     distance (in wingspans, ``wingspan``) from that point at its elevation and azimuth (the
     bird's right side is +z for heading +1 and -z for heading -1); ``orbit`` turns its azimuth
-    by a full turn every ``turn_period``.  The ``observer`` stands still on the ground beside
+    by a full turn every ``turn_period``.  Near the ground the aim point rises so that the eye
+    stays ``CAMERA_GROUND_CLEARANCE`` wingspans above it.  The ``observer`` stands still on the ground beside
     the middle of the path, on the bird's right, and zooms so that the frame's height at the
     bird is ``OBSERVER_FRAME_HEIGHT`` wingspans (within ``OBSERVER_VIEW_ANGLE_RANGE``).
     """
@@ -398,6 +403,12 @@ def camera_track(flight: Flight, camera: str = "follow") -> CameraTrack:
         [h * np.sin(az) * math.cos(el), np.full(n, math.sin(el)), h * np.cos(az) * math.cos(el)],
         axis=1,
     )
+    lowest = (
+        ground_level(flight)
+        + CAMERA_GROUND_CLEARANCE * span
+        - preset.distance * span * direction[:, 1]
+    )
+    focus[:, 1] = np.maximum(focus[:, 1], lowest)  # the eye above the ground
     eye = focus + preset.distance * span * direction
     return CameraTrack(focus, eye, np.full(n, CAMERA_VIEW_ANGLE))
 
