@@ -32,12 +32,13 @@ flags = json.loads(sys.argv[1])
 if flags is not None:
     jit.FASTMATH.clear(); jit.FASTMATH.update(flags)
 from birdflight.core import kernel as K
+from birdflight.core import packing
 from birdflight.core.flight import run_segment
 from birdflight.scenario import load
 out = {}
 for name in ("eagle_handcrafted", "eagle_sweep"):
     scn = load(f"scenarios/{name}.toml")
-    km = K.pack(scn)
+    km = packing.pack(scn)
     start = K.initial_state(scn, 10)
     sp = np.full(10, 0.3)
     run_segment(km, start.copy(), sp, 0, scn.simulation.dt, 100)  # compile

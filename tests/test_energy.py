@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from birdflight.core import kernel as K
+from birdflight.core import packing
 from birdflight.core.energy import EnergyControl, trim_table
 from birdflight.core.envelope import course
 from birdflight.core.flight import fly, run_segment
@@ -32,8 +33,8 @@ def test_effort_one_is_the_paper_wing_bit_for_bit() -> None:
     is the shared wing of the paper's model exactly, so the same flight comes out (the servo
     gains of energy control are set to the paper's here so only the wing path differs)."""
     scn = load(SCENARIOS / "eagle_moment.toml")
-    paper = K.pack(scn)
-    own = K.pack(with_(scn, control={"search": "energy"}))
+    paper = packing.pack(scn)
+    own = packing.pack(with_(scn, control={"search": "energy"}))
     own.p[K.P_KPM], own.p[K.P_KDM] = paper.p[K.P_KPM], paper.p[K.P_KDM]
     own.p[K.P_EOMEGA] = 0.0  # an effort held at 1 exactly
     runs = []
@@ -48,7 +49,7 @@ def test_effort_one_is_the_paper_wing_bit_for_bit() -> None:
 def test_the_effort_actuator_rises_in_one_wingbeat(eagle: Scenario) -> None:
     """A step of the commanded effort from 1 to 0.2: critically damped, so no overshoot, and
     10 % to 90 % of the step within one wingbeat (rise time 3.36 / omega, omega = 3.36 f)."""
-    km = K.pack(eagle)
+    km = packing.pack(eagle)
     dt = 0.002
     st = K.initial_state(eagle)
     steps = int(round(2.0 / (eagle.beat.frequency * dt)))

@@ -10,6 +10,7 @@ import pytest
 
 from birdflight.core import envelope as E
 from birdflight.core import kernel as K
+from birdflight.core import packing
 from birdflight.core.energy import trim_table
 from birdflight.core.params import Phase, Scenario
 from birdflight.core.tunnel import tunnel
@@ -37,7 +38,7 @@ def held_means(scn: Scenario, v: float, gamma: float, body: float, effort: float
         control={"model": "moment", "search": "energy", "body_angle": [(0.0, 0.0)]},
         wind={"velocity": (0.0, 0.0), "turbulence_intensity": 0.0},
     ).model_copy(update={"phases": [Phase(start=0.0, mode="flap", pose=scn.phases[0].pose)]})
-    km = K.pack(held)
+    km = packing.pack(held)
     n = 240
     t = np.arange(n) / (n * scn.beat.frequency)
     s = np.zeros((n, K.N_STATE))

@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 
 from birdflight.cli import app
 from birdflight.core import kernel as K
+from birdflight.core import packing
 from birdflight.core.flight import FlightError, finite_rows, fly, run_segment
 from birdflight.core.params import Scenario
 from birdflight.export import flightdir
@@ -39,7 +40,7 @@ def test_the_kernel_is_compiled_here() -> None:
     """Every guard test below means the compiled kernel, not the Python fallback."""
     assert os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
     scn = Scenario(simulation={"duration": 0.1})
-    run_segment(K.pack(scn), K.initial_state(scn), np.zeros(1), 0, 0.02, 2)
+    run_segment(packing.pack(scn), K.initial_state(scn), np.zeros(1), 0, 0.02, 2)
     assert K.simulate_serial.signatures, "simulate_serial did not compile"
 
 
@@ -50,7 +51,7 @@ def test_a_non_finite_state_is_caught_by_the_compiled_kernel(var: int, bad: floa
     kernel is compiled without them, so a non-finite state stops the bird at its first step.
     (The moment model integrates the body angle; the hand-crafted one overwrites it.)"""
     scn = Scenario(simulation={"duration": 1.0}, control={"model": "moment"})
-    km = K.pack(scn)
+    km = packing.pack(scn)
     states = K.initial_state(scn)
     states[0, var] = bad
     rec, status, fail = run_segment(km, states, np.zeros(1), 0, 0.02, 20)
@@ -215,7 +216,7 @@ def test_the_thread_count_does_not_change_a_batch() -> None:
     """A batch large enough for the parallel path gives the same records on one thread and on
     every core."""
     scn = load(SCENARIOS / "eagle_sweep.toml")
-    km = K.pack(scn)
+    km = packing.pack(scn)
     n = 2 * K.PARALLEL_MIN_BIRDS
     start = K.initial_state(scn, n)
     start[:, K.S_VX] *= np.linspace(0.9, 1.1, n)
@@ -239,7 +240,7 @@ def test_a_non_finite_force_inside_the_kernel_is_caught(param: str, bad: float) 
     """A NaN or infinity born inside the compiled force model (air density, wind, gravity
     made non-finite behind the validation's back) must still stop the bird, named."""
     scn = Scenario(simulation={"duration": 1.0}, control={"model": "moment", "search": "line"})
-    km = K.pack(scn)
+    km = packing.pack(scn)
     km.p[getattr(K, param)] = bad
     states = K.initial_state(scn)
     rec, status, fail = run_segment(km, states, np.zeros(1), 0, 0.02, 20)
@@ -254,14 +255,14 @@ def test_a_flight_whose_forces_are_never_finite_writes_nothing(
 ) -> None:
     """Forces non-finite from the very first step: nothing finite to keep, so fly names the
     blow-up, writes nothing and exits 1."""
-    real = K.pack
+    real = packing.pack
 
     def pack(scn):  # type: ignore[no-untyped-def]
         km = real(scn)
         km.p[K.P_RHO0] = math.nan
         return km
 
-    monkeypatch.setattr(K, "pack", pack)
+    monkeypatch.setattr(packing, "pack", pack)
     bad = tmp_path / "s.toml"
     bad.write_text("[simulation]\nduration = 1.0\n")
     out = tmp_path / "out"

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from birdflight.core import kernel as K
+from birdflight.core import packing
 from birdflight.core.kinematics import beat_angles, beat_clock, wing_angles
 from birdflight.core.params import Beat, Phase, Scenario
 
@@ -24,7 +25,7 @@ def angles(T: float, beat: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def beat() -> np.ndarray:
-    return K.pack(Scenario()).beat
+    return packing.pack(Scenario()).beat
 
 
 def boundaries(beat: np.ndarray) -> list[float]:
@@ -73,7 +74,7 @@ def test_sweep_rate_jump_at_stroke_reversal_matches_formula(beat: np.ndarray) ->
 @settings(max_examples=200, deadline=None)
 @given(st.floats(0.0, 1.0))
 def test_rates_match_finite_differences(frac: float) -> None:
-    beat = K.pack(Scenario()).beat
+    beat = packing.pack(Scenario()).beat
     P = 1 / beat[0]
     T = frac * P
     h = 1e-6
@@ -107,7 +108,7 @@ def test_phase_blends_are_smooth_and_rates_analytic() -> None:
             Phase(start=4.0, mode="land", blend=0.5),
         ]
     )
-    km = K.pack(scn)
+    km = packing.pack(scn)
     h = 1e-6
     for t in np.linspace(0.01, 5.0, 997):
         fd = (_flight_angles(km, t + h)[:6] - _flight_angles(km, t - h)[:6]) / (2 * h)
@@ -146,7 +147,7 @@ def test_sweep_model_shared_angle_table_equals_its_own_wing(
 
     from .conftest import SCENARIOS
 
-    km = K.pack(load(SCENARIOS / "eagle_sweep.toml"))
+    km = packing.pack(load(SCENARIOS / "eagle_sweep.toml"))
     p, beat, stations, phases, _, _, shoulder = km
     n_st = stations.shape[0]
     ang, pose, wv = np.empty(12), np.empty((n_st, K.N_POSE)), np.empty(K.N_WING)

@@ -10,6 +10,7 @@ import pytest
 
 from birdflight.core import geometry as G
 from birdflight.core import kernel as K
+from birdflight.core import packing
 from birdflight.core.flight import Flight, fly
 from birdflight.core.params import Scenario
 from birdflight.export import mesh as M
@@ -158,7 +159,7 @@ def test_coverts_sit_on_the_cores_stations(handcrafted: Scenario, flight: Flight
     edge a quarter chord ahead of the station point, in the plane normal to the span); at a
     flight pose the skinned leading edges stay within 6 % of the chord of the core's (the rig
     blends the twist and the wrist's bend over a few centimetres)."""
-    km = K.pack(handcrafted)
+    km = packing.pack(handcrafted)
     lay = R.layout(handcrafted)
     st = km.stations
     inside = (st[:, G.ST_SEG] == 0) | (st[:, G.ST_R] < lay.r_fingers)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from birdflight.core import kernel as K
+from birdflight.core import packing
 from birdflight.core.atmosphere import density
 from birdflight.core.flight import FlightError, fly, run_segment
 from birdflight.core.geometry import body_mass_properties
@@ -150,7 +151,7 @@ def test_batch_of_birds_equals_birds_run_one_by_one(name: str, n: int) -> None:
     from .conftest import SCENARIOS
 
     scn = load(SCENARIOS / name)
-    km = K.pack(scn)
+    km = packing.pack(scn)
     states = K.initial_state(scn, n)
     states[:, K.S_VX] = scn.initial.heading * np.linspace(9.0, 13.0, n)
     setpoints = np.linspace(0.0, 0.5, n)
@@ -213,7 +214,7 @@ def test_blow_up_names_time_and_state() -> None:
 
 def _probe(scn: Scenario, states: np.ndarray, times: np.ndarray | None = None) -> np.ndarray:
     """The kernel's diagnostics (forces, moments) at each of ``states`` (n, N_STATE), no stepping."""
-    km = K.pack(scn)
+    km = packing.pack(scn)
     n = len(states)
     out = np.zeros((n, K.N_DIAG))
     t = np.zeros(n) if times is None else times
@@ -382,7 +383,7 @@ def _tail_probe(v: float, body_angle: float, rates: np.ndarray) -> tuple[Scenari
         phases=[Phase(mode="glide", pose=FLAT)],
         control={"model": "sweep", "search": "closest", "cg_shift_limit": 0.0},
     )
-    km = K.pack(scn)
+    km = packing.pack(scn)
     n = len(rates)
     st = np.zeros((n, K.N_STATE))
     st[:, K.S_VX] = v
@@ -437,7 +438,7 @@ def test_sweep_joint_stops_hold_the_controlled_sweep() -> None:
         initial={"speed": 16.0, "position": (0.0, 100.0)},
         phases=[Phase(mode="glide")],
     )
-    km = K.pack(scn)
+    km = packing.pack(scn)
     st = K.initial_state(scn)
     rec, status, _ = run_segment(km, st, np.array([math.radians(80)]), 0.0, 0.02, 100)
     zc = rec[0, :, 1 + K.S_ZC]

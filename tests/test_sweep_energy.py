@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from birdflight.core import kernel as K
+from birdflight.core import packing
 from birdflight.core import sweep_attitude as SA
 from birdflight.core.flight import fly, run_segment
 from birdflight.core.params import Scenario
@@ -59,7 +60,7 @@ def _hold(scn: Scenario, rate_gain: float, step: float, seconds: float) -> tuple
     """Fly the bird at its design point with the attitude loop run as in flight, the set-point
     its trim body angle, stepped by ``step`` rad at 3 s; (times, beat-mean body angle,
     set-point, status) per beat."""
-    km = K.pack(scn)
+    km = packing.pack(scn)
     km.p[K.P_KQ] *= rate_gain
     dt = scn.simulation.dt
     loop = SA.AttitudeLoop(scn, dt)

@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 
 from birdflight.cli import app
 from birdflight.core import kernel as K
+from birdflight.core import packing
 from birdflight.core.flight import fly, run_segment
 from birdflight.core.params import Scenario
 from birdflight.core.targeting import SearchStats, Steering, bisect, interpolate, line_distance
@@ -29,7 +30,7 @@ def test_pd_servo_step_matches_second_order_formula() -> None:
         initial={"body_angle": 0.0, "speed": 12.0, "position": (0.0, 100.0)},
         simulation={"dt": 0.002, "duration": 8.0},
     )
-    km = K.pack(scn)
+    km = packing.pack(scn)
     states = K.initial_state(scn)
     step = math.radians(10)
     rec, status, _ = run_segment(km, states, np.array([step]), 0.0, 0.002, 4000)
@@ -78,7 +79,7 @@ def line_search(name: str) -> Scenario:
 def test_fallback_is_taken_when_the_bracket_holds_no_root() -> None:
     """A target far above: no body angle in the bracket ends one cycle on the line to it."""
     scn = line_search("eagle_moment.toml")
-    km = K.pack(scn)
+    km = packing.pack(scn)
     steer = Steering(scn, km)
     stats = SearchStats()
     start = K.initial_state(scn)[0]
@@ -90,7 +91,7 @@ def test_fallback_is_taken_when_the_bracket_holds_no_root() -> None:
 
 def test_one_cycle_ends_on_the_line_to_a_reachable_target() -> None:
     scn = line_search("eagle_moment.toml")
-    km = K.pack(scn)
+    km = packing.pack(scn)
     steer = Steering(scn, km)
     stats = SearchStats()
     start = K.initial_state(scn)[0]
@@ -301,7 +302,7 @@ def test_closest_search_takes_the_trial_that_passes_closest(name: str) -> None:
     from birdflight.core.targeting import HORIZON_MARGIN
 
     scn = closest_search(name)
-    km = K.pack(scn)
+    km = packing.pack(scn)
     steer = Steering(scn, km)
     start = K.initial_state(scn)[0]
     target = (start[0] - 30.0, start[1] + 6.0)
@@ -324,7 +325,7 @@ def test_closest_search_recovers_a_value_whose_path_hits_the_target() -> None:
     """A target placed on the path of one trial value, within the horizon: that value is
     chosen, and no other."""
     scn = closest_search("eagle_moment.toml")
-    km = K.pack(scn)
+    km = packing.pack(scn)
     start = K.initial_state(scn)[0]
     values = np.linspace(*scn.control.bracket, 7)
     rec, _, _ = run_segment(km, start[None, :].copy(), values[5:6], 0.0, 0.02, 40)

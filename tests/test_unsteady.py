@@ -384,6 +384,7 @@ def test_station_diagnostics_of_a_steady_flat_glide(model):
     """A flat wing at rest in a level stream: every station meets the air at the body angle,
     with the lift coefficient of its slope and the Reynolds number rho U c / mu."""
     from birdflight.core import kernel as K
+    from birdflight.core import packing
     from birdflight.core.geometry import ST_CHORD
 
     scn = _flat_glider()
@@ -394,7 +395,7 @@ def test_station_diagnostics_of_a_steady_flat_glide(model):
             "initial": scn.initial.model_copy(update={"speed": 14.0}),
         }
     )
-    km = K.pack(scn)
+    km = packing.pack(scn)
     state = K.initial_state(scn)[0]
     rec = np.zeros((1, K.record_width(km)))
     rec[0, 1 : 1 + K.N_STATE] = state[: K.N_STATE]
@@ -412,13 +413,14 @@ def test_station_diagnostics_of_a_steady_flat_glide(model):
 @pytest.mark.parametrize("model", ["quasi_steady", "unsteady"])
 def test_wing_lift_and_drag_are_half_the_wings_forces(model):
     from birdflight.core import kernel as K
+    from birdflight.core import packing
 
     scn = _smooth_eagle(model, 1e-3)
     scn = scn.model_copy(
         update={"aero": scn.aero.model_copy(update={"body_drag": False}), "bird": scn.bird}
     )
     assert not scn.bird.tail.enabled
-    km = K.pack(scn)
+    km = packing.pack(scn)
     assert km.p[K.P_TAIL] == 0.0
     # Without body drag and tail, the bird's forces are the two wings'.
     out = np.zeros((1, 40, K.N_DIAG))

@@ -65,11 +65,12 @@ def time_model(model: str, repeats: int) -> dict[str, float] | None:
 def throughput(n_birds: int, steps: int, repeats: int) -> float:
     """Bird-steps per second of the hand-crafted eagle for a batch of ``n_birds``."""
     from .core import kernel as K
+    from .core import packing
     from .core.flight import run_segment, warm_up
     from .scenario import load
 
     scn = load(scenario_dir() / SCENARIOS["handcrafted"])
-    km = K.pack(scn)
+    km = packing.pack(scn)
     warm_up(km)
     best = np.inf
     for _ in range(repeats):
@@ -87,13 +88,13 @@ def run_bench(
     import numba
 
     t0 = time.perf_counter()
-    from .core import kernel as K
+    from .core import packing
     from .core.flight import warm_up
     from .scenario import load
 
     import_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    warm_up(K.pack(load(scenario_dir() / SCENARIOS["handcrafted"])))
+    warm_up(packing.pack(load(scenario_dir() / SCENARIOS["handcrafted"])))
     jit_s = time.perf_counter() - t0
 
     table = Table(title="Table 2 on this machine (S = simulation CPU time, D = duration)")

@@ -27,7 +27,7 @@ import tomli_w
 from pydantic import BaseModel, ValidationError
 from pydantic.fields import FieldInfo
 
-from .core.kernel import N_REC
+from .core.layout import N_REC
 from .core.params import (
     MAX_STEPS,
     MAX_TARGETS,

@@ -264,7 +264,7 @@ def _trim_table(scn: Scenario, phase: Phase | None = None) -> TrimTable:
             ),
         }
     )
-    km = K.pack(held)
+    km = K.pack_given(held)  # the moment model: nothing to derive
     v_s = stall_speed(scn)
     speeds = np.linspace(0.6 * v_s, 3.6 * v_s, 22)
     nv, na, ne, ns = len(speeds), len(ALPHAS), len(EFFORTS), BEAT_SAMPLES

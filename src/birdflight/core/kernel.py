@@ -62,10 +62,10 @@ from .kinematics import (
     phase_index,
     wing_angles,
 )
+from .layout import N_DIAG, N_REC, N_STATE
 from .params import MODE_DEFAULTS, Bird, Scenario, Wing
 
-N_STATE = 10
-S_X, S_Y, S_VX, S_VY, S_TH, S_DTH, S_ZC, S_DZC, S_EFF, S_DEFF = range(10)
+S_X, S_Y, S_VX, S_VY, S_TH, S_DTH, S_ZC, S_DZC, S_EFF, S_DEFF = range(N_STATE)
 
 # Packed scalar parameters.
 (
@@ -168,9 +168,7 @@ JACOBIAN_EVERY = 8
     D_POWER,
     D_WING_LIFT,
     D_WING_DRAG,
-) = range(26)
-N_DIAG = 26
-N_REC = 1 + N_STATE + N_DIAG  # t, state, diagnostics
+) = range(N_DIAG)
 
 STATUS_OK, STATUS_NONFINITE, STATUS_RUNAWAY, STATUS_TUMBLE = 0, 1, 2, 3
 #: The body axis more than this far from the flight path means the bird tumbles: the
@@ -246,22 +244,11 @@ def wing_stations(b: Bird, w: Wing) -> tuple[np.ndarray, np.ndarray]:
     return stations, shoulder
 
 
-def pack(scn: Scenario) -> KernelModel:
-    """Pack a validated scenario into kernel arrays (the only bridge from params to kernel).
-
-    The sweep model's values the scenario leaves to the bird are derived here
-    (``sweep_attitude.complete``): L of Eq. 14 when ``cg_shift_limit`` is absent, and under
-    energy control the attitude loop's gains and the sweep's stops."""
-    km = pack_given(scn)
-    if scn.control.model == "sweep":
-        from .sweep_attitude import complete  # it packs the bird itself: imported when needed
-
-        complete(scn, km)
-    return km
-
-
 def pack_given(scn: Scenario) -> KernelModel:
-    """``pack`` with only the scenario's own values (L of Eq. 14 absent: 0)."""
+    """Pack a validated scenario's own values into kernel arrays (the bridge from params to
+    kernel).  The sweep model's values the scenario leaves to the bird (L of Eq. 14 absent: 0
+    here) are derived above the kernel, by ``packing.pack``; for every other model the two are
+    the same."""
     b, w, a, bt, c = scn.bird, scn.wing, scn.aero, scn.beat, scn.control
     m = b.mass
     xbh, ybh, ibh = bird_body_mass_properties(b)
@@ -397,7 +384,7 @@ def initial_state(scn: Scenario, n: int = 1) -> np.ndarray:
     steady (the wing's angles of attack at t = 0 held for ever before)."""
     ini = scn.initial
     unsteady = scn.aero.model == "unsteady"
-    km = pack(scn) if unsteady else None
+    km = pack_given(scn) if unsteady else None  # its lag states' count
     s = np.zeros((n, N_STATE + (int(km.p[P_NEXTRA]) if km is not None else 0)))
     s[:, S_X], s[:, S_Y] = ini.position
     s[:, S_VX] = ini.heading * ini.speed * math.cos(ini.climb_angle)

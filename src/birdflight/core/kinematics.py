@@ -124,7 +124,7 @@ def beat_angles(T: float, beat: np.ndarray, sweep_init: float, out: np.ndarray) 
     T : float
         Time within the beat, 0 <= T < P (s).
     beat : (17,) float array
-        Packed beat parameters (see ``kernel.pack``), radians and seconds.
+        Packed beat parameters (see ``kernel.pack_given``), radians and seconds.
     sweep_init : float
         Initial sweep of the secondaries zeta_si (rad); the sweep model's control variable.
 

@@ -24,6 +24,8 @@ from pydantic import (
     model_validator,
 )
 
+from .layout import N_REC
+
 DEG = math.pi / 180.0
 
 #: A number in a scenario: finite, and given as a number (an int is fine; a bool or a string
@@ -35,7 +37,7 @@ Whole = Annotated[int, Strict()]
 Flag = Annotated[bool, Strict()]
 
 #: Longest flight: 2,000,000 steps (26 min at the shipped 0.02 s, 200 s at 1e-4 s); its record
-#: of kernel.N_REC float64 per step then takes 560 MB.
+#: of layout.N_REC float64 per step then takes 560 MB.
 MAX_STEPS = 2_000_000
 #: Fewest time steps per wing-beat period: below about 10 the stroke reversals and the twist
 #: changes (eps_P) fall between steps and the forces alias.
@@ -769,7 +771,7 @@ class Simulation(Frozen):
     """Time step, duration and the floor of the flight.
 
     The number of steps, duration / dt, is at most 2,000,000 so the record fits in memory
-    (kernel.N_REC float64 per step: 560 MB at the bound); the duration is at least one step.
+    (layout.N_REC float64 per step: 560 MB at the bound); the duration is at least one step.
     """
 
     dt: Finite = _f(
@@ -817,8 +819,6 @@ class Simulation(Frozen):
                 )
             )
         elif steps > MAX_STEPS:
-            from .kernel import N_REC  # the record's row width (lazy: the kernel imports params)
-
             row = N_REC * 8
             rules.append(
                 Rule(

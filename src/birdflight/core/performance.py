@@ -2,10 +2,10 @@
 Pennycuick's allometric and power-curve formulas to compare them with, and the tunnel's reduced
 frequency and Strouhal number (docs/performance.md).
 
-Every force here comes from the flight kernel's public ``kernel.pack`` and ``kernel.march_held``
-(cycle means over one wingbeat of a bird held at a fixed speed and attitude, as in
-``core/tunnel.py`` and ``core/energy.py``'s trim table), so the figures follow whichever
-aerodynamic model the scenario selects.
+Every force here comes from the flight kernel's public ``kernel.pack_given`` and
+``kernel.march_held`` (cycle means over one wingbeat of a bird held at a fixed speed and
+attitude, as in ``core/tunnel.py`` and ``core/energy.py``'s trim table), so the figures follow
+whichever aerodynamic model the scenario selects.
 
 Steady glide (wings held in the glide pose): at airspeed V the air-path angle gamma (< 0 when
 descending) and the angle of attack alpha = body angle - gamma satisfy, in the flight-path frame
@@ -179,7 +179,7 @@ def pennycuick_curve(
 
 def zero_lift_drag_area(scn: Scenario) -> float:
     """The bird's drag area at zero lift (m^2): the wing's profile drag coefficient on its area,
-    the body's drag coefficient on its frontal area (as ``kernel.pack`` takes it) and the tail's
+    the body's drag coefficient on its frontal area (as ``kernel.pack_given`` takes it) and the tail's
     profile drag on its planform, each only when the scenario has it."""
     a, b = scn.aero, scn.bird
     frontal = math.pi * b.body.half_width * 0.5 * (b.body.top + b.body.bottom)
@@ -270,7 +270,7 @@ def _held(scn: Scenario, phase: Phase, energy: bool) -> _Held:
         }
     )
     return _Held(
-        km=K.pack(held),
+        km=K.pack_given(held),  # the moment model: nothing to derive
         period=1.0 / scn.beat.frequency,
         heading=float(scn.initial.heading),
         sweep_init=scn.beat.sweep_secondaries_init,

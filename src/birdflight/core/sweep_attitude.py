@@ -277,7 +277,8 @@ def default_limits(scn: Scenario) -> tuple[float, float]:
 
 
 def complete(scn: Scenario, km: K.KernelModel) -> None:
-    """Fill in the sweep model's derived values in a packed ``km`` (``kernel.pack``)."""
+    """Fill in the sweep model's derived values in a ``km`` packed with the scenario's own
+    (``kernel.pack_given``); ``packing.pack`` calls it."""
     c = scn.control
     energy = c.search == "energy"
     if c.cg_shift_limit is not None and not energy:

@@ -28,7 +28,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import kernel as K
-from .flight import (
+from . import packing
+from .params import Control, Scenario
+from .record import (
     Failure,
     Flight,
     FlightError,
@@ -40,7 +42,6 @@ from .flight import (
     run_segment,
     warm_up,
 )
-from .params import Control, Scenario
 
 #: With no target left, "level" flight steers toward a point this far ahead at a fixed altitude.
 LEVEL_LOOKAHEAD = 60.0  # m: about four seconds of flight, far enough not to force a sharp turn
@@ -351,7 +352,7 @@ def _too_steep(state: np.ndarray, target: tuple[float, float], heading: int, c: 
 
 def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None) -> Flight:
     """The paper's main loop (Fig. 5) for the moment and sweep models."""
-    km = K.pack(scn)
+    km = packing.pack(scn)
     warm_up(km)
     c = scn.control
     dt = scn.simulation.dt

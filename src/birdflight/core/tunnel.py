@@ -80,7 +80,7 @@ def tunnel(
             ),
         }
     )
-    km = K.pack(held)
+    km = K.pack_given(held)  # the moment model: nothing to derive
     period = 1.0 / scn.beat.frequency
     n = cycles * samples_per_cycle
     dt = period / samples_per_cycle

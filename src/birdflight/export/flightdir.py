@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core import kernel as K
+from ..core import packing
 from ..core.flight import ENDS, Failure, Flight, TargetReport
 from ..scenario import ScenarioError, dumps, load
 from . import plots, tables
@@ -36,7 +37,7 @@ def write(
     if not np.all(np.isfinite(flight.rec)):  # the kernel keeps only finite rows: a bug if not
         raise ValueError("the flight record holds non-finite values; nothing written")
     (folder / "scenario.toml").write_text(dumps(flight.scenario))
-    per_station = K.stations_of(K.pack(flight.scenario), flight.rec)
+    per_station = K.stations_of(packing.pack(flight.scenario), flight.rec)
     np.savez_compressed(
         folder / "flight.npz",
         rec=flight.rec,
@@ -84,7 +85,7 @@ def read(folder: str | Path) -> Flight:
         raise FlightDirError(
             f"{folder / 'flight.npz'}: broken file ({type(err).__name__}: {err})"
         ) from None
-    width = K.record_width(K.pack(scn))  # N_REC, and the unsteady model's lag states
+    width = K.record_width(packing.pack(scn))  # N_REC, and the unsteady model's lag states
     if rec.ndim != 2 or rec.shape[1] != width or len(target) != len(rec) or len(rec) < 2:
         raise FlightDirError(
             f"{folder / 'flight.npz'}: record has shape {rec.shape}; expected (steps >= 2, {width})"

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core import kernel as K
+from ..core import packing
 from ..core.flight import Flight
 from ..core.params import MODE_DEFAULTS, Scenario
 
@@ -446,7 +447,7 @@ def flap_cycle_drive(scn: Scenario, frames: int) -> Drive:
     sampled at ``frames`` + 1 instants from phase 0 to phase 1 (the last equals the first)."""
     from ..core.kinematics import beat_angles
 
-    km = K.pack(scn)
+    km = packing.pack(scn)
     period = 1.0 / scn.beat.frequency
     angles = np.zeros((frames + 1, 6))
     rates = np.zeros(frames + 1)
