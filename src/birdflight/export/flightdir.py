@@ -1,8 +1,10 @@
 """A flight folder: what ``birdflight fly`` writes and ``export``/``render``/``plot`` read.
 
     scenario.toml    the scenario as run (loads with ``birdflight.scenario.load``)
-    flight.npz       the full record (time, state, diagnostics), target index, set-points
+    flight.npz       the full record (time, state, diagnostics), target index, set-points,
+                     and each output column by name (``columns/<name>``, ``core.columns``)
     trajectory.csv   the table for people and spreadsheets
+    columns.json     the output columns' names, units, kinds and meanings
     summary.json     figures of the run
     trajectory.png   Fig. 11-style plot
 
@@ -13,14 +15,25 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..core import kernel as K
 from ..core import packing
+from ..core.columns import COLUMNS
 from ..core.flight import ENDS, Failure, Flight, TargetReport
 from ..scenario import ScenarioError, dumps, load
 from . import plots, tables
+
+#: Prefix of flight.npz's per-column arrays: ``columns/speed``, ``columns/body_deg``, ...
+NPZ_COLUMNS = "columns/"
+
+
+def column_table(flight: Flight) -> dict[str, object]:
+    """columns.json: trajectory.csv's and flight.npz's columns (``core.columns.COLUMNS``), in
+    order, each with its unit, kind and meaning, and a label column's names by code."""
+    return {"columns": [{**c.to_dict(flight), "npz": NPZ_COLUMNS + c.name} for c in COLUMNS]}
 
 
 class FlightDirError(ValueError):
@@ -38,17 +51,19 @@ def write(
         raise ValueError("the flight record holds non-finite values; nothing written")
     (folder / "scenario.toml").write_text(dumps(flight.scenario))
     per_station = K.stations_of(packing.pack(flight.scenario), flight.rec)
-    np.savez_compressed(
-        folder / "flight.npz",
-        rec=flight.rec,
-        target=flight.target,
-        setpoint=flight.setpoint,
-        cpu_seconds=np.array(flight.cpu_seconds),
-        station_alpha=per_station[:, :, 0],
-        station_cl=per_station[:, :, 1],
-        station_re=per_station[:, :, 2],
-    )
+    arrays: dict[str, Any] = {
+        "rec": flight.rec,
+        "target": flight.target,
+        "setpoint": flight.setpoint,
+        "cpu_seconds": np.array(flight.cpu_seconds),
+        "station_alpha": per_station[:, :, 0],
+        "station_cl": per_station[:, :, 1],
+        "station_re": per_station[:, :, 2],
+    }
+    arrays.update({NPZ_COLUMNS + c.name: c.values(flight) for c in COLUMNS})
+    np.savez_compressed(folder / "flight.npz", **arrays)
     tables.write_csv(flight, folder / "trajectory.csv")
+    (folder / "columns.json").write_text(json.dumps(column_table(flight), indent=2) + "\n")
     data = tables.summary(flight)
     if extra:
         data.update(extra)

@@ -10,76 +10,33 @@ from typing import Any
 
 import numpy as np
 
-from ..core import kernel as K
+from ..core.columns import COLUMNS, STROKES
 from ..core.flight import ENDS, Flight
 from ..core.landing import touchdown_of
 from ..core.tunnel import TunnelResult
 
-CSV_COLUMNS = [
-    "t",
-    "x",
-    "y",
-    "vx",
-    "vy",
-    "speed",
-    "climb_deg",
-    "body_deg",
-    "thrust",
-    "normal",
-    "moment",
-    "wing_lift",
-    "wing_drag",
-    "power",
-    "dihedral_secondaries_deg",
-    "sweep_secondaries_deg",
-    "twist_secondaries_deg",
-    "dihedral_primaries_deg",
-    "sweep_primaries_deg",
-    "twist_primaries_deg",
-    "stroke",
-    "phase",
-    "target",
-]
-STROKES = ("none", "down", "up")
+#: trajectory.csv's header: the names of ``core.columns.COLUMNS``, in order.
+CSV_COLUMNS = [c.name for c in COLUMNS]
 
 
 def write_csv(flight: Flight, path: str | Path) -> None:
-    """One row a time step; angles in degrees, forces in N (``wing_lift`` and ``wing_drag``: one
-    wing's, normal to and against the flight path), moment in N m, the beat's mechanical power
-    (the work the wings do on the air) in W."""
-    deg = np.degrees
-    cols = [
-        flight.t,
-        flight.x,
-        flight.y,
-        flight.vx,
-        flight.vy,
-        flight.speed,
-        deg(flight.climb_angle),
-        deg(flight.body_angle),
-        flight.diag(K.D_THRUST),
-        flight.diag(K.D_NORMAL),
-        flight.diag(K.D_MOMENT),
-        flight.diag(K.D_WING_LIFT),
-        flight.diag(K.D_WING_DRAG),
-        flight.diag(K.D_POWER),
-        deg(flight.diag(K.D_BS)),
-        deg(flight.diag(K.D_ZS)),
-        deg(flight.diag(K.D_TS)),
-        deg(flight.diag(K.D_BP)),
-        deg(flight.diag(K.D_ZP)),
-        deg(flight.diag(K.D_TP)),
-    ]
-    stroke = flight.diag(K.D_STROKE).astype(int)
-    phase = flight.diag(K.D_PHASE).astype(int)
-    modes = [p.mode for p in flight.scenario.phases]
+    """One row a time step, the columns of ``core.columns.COLUMNS``: numbers in 6 significant
+    digits (angles in degrees, forces in N, moment in N m, power in W), a label column's code in
+    words (stroke down/up/none, the phase's mode), an integer column as an integer."""
+    cells: list[list[str]] = []
+    for c in COLUMNS:
+        v = c.values(flight)
+        if c.labels is not None:
+            names = c.labels(flight)
+            cells.append([names[k] for k in v])
+        elif c.kind == "integer":
+            cells.append([str(int(k)) for k in v])
+        else:
+            cells.append([f"{x:.6g}" for x in v])
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(CSV_COLUMNS)
-        for i in range(len(flight.t)):
-            row: list[Any] = [f"{c[i]:.6g}" for c in cols]
-            row += [STROKES[stroke[i]], modes[phase[i]], int(flight.target[i])]
-            w.writerow(row)
+        w.writerows(zip(*cells, strict=True))
 
 
 def summary(flight: Flight) -> dict[str, Any]:

@@ -46,10 +46,12 @@ is wrong (malformed, too big, a path outside the roots, an unknown flight) or th
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, create_model
 from pydantic.json_schema import models_json_schema
+
+from ..core.columns import COLUMNS
 
 #: Longest path or file name accepted in a request.
 MAX_PATH_CHARS = 1000
@@ -200,28 +202,28 @@ class SummaryOut(Message):
     final_position_m: tuple[float, float]
 
 
-class SeriesOut(Message):
-    """Arrays over time, one entry every ``stride`` steps; angles in degrees, forces in N,
-    moment in N m, positions in m (world X horizontal, Y up)."""
+SERIES_DOC = """Arrays over time, one entry every ``stride`` steps: the columns of
+``core.columns.COLUMNS`` marked ``studio``, each in its unit (angles in degrees, forces in N,
+moment in N m, positions in m, world X horizontal, Y up)."""
 
-    t: list[float]
-    x: list[float]
-    y: list[float]
-    speed: list[float]
-    climb_deg: list[float]
-    body_deg: list[float]
-    thrust: list[float]
-    normal: list[float]
-    moment: list[float]
-    dihedral_secondaries_deg: list[float]
-    dihedral_primaries_deg: list[float]
-    sweep_secondaries_deg: list[float]
-    sweep_primaries_deg: list[float]
-    twist_secondaries_deg: list[float]
-    twist_primaries_deg: list[float]
-    stroke: list[int] = Field(description="0 none (not beating), 1 downstroke, 2 upstroke")
-    phase: list[int] = Field(description="Index into phases")
-    target: list[int] = Field(description="Target steered to (-1: none)")
+
+def series_model() -> type[Message]:
+    """``SeriesOut``, built from the column declaration (``core.columns``): one list per studio
+    column, of integers for an index or label column, its description naming its unit."""
+    fields: dict[str, Any] = {}
+    for c in COLUMNS:
+        if not c.studio:
+            continue
+        item: type = int if c.kind in ("integer", "label") else float
+        unit = f" [{c.unit}]" if c.unit else ""
+        fields[c.name] = (list[item], Field(description=c.description + unit))  # type: ignore[valid-type]
+    return create_model("SeriesOut", __base__=Message, __doc__=SERIES_DOC, **fields)
+
+
+if TYPE_CHECKING:  # a generated model: to the type checker, a message like any other
+    SeriesOut = Message
+else:
+    SeriesOut = series_model()
 
 
 class PhaseOut(Message):

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core import kernel as K
+from ..core.columns import COLUMNS
 from ..core.energy import UnflyableError
 from ..core.flight import Flight, FlightError, fly
 from ..core.params import Scenario
@@ -300,32 +300,18 @@ def _rounded(a: np.ndarray, decimals: int = SERIES_DECIMALS) -> list[float]:
 
 
 def series(flight: Flight, stride: int) -> SeriesOut:
-    deg = np.degrees
+    """The studio's columns (``core.columns.COLUMNS``) every ``stride``-th step, rounded to
+    ``SERIES_DECIMALS`` (time to 8: exact multiples of dt)."""
     s = slice(None, None, stride)
-
-    def d(i: int) -> np.ndarray:
-        return flight.diag(i)[s]
-
-    return SeriesOut(
-        t=_rounded(flight.t[s], 8),  # exact multiples of dt
-        x=_rounded(flight.x[s]),
-        y=_rounded(flight.y[s]),
-        speed=_rounded(flight.speed[s]),
-        climb_deg=_rounded(deg(flight.climb_angle[s])),
-        body_deg=_rounded(deg(flight.body_angle[s])),
-        thrust=_rounded(d(K.D_THRUST)),
-        normal=_rounded(d(K.D_NORMAL)),
-        moment=_rounded(d(K.D_MOMENT)),
-        dihedral_secondaries_deg=_rounded(deg(d(K.D_BS))),
-        dihedral_primaries_deg=_rounded(deg(d(K.D_BP))),
-        sweep_secondaries_deg=_rounded(deg(d(K.D_ZS))),
-        sweep_primaries_deg=_rounded(deg(d(K.D_ZP))),
-        twist_secondaries_deg=_rounded(deg(d(K.D_TS))),
-        twist_primaries_deg=_rounded(deg(d(K.D_TP))),
-        stroke=d(K.D_STROKE).astype(int).tolist(),
-        phase=d(K.D_PHASE).astype(int).tolist(),
-        target=flight.target[s].astype(int).tolist(),
-    )
+    out: dict[str, list[float] | list[int]] = {}
+    for c in COLUMNS:
+        if c.studio:
+            v = c.values(flight)[s]
+            whole = c.kind in ("integer", "label")
+            out[c.name] = (
+                v.tolist() if whole else _rounded(v, 8 if c.name == "t" else SERIES_DECIMALS)
+            )
+    return SeriesOut(**out)
 
 
 class _Cache:

@@ -251,27 +251,43 @@ export interface SearchOut {
   trial_runs: number;
 }
 
-/** Arrays over time, one entry every ``stride`` steps; angles in degrees, forces in N,
- * moment in N m, positions in m (world X horizontal, Y up). */
+/** Arrays over time, one entry every ``stride`` steps: the columns of
+ * ``core.columns.COLUMNS`` marked ``studio``, each in its unit (angles in degrees, forces in N,
+ * moment in N m, positions in m, world X horizontal, Y up). */
 export interface SeriesOut {
+  /** Time since the start [s] */
   t: number[];
+  /** Position of the cg, world X (horizontal) [m] */
   x: number[];
+  /** Position of the cg, world Y (up) [m] */
   y: number[];
+  /** Ground speed [m/s] */
   speed: number[];
+  /** Climb angle of the ground path, toward the heading [deg] */
   climb_deg: number[];
+  /** Body angle (pitch) from the horizontal [deg] */
   body_deg: number[];
+  /** Aerodynamic force along the flight path (Eq. 1) [N] */
   thrust: number[];
+  /** Aerodynamic force normal to the flight path (Eq. 2) [N] */
   normal: number[];
+  /** Pitching moment about the cg, nose up (Eq. 6; the moment model: its servo's, Eq. 11) [N m] */
   moment: number[];
+  /** Dihedral of the secondaries (the other wing mirrors it) [deg] */
   dihedral_secondaries_deg: number[];
-  dihedral_primaries_deg: number[];
+  /** Sweep of the secondaries (the other wing mirrors it) [deg] */
   sweep_secondaries_deg: number[];
-  sweep_primaries_deg: number[];
+  /** Twist of the secondaries (the other wing mirrors it) [deg] */
   twist_secondaries_deg: number[];
+  /** Dihedral of the primaries (the other wing mirrors it) [deg] */
+  dihedral_primaries_deg: number[];
+  /** Sweep of the primaries (the other wing mirrors it) [deg] */
+  sweep_primaries_deg: number[];
+  /** Twist of the primaries (the other wing mirrors it) [deg] */
   twist_primaries_deg: number[];
-  /** 0 none (not beating), 1 downstroke, 2 upstroke */
+  /** Stroke of the beat: 0 none (not beating), 1 downstroke, 2 upstroke (the CSV writes none, down, up) */
   stroke: number[];
-  /** Index into phases */
+  /** Index into phases (the CSV writes the phase's mode) */
   phase: number[];
   /** Target steered to (-1: none) */
   target: number[];
