@@ -79,11 +79,22 @@ def _modes(flight: Flight) -> tuple[str, ...]:
     return tuple(p.mode for p in flight.scenario.phases)
 
 
-def _wing(d: int, what: str, part: str, name: str) -> Column:
+def _real(name: str, d: int, studio: bool = True) -> Column:
+    """A column of the kernel's diagnostic ``d``: its unit and meaning from ``K.DIAGS``."""
+    slot = K.DIAGS[d]
+    return Column(name, slot.unit, slot.description, "real", _diag(d), studio=studio)
+
+
+def _wing(d: int, what: str, part: str) -> Column:
+    """A wing angle's column, from its diagnostic ``d`` (``K.DIAGS``: radians, shown in
+    degrees)."""
+    slot = K.DIAGS[d]
+    if slot.unit != "rad":
+        raise ValueError(f"{slot.const} is not an angle: {slot.unit}")
     return Column(
         f"{what}_{part}_deg",
         "deg",
-        f"{name} of the {part} (the other wing mirrors it)",
+        f"{slot.description} (the other wing mirrors it)",
         "angle",
         _diag(d),
     )
@@ -107,53 +118,18 @@ COLUMNS: tuple[Column, ...] = (
     Column(
         "body_deg", "deg", "Body angle (pitch) from the horizontal", "angle", lambda f: f.body_angle
     ),
-    Column(
-        "thrust", "N", "Aerodynamic force along the flight path (Eq. 1)", "real", _diag(K.D_THRUST)
-    ),
-    Column(
-        "normal",
-        "N",
-        "Aerodynamic force normal to the flight path (Eq. 2)",
-        "real",
-        _diag(K.D_NORMAL),
-    ),
-    Column(
-        "moment",
-        "N m",
-        "Pitching moment about the cg, nose up (Eq. 6; the moment model: its servo's, Eq. 11)",
-        "real",
-        _diag(K.D_MOMENT),
-    ),
-    Column(
-        "wing_lift",
-        "N",
-        "One wing's force normal to the flight path",
-        "real",
-        _diag(K.D_WING_LIFT),
-        studio=False,
-    ),
-    Column(
-        "wing_drag",
-        "N",
-        "One wing's force against the flight path",
-        "real",
-        _diag(K.D_WING_DRAG),
-        studio=False,
-    ),
-    Column(
-        "power",
-        "W",
-        "The beat's mechanical power: the work the wings do on the air",
-        "real",
-        _diag(K.D_POWER),
-        studio=False,
-    ),
-    _wing(K.D_BS, "dihedral", "secondaries", "Dihedral"),
-    _wing(K.D_ZS, "sweep", "secondaries", "Sweep"),
-    _wing(K.D_TS, "twist", "secondaries", "Twist"),
-    _wing(K.D_BP, "dihedral", "primaries", "Dihedral"),
-    _wing(K.D_ZP, "sweep", "primaries", "Sweep"),
-    _wing(K.D_TP, "twist", "primaries", "Twist"),
+    _real("thrust", K.D_THRUST),
+    _real("normal", K.D_NORMAL),
+    _real("moment", K.D_MOMENT),
+    _real("wing_lift", K.D_WING_LIFT, studio=False),
+    _real("wing_drag", K.D_WING_DRAG, studio=False),
+    _real("power", K.D_POWER, studio=False),
+    _wing(K.D_BS, "dihedral", "secondaries"),
+    _wing(K.D_ZS, "sweep", "secondaries"),
+    _wing(K.D_TS, "twist", "secondaries"),
+    _wing(K.D_BP, "dihedral", "primaries"),
+    _wing(K.D_ZP, "sweep", "primaries"),
+    _wing(K.D_TP, "twist", "primaries"),
     Column(
         "stroke",
         "",

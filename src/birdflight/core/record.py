@@ -33,20 +33,12 @@ ENDS = {
 }
 
 
-#: State variable names and units, in the kernel's order (for failure reports).
-STATE_NAMES = (
-    ("x", "m"),
-    ("y", "m"),
-    ("vx", "m/s"),
-    ("vy", "m/s"),
-    ("body angle", "deg"),
-    ("body rate", "deg/s"),
-    ("sweep control", "deg"),
-    ("sweep control rate", "deg/s"),
-    ("effort", "1"),
-    ("effort rate", "1/s"),
-)
-_ANGULAR = (K.S_TH, K.S_DTH, K.S_ZC, K.S_DZC)
+#: The units an angle's state variables are shown in (failure reports): degrees for radians.
+_SHOWN = {"rad": "deg", "rad/s": "deg/s"}
+#: State variable names and units as reports show them, in the kernel's order (``K.STATE``).
+STATE_NAMES = tuple((v.name, _SHOWN.get(v.unit, v.unit)) for v in K.STATE)
+#: The state variables shown in degrees.
+_ANGULAR = tuple(q for q, v in enumerate(K.STATE) if v.unit in _SHOWN)
 
 #: The kind of each failure status, as summary.json names it.
 _KINDS = {K.STATUS_NONFINITE: "non-finite", K.STATUS_RUNAWAY: "runaway", K.STATUS_TUMBLE: "tumble"}

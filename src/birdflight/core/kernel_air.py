@@ -1,0 +1,142 @@
+"""The kernel's section aerodynamics: the air each aerofoil section meets (paper Eqs 7-9) and
+the impulse of the air the wings carry with them (docs/model.md, O7, added mass).
+
+``air_frame`` gives the body's attitude and the freestream at an instant (the moment
+reference of Eq. 14 in the sweep model); ``section_air`` the air at one station;
+``chord_rate`` its chord's rotation rate; ``air_impulse`` the added mass's impulse.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .aero import added_mass_impulse
+from .atmosphere import density
+from .control import MODEL_HANDCRAFTED, MODEL_SWEEP, cg_shift, keyframe_eval
+from .geometry import ST_FRAC, ST_WEIGHT
+from .jit import FASTMATH
+from .kernel_wing import W_CBP, W_CBS, W_CZP, W_CZS, W_FLAP, W_XCG, W_YCG
+from .layout import (
+    P_AMASS,
+    P_E,
+    P_F,
+    P_G,
+    P_G14,
+    P_HEADING,
+    P_L,
+    P_MODEL,
+    P_POLY,
+    P_RGAS,
+    P_RHO0,
+    P_SATT,
+    P_T0,
+    P_WX,
+    P_WY,
+    S_DTH,
+    S_TH,
+    S_VX,
+    S_VY,
+    S_Y,
+)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def air_frame(km_p, keys, turb, s, t, wv):
+    """The body's attitude and the air it meets at time t: (theta, theta rate, the keyed pitch
+    acceleration, the freestream u_f and u_y in the forward frame x_f = h X, airspeed, the
+    air-relative path angle nu, and the moment reference x_ref (the cg, or in the sweep model
+    the point Eq. 14 shifts it to))."""
+    p = km_p
+    model = int(p[P_MODEL])
+    h = p[P_HEADING]
+    th, dth = s[S_TH], s[S_DTH]
+    ddth_key = 0.0
+    if model == MODEL_HANDCRAFTED:
+        th, dth, ddth_key = keyframe_eval(keys, t)
+    # Freestream: the air's velocity relative to the bird, in the forward frame (x_f = h X).
+    wx, wy = p[P_WX], p[P_WY]
+    for k in range(turb.shape[0]):
+        if turb[k, 0] != 0.0:
+            wx += turb[k, 0] * math.cos(turb[k, 2] * t + turb[k, 3])
+            wy += turb[k, 1] * math.cos(turb[k, 2] * t + turb[k, 4])
+    uf = h * (wx - s[S_VX])
+    uy = wy - s[S_VY]
+    airspeed = math.sqrt(uf * uf + uy * uy)
+    climb = math.atan2(-uy, -uf) if airspeed > 1e-9 else th  # nu of the air-relative path
+    x_ref = wv[W_XCG]
+    if model == MODEL_SWEEP:
+        # Eq. 14, scaled by the flap weight: the shift trims the beating wing; a held wing
+        # (glide, dive, landing) trims about the cg itself (docs/model.md, "Sweep model").
+        # Under energy control's attitude loop the shift stays whatever the effort: it is the
+        # moment reference the loop was designed about (core/sweep_attitude.py).
+        w = 1.0 if p[P_SATT] > 0.5 else wv[W_FLAP]
+        x_ref += w * cg_shift(airspeed, p[P_E], p[P_F], p[P_G14], p[P_L])
+    return th, dth, ddth_key, uf, uy, airspeed, climb, x_ref
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def section_air(pose, j, dth, x_ref, ycg, ubx, uby):
+    """The air at station j: (V_zeta, V_beta, V + V_zeta) of Eqs 7-9.
+
+    The section's velocity is the wing's motion plus the body's pitch rate about the cg (O3);
+    in the sweep model about the shifted cg of Eq. 14, the point the moment is taken about.
+    V is the freestream's component normal to the leading edge (span direction e); its
+    inclination to the chord enters through vartheta - nu in Eq. 9."""
+    vx = pose[j, 3] - dth * (pose[j, 1] - ycg)
+    vy = pose[j, 4] + dth * (pose[j, 0] - x_ref)
+    vz = pose[j, 5]
+    u_e = ubx * pose[j, 6] + uby * pose[j, 7]
+    v_free = math.sqrt(max(ubx * ubx + uby * uby - u_e * u_e, 0.0))
+    v_zeta = vx * pose[j, 12] + vy * pose[j, 13] + vz * pose[j, 14]  # V_zeta, along the chord
+    v_beta = vx * pose[j, 9] + vy * pose[j, 10] + vz * pose[j, 11]  # V_beta, up positive
+    return v_zeta, v_beta, v_free + v_zeta
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def chord_rate(stations, j, ang, pose, dth):
+    """The chord's nose-up rotation rate at station j (O7): its twist rate, and the body's
+    pitch rate about the span axis."""
+    fr = stations[j, ST_FRAC]
+    q_c = fr * ang[10] if stations[j, 0] == 0.0 else ang[10] + fr * ang[11]
+    return q_c + dth * pose[j, 8]
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def air_impulse(km_p, stations, keys, turb, s, t, ang, pose, wv, imp):
+    """The impulse of the air the wings carry with them (O7, added mass) for state ``s`` with
+    the wing ``ang``/``pose``/``wv`` at time t: world X and Y (N s), and its pitching moment
+    about the cg (N m s), into ``imp`` (3,).  The force on the bird is minus its rate."""
+    p = km_p
+    if p[P_AMASS] < 0.5:  # switched off ([aero] added_mass = false)
+        imp[0], imp[1], imp[2] = 0.0, 0.0, 0.0
+        return
+    th, dth, _, uf, uy, _, climb, x_ref = air_frame(km_p, keys, turb, s, t, wv)
+    rho = density(s[S_Y], p[P_RHO0], p[P_T0], p[P_POLY], p[P_RGAS], p[P_G])
+    ycg = wv[W_YCG]
+    cth, sth = math.cos(th), math.sin(th)
+    ubx = uf * cth + uy * sth
+    uby = -uf * sth + uy * cth
+    geo = th - climb
+    cg_, sg_ = math.cos(geo), math.sin(geo)
+    imp_t, imp_n, imp_m = 0.0, 0.0, 0.0
+    for j in range(stations.shape[0]):
+        _, v_beta, v_chord = section_air(pose, j, dth, x_ref, ycg, ubx, uby)
+        q_c = chord_rate(stations, j, ang, pose, dth)
+        i_mu, i_n = added_mass_impulse(rho, pose[j, 16], v_beta, v_chord, pose[j, 15] + geo, q_c)
+        wgt = 2.0 * stations[j, ST_WEIGHT]
+        if stations[j, 0] == 0.0:
+            i_mu *= wv[W_CZS] * wgt
+            i_n *= wv[W_CBS] * wgt
+        else:
+            i_mu *= wv[W_CZP] * wgt
+            i_n *= wv[W_CBP] * wgt
+        dxb, dyb = pose[j, 0] - x_ref, pose[j, 1] - ycg
+        imp_t += i_mu
+        imp_n += i_n
+        imp_m += i_n * (dxb * cg_ - dyb * sg_) - i_mu * (dxb * sg_ + dyb * cg_)
+    cn, sn = math.cos(climb), math.sin(climb)
+    imp[0] = p[P_HEADING] * (imp_t * cn - imp_n * sn)
+    imp[1] = imp_t * sn + imp_n * cn
+    imp[2] = imp_m

@@ -1,0 +1,242 @@
+"""The kernel's wing motion (paper Fig. 7, wing()): the wing's angles, the sections' poses, the
+cg and the pitch inertia at an instant.
+
+``wing`` computes them for one instant; ``wing_table`` and ``angle_table`` tabulate what every
+bird of a batch shares over an interval; ``sweep_wing``, ``own_wing`` and ``held_wing`` give
+one bird's wing when it depends on the bird's own state (its sweep control or its effort).
+Their per-instant results go into ``wv`` (the ``W_*`` slots below).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .control import MODEL_SWEEP
+from .geometry import ST_MASS, wing_pose
+from .jit import FASTMATH
+from .kinematics import PH_CD0, blended, phase_index, wing_angles
+from .layout import (
+    P_EFFORT,
+    P_IBH,
+    P_MASS,
+    P_MBH,
+    P_MODEL,
+    P_XBH,
+    P_YBH,
+    S_DEFF,
+    S_DZC,
+    S_EFF,
+    S_ZC,
+)
+
+# Per-instant wing quantities shared by all birds of a batch (unless the sweep model makes them
+# depend on each bird's state): flap weight, stroke, Cd0, phase, cg, inertia, segment cosines.
+W_FLAP, W_STROKE, W_CD0, W_PHASE, W_XCG, W_YCG, W_INERTIA, W_CBS, W_CBP, W_CZS, W_CZP = range(11)
+
+N_WING = 11
+
+N_POSE = 19  # wing_pose's 17 columns, then the mid-chord point (x, y) of each station
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, eff, deff, ang, work, twist, pose, wv):
+    """wing() of Fig. 7: angles, section poses, cg and pitch inertia at time t.
+
+    Fills ``ang`` (12,), ``pose`` (J, N_POSE) and ``wv`` (N_WING,); ``work`` (12,) and ``twist``
+    (J, 2) are scratch.  Depends on the bird's state only through the sweep control (zc, dzc),
+    which only the sweep model uses, and the flapping effort (eff, deff), which only energy
+    control moves from 1.
+    """
+    flap, stroke = wing_angles(
+        t, beat, phases, int(km_p[P_MODEL]) == MODEL_SWEEP, zc, dzc, eff, deff, ang, work
+    )
+    cd0, _ = blended(phases, t, PH_CD0)
+    wv[W_FLAP], wv[W_STROKE], wv[W_CD0], wv[W_PHASE] = flap, stroke, cd0, phase_index(phases, t)
+    wing_body(km_p, stations, shoulder, ang, pose, wv, twist, True)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def wing_scratch(n_st):
+    """The scratch arrays of one bird's wing() for ``n_st`` stations: angles and rates (12,),
+    their work space (12,), the twists' cos and sin (J, 2), the section poses (J, N_POSE) and
+    the per-instant wing quantities (N_WING,)."""
+    return (
+        np.empty(12),
+        np.empty(12),
+        np.empty((n_st, 2)),
+        np.empty((n_st, N_POSE)),
+        np.empty(N_WING),
+    )
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def twist_trig(pose, out):
+    """cos and sin of each station's twist (pose[:, 15]) into ``out`` (J, 2)."""
+    for j in range(pose.shape[0]):
+        out[j, 0], out[j, 1] = math.cos(pose[j, 15]), math.sin(pose[j, 15])
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def wing_body(km_p, stations, shoulder, ang, pose, wv, twist, own_twist):
+    """The part of wing() that follows from the angles ``ang``: section poses, cg and pitch
+    inertia (fills ``pose`` and ``wv`` from W_XCG on).  ``twist`` (J, 2) holds the cos and sin
+    of each station's twist: computed here when ``own_twist``, else given (the sweep model's
+    shared table: the twist does not depend on the sweep control)."""
+    p = km_p
+    wing_pose(ang, stations, shoulder, pose)
+    if own_twist:
+        twist_trig(pose, twist)
+    # Centre of gravity and pitch inertia (body frame) with the wings where they are now.
+    m = p[P_MASS]
+    xcg = p[P_MBH] * p[P_XBH]
+    ycg = p[P_MBH] * p[P_YBH]
+    n_st = stations.shape[0]
+    # Each station's mass sits at its mid-chord point: a quarter chord behind the quarter-chord
+    # point along the twisted chord c cos(theta) + n sin(theta).  Kept in pose[:, 17:19].
+    for j in range(n_st):
+        mj = 2.0 * stations[j, ST_MASS]
+        ct, st = twist[j, 0], twist[j, 1]
+        xm = pose[j, 0] - 0.25 * pose[j, 16] * (pose[j, 12] * ct + pose[j, 9] * st)
+        ym = pose[j, 1] - 0.25 * pose[j, 16] * (pose[j, 13] * ct + pose[j, 10] * st)
+        pose[j, 17], pose[j, 18] = xm, ym
+        xcg += mj * xm
+        ycg += mj * ym
+    xcg /= m
+    ycg /= m
+    inertia = p[P_IBH] + p[P_MBH] * ((p[P_XBH] - xcg) ** 2 + (p[P_YBH] - ycg) ** 2)
+    for j in range(n_st):
+        mj = 2.0 * stations[j, ST_MASS]
+        inertia += mj * ((pose[j, 17] - xcg) ** 2 + (pose[j, 18] - ycg) ** 2)
+    wv[W_XCG], wv[W_YCG], wv[W_INERTIA] = xcg, ycg, inertia
+    wv[W_CBS], wv[W_CBP] = math.cos(ang[0]), math.cos(ang[1])
+    wv[W_CZS], wv[W_CZP] = math.cos(ang[2]), math.cos(ang[3])
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def wing_table(km_p, beat, stations, phases, shoulder, i0, dt, n_steps):
+    """wing() at steps i0, i0 + 1, ..., i0 + n_steps (time (i0 + i) dt), for models whose wing motion does not depend
+    on the bird's state (all but the sweep model); shared by every bird of a batch."""
+    n_t = n_steps + 1
+    n_st = stations.shape[0]
+    ang_tab = np.zeros((n_t, 12))
+    pose_tab = np.zeros((n_t, n_st, N_POSE))
+    wv_tab = np.zeros((n_t, N_WING))
+    work = np.empty(12)
+    twist = np.empty((n_st, 2))
+    for i in range(n_t):
+        wing(
+            km_p,
+            beat,
+            stations,
+            phases,
+            shoulder,
+            (i0 + i) * dt,
+            0.0,
+            0.0,
+            1.0,
+            0.0,
+            ang_tab[i],
+            work,
+            twist,
+            pose_tab[i],
+            wv_tab[i],
+        )
+    return ang_tab, pose_tab, wv_tab
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
+    """The sweep model's shared part of wing() at steps i0, i0 + 1, ...: the wing angles and rates
+    with the sweep control at 0; the cos and sin of each station's twist (J, 2); and the flap
+    weight, stroke, Cd0 and phase (``wv`` columns W_FLAP to W_PHASE).  The angles are affine in
+    the control: a bird's zeta_s and zeta_p are the table's plus zc, their rates the table's
+    plus dzc (``kinematics.wing_angles``); the twist does not depend on it."""
+    n_t = n_steps + 1
+    n_st = stations.shape[0]
+    ang_tab = np.zeros((n_t, 12))
+    tw_tab = np.zeros((n_t, n_st, 2))
+    wv_tab = np.zeros((n_t, N_WING))
+    work = np.empty(12)
+    pose = np.empty((n_st, N_POSE))
+    for i in range(n_t):
+        t = (i0 + i) * dt
+        flap, stroke = wing_angles(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_tab[i], work)
+        wing_pose(ang_tab[i], stations, shoulder, pose)
+        twist_trig(pose, tw_tab[i])
+        cd0, _ = blended(phases, t, PH_CD0)
+        wv_tab[i, W_FLAP], wv_tab[i, W_STROKE] = flap, stroke
+        wv_tab[i, W_CD0], wv_tab[i, W_PHASE] = cd0, phase_index(phases, t)
+    return ang_tab, tw_tab, wv_tab
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def sweep_wing(km_p, stations, shoulder, ang_row, tw_row, wv_row, zc, dzc, ang, pose, wv):
+    """wing() of one bird of the sweep model from the shared ``angle_table`` rows."""
+    for q in range(12):
+        ang[q] = ang_row[q]
+    ang[2] += zc
+    ang[3] += zc
+    ang[8] += dzc
+    ang[9] += dzc
+    for q in range(W_XCG):
+        wv[q] = wv_row[q]
+    wing_body(km_p, stations, shoulder, ang, pose, wv, tw_row, False)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def own_wing(
+    km_p,
+    beat,
+    stations,
+    phases,
+    shoulder,
+    ang_row,
+    tw_row,
+    wv_row,
+    s,
+    t,
+    ang,
+    work,
+    twist,
+    pose,
+    wv,
+):
+    """The wing of a bird whose wing depends on its own state: under energy control wing()
+    with the bird's effort; else (sweep model) the shared angle-table row with its sweep control."""
+    if km_p[P_EFFORT] > 0.5:
+        wing(
+            km_p,
+            beat,
+            stations,
+            phases,
+            shoulder,
+            t,
+            s[S_ZC],
+            s[S_DZC],
+            max(s[S_EFF], 0.0),
+            s[S_DEFF] if s[S_EFF] > 0.0 else 0.0,
+            ang,
+            work,
+            twist,
+            pose,
+            wv,
+        )
+    else:
+        sweep_wing(
+            km_p, stations, shoulder, ang_row, tw_row, wv_row, s[S_ZC], s[S_DZC], ang, pose, wv
+        )
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def held_wing(km_p, beat, stations, phases, shoulder, s, t, ang, work, twist, pose, wv):
+    """wing() of a held state ``s`` at time t (the effort's beat part under energy control)."""
+    eff, deff = 1.0, 0.0
+    if km_p[P_EFFORT] > 0.5:
+        eff, deff = max(s[S_EFF], 0.0), (s[S_DEFF] if s[S_EFF] > 0.0 else 0.0)
+    wing(
+        km_p, beat, stations, phases, shoulder, t, s[S_ZC], s[S_DZC], eff, deff,
+        ang, work, twist, pose, wv,
+    )  # fmt: skip
