@@ -75,6 +75,7 @@ def _hold(scn: Scenario, rate_gain: float, step: float, seconds: float) -> tuple
         v = math.hypot(st[0, K.S_VX], st[0, K.S_VY])
         gamma = math.atan2(st[0, K.S_VY], scn.initial.heading * st[0, K.S_VX])
         km.p[K.P_ZFF] = loop.command(sp, v, gamma, d.effort, n * dt)
+        km.p[K.P_AREV] = loop.reverse
         rec, stat, _ = run_segment(
             km, st, np.array([sp]), c * n, dt, n, efforts=np.array([d.effort])
         )
@@ -117,13 +118,14 @@ def test_a_body_angle_step_settles_in_the_kernel(eagle: Scenario) -> None:
 def test_random_courses_at_10_deg_fly(eagle: Scenario) -> None:
     """A small version of benchmarks/user_courses.py for the sweep model under energy control
     (30 of its courses at +-10 deg, the eagle's L derived): no blow-ups, and the share that
-    works does not drop below the 17 of 30 measured (the benchmark's 200: 52.8 %)."""
+    works does not drop below the 26 of 30 measured (the benchmark's 200: 69.3 %; 17 of 30 and
+    52.8 % before the attitude loop's anti-wind-up and reversal guard)."""
     rows = [
         user_courses.fly_course(("sweep", 10.0, i, "energy", [], ["control.cg_shift_limit"]))
         for i in range(30)
     ]
     assert all(r["blew_up"] is None for r in rows)
-    assert sum(r["works"] for r in rows) >= 17
+    assert sum(r["works"] for r in rows) >= 26
 
 
 def test_the_pigeon_switched_to_the_sweep_model_flies_its_course() -> None:
@@ -140,3 +142,73 @@ def test_the_pigeon_switched_to_the_sweep_model_flies_its_course() -> None:
     course = f.t <= max(r.closest_time for r in f.targets)
     assert 5.0 <= f.speed[course].min() and f.speed[course].max() <= 25.0
     assert np.degrees(np.abs(f.body_angle - f.climb_angle))[course].max() < 60.0
+
+
+#: Courses of benchmarks/user_courses.py (their seed at +-25 and +-10 deg, targets as drawn)
+#: on which the eagle tumbled before the attitude loop's anti-wind-up and reversal guard (docs/model.md, "Sweep model under energy control"): 65 and 15 with the
+#: integral wound to its bound (nose-up at 21 m/s, and at 3 m/s), 71 and 74 nose-down into the
+#: sweep's reversal at 21 m/s, 172 the +-10 deg blow-up.
+TUMBLED = {
+    "25-65": [[-45.05, 1.66], [-80.86, 17.12], [-108.94, 28.28]],
+    "25-15": [[-55.03, 9.68], [-85.92, 17.88], [-124.23, 18.62], [-157.12, 26.01]],
+    "25-71": [[-44.13, 24.1], [-80.86, 35.54], [-109.82, 29.75]],
+    "25-74": [[-44.49, 21.74], [-84.75, 37.21], [-127.61, 46.83], [-158.17, 46.07]],
+    "10-172": [[-53.14, 16.61], [-84.65, 19.46], [-113.8, 23.06], [-155.85, 19.55]],
+}
+
+
+@pytest.mark.parametrize("course", sorted(TUMBLED))
+def test_the_formerly_tumbling_courses_fly_without_a_blow_up(course: str) -> None:
+    """Each course flies to its end without a blow-up (fly raises FlightError on one)."""
+    d = tomllib.loads((ROOT / "scenarios/eagle_sweep.toml").read_text())
+    d["control"]["search"] = "energy"
+    d["control"].pop("cg_shift_limit")
+    d["targets"] = TUMBLED[course]
+    f = fly(from_dict(d))
+    assert f.end != "blow-up"
+    assert np.degrees(np.abs(f.body_angle - f.climb_angle)).max() < 90.0
+
+
+def test_the_sweep_reverses_below_the_reversal_angle(eagle: Scenario) -> None:
+    """The table's reversal angle is where the sweep's moment changes sign: 3 deg below it,
+    sweeping from the command range's front end to the back stop turns the nose up, 3 deg
+    above it down (measured again from the kernel, at two speeds and three efforts)."""
+    d = SA.design(eagle)
+    tab = SA.trim_sweeps(eagle, d)
+    km = SA._packed(eagle, None)
+    km.p[K.P_L] = d.cg_shift
+    lo, hi = tab.command_low, d.limits[1]
+    for v in (d.speed, 1.5 * d.speed):
+        for e in (0.0, 0.4, 1.0):
+            a = tab.alpha_reverse(v, e)
+            assert math.radians(-30.0) < a < 0.0  # a push-over beyond zero lift
+            da = math.radians(3.0)
+            rows = [(v, a + s, z, e, 0.0) for s in (-da, da) for z in (lo, hi)]
+            m = SA._means(km, eagle, rows)[:, 0]
+            assert m[1] > m[0], (v, e, math.degrees(a))  # below: back is nose-up
+            assert m[3] < m[2], (v, e, math.degrees(a))  # above: back is nose-down
+
+
+def test_the_integral_does_not_wind_up_on_a_limit(eagle: Scenario) -> None:
+    """With the body held far below its set-point the integral drives the sweep forward (nose
+    up) to the command range's front end and stops growing there; when the error turns it
+    unwinds at once."""
+    d = SA.design(eagle)
+    dt = eagle.simulation.dt
+    loop = SA.AttitudeLoop(eagle, dt)
+    sp = d.alpha
+    out = []
+    for _ in range(40):
+        out.append((loop.command(sp, d.speed, 0.0, d.effort, 0.1), loop.integral))
+        loop.record(np.full(loop.window, sp - math.radians(10.0)), sp)  # body 10 deg too low
+    low = loop.table.command_low
+    at_limit = [i for i, (z, _) in enumerate(out) if z == low]
+    assert at_limit, "the integral never brought the sweep to its limit"
+    held = [integ for _, integ in out[at_limit[0] + 1 :]]
+    # One cycle's step may carry the command past the limit; no further one.
+    assert max(held) - min(held) < 1e-12
+    loop.record(np.full(loop.window, sp + math.radians(10.0)), sp)  # 10 deg too high
+    before = loop.integral
+    loop.command(sp, d.speed, 0.0, d.effort, 0.1)
+    assert loop.integral > before
+    assert loop.command(sp, d.speed, 0.0, d.effort, 0.1) > low

@@ -127,8 +127,9 @@ S_X, S_Y, S_VX, S_VY, S_TH, S_DTH, S_ZC, S_DZC, S_EFF, S_DEFF = range(10)
     P_KQ,
     P_SV0,
     P_ZCLO,
-) = range(58)
-N_P = 58
+    P_AREV,
+) = range(59)
+N_P = 59
 #: Lag states of the unsteady model per station (one wing: the other mirrors it in the plane).
 N_LAG = 3
 #: After them, the unsteady model's added mass keeps a memory of the last step (offsets
@@ -736,6 +737,12 @@ def derivatives(
             # (P_ZCLO) to the back stop, and a fast servo (P_KPS, P_KDS) follows it, so the
             # sweep damps the body's pitch oscillation.
             cmd = min(max(p[P_ZFF] + p[P_KQ] * dth, p[P_ZCLO]), p[P_ZHI])
+            if th - climb < p[P_AREV]:
+                # Below the angle of attack where the wing's lift turns into a down-load the
+                # sweep's moment reverses (sweeping back moves the down-load aft: nose-up), so
+                # the loop's command would pitch the nose further down: the back stop instead,
+                # the sweep that pitches the nose up there (TrimSweeps.alpha_reverse).
+                cmd = p[P_ZHI]
             # The pitch mode's frequency grows with the airspeed (its stiffness with V^2), and
             # the servo's with it, so it stays three times as fast.
             r = max(airspeed, 0.5 * p[P_SV0]) / p[P_SV0]

@@ -10,10 +10,12 @@ command is
 
 within the sweep's stops, followed by a fast servo: the body rate fed to the sweep damps the
 body's pitch oscillation (the beat-mean pitch mode of the flapping bird lies near the beat
-frequency and is lightly damped, so the beat rocks the body).  Outside, once a control cycle
+frequency and is lightly damped, so the beat rocks the body); below the sweep's reversal angle
+of attack (``TrimSweeps.alpha_reverse``: the wing pushes down, and sweeping it back pitches the
+nose up) the command is the back stop instead.  Outside, once a control cycle
 (``AttitudeLoop``), the trim sweep zeta_ff is read from the bird's trim-sweep table at the
 commanded angle of attack, speed and effort (feedforward) and corrected by the integral of the
-beat-mean body-angle error.  The gains come from the beat-mean pitch model
+beat-mean body-angle error, which does not wind up while the command rests on a limit.  The gains come from the beat-mean pitch model
 
     I theta'' = M_zeta zeta + M_alpha alpha + M_q theta'
 
@@ -291,6 +293,7 @@ def complete(scn: Scenario, km: K.KernelModel) -> None:
         km.p[K.P_KQ] = d.k_q
         km.p[K.P_SV0] = d.speed
         km.p[K.P_ZCLO] = trim_sweeps(scn, d).command_low
+        km.p[K.P_AREV] = -0.5 * math.pi  # no reversal guard until the loop's first command
         km.p[K.P_ZFF] = d.trim_sweep
         km.p[K.P_ZLIM] = 1.0
         km.p[K.P_ZLO], km.p[K.P_ZHI] = d.limits
@@ -301,6 +304,8 @@ def complete(scn: Scenario, km: K.KernelModel) -> None:
 TRIM_SPEEDS = np.array([0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.9])
 TRIM_ALPHAS = np.radians(np.arange(-12.0, 42.1, 4.0))
 TRIM_SWEEPS = np.linspace(0.0, 1.0, 11)
+#: Angles of attack (rad) below the table's where the sweep's reversal is sought.
+REVERSE_ALPHAS = np.radians(np.arange(-32.0, -12.0, 4.0))
 
 
 @dataclass(frozen=True)
@@ -317,6 +322,22 @@ class TrimSweeps:
     #: the nose down in every cell of the table: below it the sweep can lose its authority or
     #: reverse, so the attitude loop commands no less.
     command_low: float
+    #: (nv, ne) rad: the reversal angle of attack at each speed and effort: below it, sweeping
+    #: from the command range's front end to the back stop turns the nose up (the sweep's
+    #: moment has changed sign with the wing's lift); -pi/2 where even the least angle sought
+    #: (REVERSE_ALPHAS) is not reversed.
+    alpha_rev: np.ndarray
+
+    def alpha_reverse(self, v: float, effort: float) -> float:
+        """The reversal angle of attack (rad) at airspeed ``v`` and ``effort`` (bilinear,
+        clamped to the grid)."""
+        out = self.alpha_rev
+        for grid, x in ((self.speeds, v), (self.efforts, effort)):
+            x = min(max(x, grid[0]), grid[-1])
+            i = min(max(int(np.searchsorted(grid, x)) - 1, 0), len(grid) - 2)
+            u = (x - grid[i]) / (grid[i + 1] - grid[i])
+            out = (1 - u) * out[i] + u * out[i + 1]
+        return float(out)
 
     def at(self, v: float, alpha: float, effort: float) -> float:
         """Trilinear interpolation, clamped to the grid."""
@@ -379,9 +400,36 @@ def trim_sweeps(scn: Scenario, d: SweepDesign) -> TrimSweeps:
         )
     command_low = float(sweeps[first])
     out = np.maximum(out, command_low)
+    # The reversal angle: where the wing's lift falls to zero and below, sweeping it back moves
+    # less lift, then a down-load, aft, so the sweep's moment weakens and changes sign (the
+    # eagle at 20 m/s, half effort: sweeping from 5 to 40 deg turns the nose down by 16 N m at
+    # alpha 0 and up by 20 N m at -20 deg).  From the least angle up, the first zero of
+    # M(back stop) - M(front end of the command range), linear between the grid's angles.
+    # The table's angles do not reach the reversal at high effort: REVERSE_ALPHAS below them,
+    # at the two sweeps only.
+    ends = (sweeps[first], sweeps[-1])
+    extra = [
+        (v, a, z, e, 0.0) for v in speeds for a in REVERSE_ALPHAS for e in EFFORTS for z in ends
+    ]
+    mx = _means(km, scn, extra)[:, 0].reshape(len(speeds), len(REVERSE_ALPHAS), len(EFFORTS), 2)
+    alphas = np.concatenate([REVERSE_ALPHAS, TRIM_ALPHAS])
+    # (nv, na, ne): < 0 the normal sign, > 0 reversed
+    gain = np.concatenate([mx[..., 1] - mx[..., 0], m[..., -1] - m[..., first]], axis=1)
+    alpha_rev = np.full((len(speeds), len(EFFORTS)), -0.5 * math.pi)
+    for iv, ie in np.ndindex(alpha_rev.shape):
+        g = gain[iv, :, ie]
+        if g[0] <= 0.0:
+            continue
+        for ia in range(len(g) - 1):
+            if g[ia] > 0.0 >= g[ia + 1]:
+                a0, a1 = alphas[ia], alphas[ia + 1]
+                alpha_rev[iv, ie] = a0 + g[ia] * (a1 - a0) / (g[ia] - g[ia + 1])
+                break
     if len(_TRIMS) >= 32:
         _TRIMS.pop(next(iter(_TRIMS)))
-    _TRIMS[key] = TrimSweeps(speeds, TRIM_ALPHAS.copy(), EFFORTS.copy(), out, command_low)
+    _TRIMS[key] = TrimSweeps(
+        speeds, TRIM_ALPHAS.copy(), EFFORTS.copy(), out, command_low, alpha_rev
+    )
     return _TRIMS[key]
 
 
@@ -401,6 +449,9 @@ class AttitudeLoop:
         self.window = max(1, int(round(1.0 / (scn.beat.frequency * dt))))  # one beat of steps
         self.theta: list[float] = []
         self.setpoint: list[float] = []
+        #: The reversal angle of attack (rad) at the last command's speed and effort, for the
+        #: kernel's guard (P_AREV).
+        self.reverse = -0.5 * math.pi
 
     def record(self, theta: np.ndarray, setpoint: float) -> None:
         """The body angles (rad) of the steps just flown under ``setpoint``."""
@@ -415,9 +466,18 @@ class AttitudeLoop:
         at airspeed ``speed``, air-path angle ``gamma`` and commanded ``effort``."""
         d = self.d
         lo, hi = d.limits
+        self.reverse = self.table.alpha_reverse(speed, effort)
+        ff = self.table.at(speed, setpoint - gamma, effort)
+        low = self.table.command_low
         if len(self.theta) == self.window:
             err = float(np.mean(self.setpoint) - np.mean(self.theta))
-            self.integral += cycle / d.integral_time * err / d.trim_gain
+            step = cycle / d.integral_time * err / d.trim_gain
+            # Anti-wind-up by conditional integration (Astrom & Hagglund, "Advanced PID
+            # Control", Sect. 3.5): while the command rests on a limit, the integral does not
+            # grow further into it (it only unwinds), so when the body comes round the sweep
+            # leaves the limit at once instead of after the stored error has run down.
+            total = ff + self.integral
+            if not ((total <= low and step < 0.0) or (total >= hi and step > 0.0)):
+                self.integral += step
             self.integral = min(max(self.integral, lo - hi), hi - lo)
-        ff = self.table.at(speed, setpoint - gamma, effort)
-        return min(max(ff + self.integral, self.table.command_low), hi)
+        return min(max(ff + self.integral, low), hi)

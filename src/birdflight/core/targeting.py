@@ -443,6 +443,7 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         if attitude is not None and energy is not None:
             v_air, gamma_air = energy.measure(state[0])
             km.p[K.P_ZFF] = attitude.command(setpoint, v_air, gamma_air, effort, n * dt)
+            km.p[K.P_AREV] = attitude.reverse
         stats.cycles += 1
         rec, status, fail = run_segment(
             km,
