@@ -118,8 +118,8 @@ def test_a_body_angle_step_settles_in_the_kernel(eagle: Scenario) -> None:
 def test_random_courses_at_10_deg_fly(eagle: Scenario) -> None:
     """A small version of benchmarks/user_courses.py for the sweep model under energy control
     (30 of its courses at +-10 deg, the eagle's L derived): no blow-ups, and the share that
-    works does not drop below the 26 of 30 measured (the benchmark's 200: 69.3 %; 17 of 30 and
-    52.8 % before the attitude loop's anti-wind-up and reversal guard)."""
+    works does not drop below the 26 of 30 measured (the benchmark's 200: 68.3 %; 17 of 30 and
+    52.8 % before the attitude loop's anti-wind-up, reversal guard and set-point rate limit)."""
     rows = [
         user_courses.fly_course(("sweep", 10.0, i, "energy", [], ["control.cg_shift_limit"]))
         for i in range(30)
@@ -145,7 +145,8 @@ def test_the_pigeon_switched_to_the_sweep_model_flies_its_course() -> None:
 
 
 #: Courses of benchmarks/user_courses.py (their seed at +-25 and +-10 deg, targets as drawn)
-#: on which the eagle tumbled before the attitude loop's anti-wind-up and reversal guard (docs/model.md, "Sweep model under energy control"): 65 and 15 with the
+#: on which the eagle tumbled before the attitude loop's anti-wind-up, reversal guard and
+#: set-point rate limit (docs/model.md, "Sweep model under energy control"): 65 and 15 with the
 #: integral wound to its bound (nose-up at 21 m/s, and at 3 m/s), 71 and 74 nose-down into the
 #: sweep's reversal at 21 m/s, 172 the +-10 deg blow-up.
 TUMBLED = {
@@ -159,14 +160,23 @@ TUMBLED = {
 
 @pytest.mark.parametrize("course", sorted(TUMBLED))
 def test_the_formerly_tumbling_courses_fly_without_a_blow_up(course: str) -> None:
-    """Each course flies to its end without a blow-up (fly raises FlightError on one)."""
+    """Each course flies to its end without a blow-up (fly raises FlightError on one), and
+    the set-point it flies never changes faster than the design's set-point rate (energy
+    control's steps reached 25 deg in a quarter beat on 25-65)."""
     d = tomllib.loads((ROOT / "scenarios/eagle_sweep.toml").read_text())
     d["control"]["search"] = "energy"
     d["control"].pop("cg_shift_limit")
     d["targets"] = TUMBLED[course]
-    f = fly(from_dict(d))
+    scn = from_dict(d)
+    f = fly(scn)
     assert f.end != "blow-up"
     assert np.degrees(np.abs(f.body_angle - f.climb_angle)).max() < 90.0
+    rate = SA.design(scn).setpoint_rate
+    starts = np.flatnonzero(np.diff(f.setpoint) != 0.0) + 1  # the rows where it changes
+    assert len(starts) > 10
+    t = np.concatenate([[f.t[0]], f.t[starts]])
+    sp = np.concatenate([[f.setpoint[0]], f.setpoint[starts]])
+    assert (np.abs(np.diff(sp)) <= rate * np.diff(t) + 1e-9).all()
 
 
 def test_the_sweep_reverses_below_the_reversal_angle(eagle: Scenario) -> None:

@@ -15,7 +15,8 @@ of attack (``TrimSweeps.alpha_reverse``: the wing pushes down, and sweeping it b
 nose up) the command is the back stop instead.  Outside, once a control cycle
 (``AttitudeLoop``), the trim sweep zeta_ff is read from the bird's trim-sweep table at the
 commanded angle of attack, speed and effort (feedforward) and corrected by the integral of the
-beat-mean body-angle error, which does not wind up while the command rests on a limit.  The gains come from the beat-mean pitch model
+beat-mean body-angle error, which does not wind up while the command rests on a limit; the
+set-point it is given moves no faster than ``SweepDesign.setpoint_rate`` (``limit``).  The gains come from the beat-mean pitch model
 
     I theta'' = M_zeta zeta + M_alpha alpha + M_q theta'
 
@@ -75,6 +76,7 @@ class SweepDesign:
     servo_omega: float  # rad/s, the sweep servo's natural frequency (damping 0.7)
     trim_gain: float  # d alpha_trim / d zeta = -M_zeta / M_alpha (negative)
     integral_time: float  # s, the trim sweep's integral time constant
+    setpoint_rate: float  # rad/s, the fastest the loop's body-angle set-point may change
     poles: tuple[complex, ...]  # the inner loop's four poles on the beat-mean model
     limits: tuple[float, float]  # rad, the sweep's stops under energy control
 
@@ -249,6 +251,7 @@ def _design(scn: Scenario) -> SweepDesign:
         )
     period = 1.0 / scn.beat.frequency
     delay = 0.5 * period + 0.125 * period  # the beat mean's half beat and half a cycle
+    integral_time = 6.0 * delay / math.pi
     return SweepDesign(
         speed=v,
         alpha=alpha,
@@ -265,7 +268,11 @@ def _design(scn: Scenario) -> SweepDesign:
         k_q=float(k_q),
         servo_omega=omega_f,
         trim_gain=float(-m_z / m_a),
-        integral_time=6.0 * delay / math.pi,
+        integral_time=integral_time,
+        # A type-1 loop follows a ramp of rate r one integral time behind (error r tau_I); the
+        # set-point moves no faster than keeps that error within STABLE_WINDOW, the angle
+        # about the trim within which the design demands static stability.
+        setpoint_rate=STABLE_WINDOW / integral_time,
         poles=poles,
         limits=(float(lo), float(hi)),
     )
@@ -452,6 +459,17 @@ class AttitudeLoop:
         #: The reversal angle of attack (rad) at the last command's speed and effort, for the
         #: kernel's guard (P_AREV).
         self.reverse = -0.5 * math.pi
+        self._last: tuple[float, float] | None = None  # (time s, set-point rad) last applied
+
+    def limit(self, setpoint: float, t: float) -> float:
+        """The body-angle set-point (rad) the loop flies from time ``t`` (s) on: ``setpoint``,
+        moved from the last one applied no faster than ``SweepDesign.setpoint_rate``."""
+        if self._last is not None:
+            t0, last = self._last
+            step = self.d.setpoint_rate * max(t - t0, 0.0)
+            setpoint = min(max(setpoint, last - step), last + step)
+        self._last = (t, setpoint)
+        return setpoint
 
     def record(self, theta: np.ndarray, setpoint: float) -> None:
         """The body angles (rad) of the steps just flown under ``setpoint``."""

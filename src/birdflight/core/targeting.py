@@ -441,6 +441,9 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         elif aim is not None:
             setpoint = steer.choose(state[0].copy(), done, n, aim, stats)
         if attitude is not None and energy is not None:
+            # The attitude loop's set-point is rate-limited (SweepDesign.setpoint_rate): the
+            # flight records the one flown.
+            setpoint = attitude.limit(setpoint, done * dt)
             v_air, gamma_air = energy.measure(state[0])
             km.p[K.P_ZFF] = attitude.command(setpoint, v_air, gamma_air, effort, n * dt)
             km.p[K.P_AREV] = attitude.reverse
