@@ -65,6 +65,7 @@ from .layout import (
     N_LAG,
     N_STATE,
     P_ALPHA0,
+    P_AREV,
     P_BRAKE_DCD,
     P_CDA,
     P_CDCF,
@@ -253,6 +254,12 @@ def derivatives(
             # (P_ZCLO) to the back stop, and a fast servo (P_KPS, P_KDS) follows it, so the
             # sweep damps the body's pitch oscillation.
             cmd = min(max(p[P_ZFF] + p[P_KQ] * dth, p[P_ZCLO]), p[P_ZHI])
+            if th - climb < p[P_AREV]:
+                # Below the angle of attack where the wing's lift turns into a down-load the
+                # sweep's moment reverses (sweeping back moves the down-load aft: nose-up), so
+                # the loop's command would pitch the nose further down: the back stop instead,
+                # the sweep that pitches the nose up there (TrimSweeps.alpha_reverse).
+                cmd = p[P_ZHI]
             # The pitch mode's frequency grows with the airspeed (its stiffness with V^2), and
             # the servo's with it, so it stays three times as fast.
             r = max(airspeed, 0.5 * p[P_SV0]) / p[P_SV0]

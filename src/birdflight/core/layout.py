@@ -144,6 +144,12 @@ PARAMS: tuple[Slot, ...] = (
     Slot(
         "P_ZCLO", "sweep command low", "rad", "Least sweep command with the normal sign of control"
     ),
+    Slot(
+        "P_AREV",
+        "reversal angle",
+        "rad",
+        "Body angle of attack below which the sweep's moment reverses: the attitude loop then commands the back stop",
+    ),
 )
 
 #: The diagnostics recorded with each state, in the kernel's order.
@@ -277,6 +283,7 @@ P_ZFF = 54
 P_KQ = 55
 P_SV0 = 56
 P_ZCLO = 57
+P_AREV = 58
 
 D_THRUST = 0
 D_NORMAL = 1
