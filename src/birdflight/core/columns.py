@@ -46,12 +46,17 @@ class Column:
     #: Sent to the studio's page (``studio.api.SeriesOut``).
     studio: bool = True
 
+    @property
+    def whole(self) -> bool:
+        """Its values are integers (an index or a label's code), not measurements."""
+        return self.kind in ("integer", "label")
+
     def values(self, flight: Flight) -> np.ndarray:
         """The column in its output unit: degrees for an angle, integers for an index."""
         v = self.compute(flight)
         if self.kind == "angle":
             return np.degrees(v)
-        if self.kind in ("integer", "label"):
+        if self.whole:
             return v.astype(np.int64)
         return v
 

@@ -214,7 +214,7 @@ def series_model() -> type[Message]:
     for c in COLUMNS:
         if not c.studio:
             continue
-        item: type = int if c.kind in ("integer", "label") else float
+        item: type = int if c.whole else float
         unit = f" [{c.unit}]" if c.unit else ""
         fields[c.name] = (list[item], Field(description=c.description + unit))  # type: ignore[valid-type]
     return create_model("SeriesOut", __base__=Message, __doc__=SERIES_DOC, **fields)

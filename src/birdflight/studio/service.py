@@ -307,9 +307,8 @@ def series(flight: Flight, stride: int) -> SeriesOut:
     for c in COLUMNS:
         if c.studio:
             v = c.values(flight)[s]
-            whole = c.kind in ("integer", "label")
             out[c.name] = (
-                v.tolist() if whole else _rounded(v, 8 if c.name == "t" else SERIES_DECIMALS)
+                v.tolist() if c.whole else _rounded(v, 8 if c.name == "t" else SERIES_DECIMALS)
             )
     return SeriesOut(**out)
 
@@ -378,7 +377,7 @@ class Service:
         self._regions = _Cache(KEEP_REGIONS)
         self._legs = _Cache(KEEP_REGIONS)  # legs already judged, per scenario but its targets
         self._legs_lock = threading.Lock()
-        self._glb_locks: dict[str, threading.Lock] = {}
+        self._build_locks: dict[str, threading.Lock] = {}
         self._lock = threading.Lock()
 
     def warm_up(self, scn: Scenario | None = None) -> float:
@@ -591,7 +590,7 @@ class Service:
         tabs) build it once."""
         flight = self.flight(fid)
         with self._lock:
-            lock = self._glb_locks.setdefault(f"{kind}/{fid}", threading.Lock())
+            lock = self._build_locks.setdefault(f"{kind}/{fid}", threading.Lock())
         with lock:
             cached = cache.get(fid)
             if cached is not None:
@@ -604,7 +603,7 @@ class Service:
                 ) from None
             cache.put(fid, data)
         with self._lock:
-            self._glb_locks.pop(f"{kind}/{fid}", None)
+            self._build_locks.pop(f"{kind}/{fid}", None)
         return data
 
     def glb(self, fid: str) -> bytes:
