@@ -316,6 +316,18 @@ TRIM_SWEEPS = np.linspace(0.0, 1.0, 11)
 REVERSE_ALPHAS = np.radians(np.arange(-32.0, -12.0, 4.0))
 
 
+def _interpolate(table: np.ndarray, axes: Sequence[tuple[np.ndarray, float]]) -> float:
+    """Multilinear interpolation of ``table`` at one point, its leading axes in order, each
+    given as (grid, value) and clamped to the grid."""
+    out = table
+    for grid, x in axes:
+        x = min(max(x, grid[0]), grid[-1])
+        i = min(max(int(np.searchsorted(grid, x)) - 1, 0), len(grid) - 2)
+        u = (x - grid[i]) / (grid[i + 1] - grid[i])
+        out = (1 - u) * out[i] + u * out[i + 1]
+    return float(out)
+
+
 @dataclass(frozen=True)
 class TrimSweeps:
     """The controlled sweep that zeroes the beat-mean pitching moment over (speed, angle of
@@ -339,23 +351,12 @@ class TrimSweeps:
     def alpha_reverse(self, v: float, effort: float) -> float:
         """The reversal angle of attack (rad) at airspeed ``v`` and ``effort`` (bilinear,
         clamped to the grid)."""
-        out = self.alpha_rev
-        for grid, x in ((self.speeds, v), (self.efforts, effort)):
-            x = min(max(x, grid[0]), grid[-1])
-            i = min(max(int(np.searchsorted(grid, x)) - 1, 0), len(grid) - 2)
-            u = (x - grid[i]) / (grid[i + 1] - grid[i])
-            out = (1 - u) * out[i] + u * out[i + 1]
-        return float(out)
+        return _interpolate(self.alpha_rev, ((self.speeds, v), (self.efforts, effort)))
 
     def at(self, v: float, alpha: float, effort: float) -> float:
         """Trilinear interpolation, clamped to the grid."""
-        out = self.sweep
-        for grid, x in ((self.speeds, v), (self.alphas, alpha), (self.efforts, effort)):
-            x = min(max(x, grid[0]), grid[-1])
-            i = min(max(int(np.searchsorted(grid, x)) - 1, 0), len(grid) - 2)
-            u = (x - grid[i]) / (grid[i + 1] - grid[i])
-            out = (1 - u) * out[i] + u * out[i + 1]
-        return float(out)
+        axes = ((self.speeds, v), (self.alphas, alpha), (self.efforts, effort))
+        return _interpolate(self.sweep, axes)
 
 
 def trim_sweeps(scn: Scenario, d: SweepDesign) -> TrimSweeps:
