@@ -362,11 +362,14 @@ def test_turbulence_has_the_requested_rms() -> None:
             "seed": 3,
         }
     )
-    tab = K.turbulence_table(scn)
-    t = np.linspace(0.0, 2000.0, 400_001)
-    u = sum(
-        a * np.cos(w * t + ph) for a, w, ph in zip(tab[:, 0], tab[:, 2], tab[:, 3], strict=True)
-    )
+    km = K.pack_given(scn)
+    # frozen turbulence sampled through the kernel's wind function along 20 km of X (the old
+    # test's 2000 s at the initial 10 m/s)
+    x = np.linspace(0.0, 20_000.0, 400_001)
+    n = len(x)
+    out = np.zeros((n, 3))
+    K.wind_samples(km.p, km.turbulence, x, np.full(n, 20.0), np.zeros(n), np.zeros(n), out)
+    u = out[:, 0]
     assert np.sqrt(np.mean(u**2)) == pytest.approx(1.5, rel=0.05)
     # and it really reaches the bird: the same flight differs with and without it
     calm = fly(Scenario(simulation={"duration": 2.0}))

@@ -978,7 +978,12 @@ def reference() -> str:
         "",
     ]
 
-    def walk(model: type[BaseModel], prefix: tuple[str, ...], loc: tuple[str | int, ...]) -> None:
+    def walk(
+        model: type[BaseModel],
+        prefix: tuple[str, ...],
+        loc: tuple[str | int, ...],
+        listed: bool = False,
+    ) -> None:
         rows, subs = [], []
         for name, field in model.model_fields.items():
             sub = _submodel(model, name)
@@ -1003,8 +1008,8 @@ def reference() -> str:
             rows.append(f"| `{key}` | {unit} | `{default}` | {allowed} | {desc} |")
         if not prefix:
             title = "Top level"
-        elif prefix == ("phases",):
-            title = "[[phases]]"
+        elif listed:  # an array of tables: [[phases]], [[wind.thermals]]
+            title = f"[[{'.'.join(prefix)}]]"
         else:
             title = f"[{'.'.join(prefix)}]"
         lines.extend([f"## {title}", ""])
@@ -1025,7 +1030,7 @@ def reference() -> str:
         )
         for name, sub in subs:
             listed = typing.get_origin(model.model_fields[name].annotation) is list
-            walk(sub, (*prefix, name), (*loc, name, 0) if listed else (*loc, name))
+            walk(sub, (*prefix, name), (*loc, name, 0) if listed else (*loc, name), listed)
 
     walk(Scenario, (), ())
     lines.extend(
@@ -1052,6 +1057,15 @@ def reference() -> str:
             "- `landing.point` lies on the ground (Y = `simulation.ground`) unless "
             "`landing.perch = true`, when it lies above the ground; a perch landing needs its "
             'point, and a point needs energy control (`control.search = "energy"`).',
+            "- `wind.wind_speed_6m` above 0 (MIL-HDBK-1797's low-altitude turbulence) "
+            "excludes `wind.turbulence_intensity` and `wind.turbulence_length`; "
+            "`wind.turbulence_height` needs it, and without `turbulence_height` the initial "
+            "height above the ground lies within its 10-1000 ft (3.05-305 m).",
+            "- Thermals and `wind.wind_speed_6m` are refused under energy control "
+            '(`control.search = "energy"`) for now: its trim tables would be computed in '
+            "them.",
+            "- Each `[[wind.thermals]]` `spacing` is 0 or at least 0.271 `mixing_height` (a "
+            "cell whose area holds the widest downdraft ring, 2 r2 = 0.153 zi across).",
             "- The first of `[[phases]]` starts at 0 s; each later phase starts no earlier "
             "than the end of the blend into the one before (start + blend).",
             f"- At most {MAX_STEPS:,} time steps (`simulation.duration / simulation.dt`): the "

@@ -9,6 +9,7 @@ every name below.  The kernel itself is split along its stages, each in its own 
   declared once with names and units (``S_*``, ``P_*``, ``D_*``, ``M_*`` and their counts);
 - ``kernel_pack``: a scenario packed into the kernel's arrays (``pack_given``, ``KernelModel``);
 - ``kernel_wing``: the wing's motion (wing(), its tables);
+- ``kernel_wind``: the air's own motion (steady wind, turbulence, thermals: ``wind_at``);
 - ``kernel_air``: the air each section meets and the added mass's impulse;
 - ``kernel_body``: the loads summed over the wings and the state's rates (aerod(), position());
 - ``kernel_run``: Heun's method over one bird, the batch runner, the held-state samplers;
@@ -48,7 +49,6 @@ from .kernel_pack import (
     record_width,
     state_of_record,
     state_width,
-    turbulence_table,
     wing_stations,
 )
 from .kernel_record import (
@@ -78,6 +78,11 @@ from .kernel_run import (
     simulate_parallel,
     simulate_serial,
     wing_tables,
+)
+from .kernel_wind import (
+    wind_at,
+    wind_samples,
+    wind_table,
 )
 from .kernel_wing import (
     N_POSE,
@@ -397,11 +402,13 @@ __all__ = [
     "station_diagnostics",
     "stations_of",
     "sweep_wing",
-    "turbulence_table",
     "twist_trig",
     "wing",
     "wing_body",
     "wing_scratch",
+    "wind_at",
+    "wind_samples",
+    "wind_table",
     "wing_stations",
     "wing_table",
     "wing_tables",

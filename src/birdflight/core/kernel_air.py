@@ -17,6 +17,7 @@ from .atmosphere import density
 from .control import MODEL_HANDCRAFTED, MODEL_SWEEP, cg_shift, keyframe_eval
 from .geometry import ST_FRAC, ST_WEIGHT
 from .jit import FASTMATH
+from .kernel_wind import wind_at
 from .kernel_wing import W_CBP, W_CBS, W_CZP, W_CZS, W_FLAP, W_XCG, W_YCG
 from .layout import (
     P_AMASS,
@@ -32,19 +33,19 @@ from .layout import (
     P_RHO0,
     P_SATT,
     P_T0,
-    P_WX,
-    P_WY,
     S_DTH,
     S_TH,
     S_VX,
     S_VY,
+    S_X,
     S_Y,
 )
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def air_frame(km_p, keys, turb, s, t, wv):
-    """The body's attitude and the air it meets at time t: (theta, theta rate, the keyed pitch
+    """The body's attitude and the air it meets at time t (``turb``: the wind table of
+    ``kernel_wind.wind_table``): (theta, theta rate, the keyed pitch
     acceleration, the freestream u_f and u_y in the forward frame x_f = h X, airspeed, the
     air-relative path angle nu, and the moment reference x_ref (the cg, or in the sweep model
     the point Eq. 14 shifts it to))."""
@@ -56,11 +57,8 @@ def air_frame(km_p, keys, turb, s, t, wv):
     if model == MODEL_HANDCRAFTED:
         th, dth, ddth_key = keyframe_eval(keys, t)
     # Freestream: the air's velocity relative to the bird, in the forward frame (x_f = h X).
-    wx, wy = p[P_WX], p[P_WY]
-    for k in range(turb.shape[0]):
-        if turb[k, 0] != 0.0:
-            wx += turb[k, 0] * math.cos(turb[k, 2] * t + turb[k, 3])
-            wy += turb[k, 1] * math.cos(turb[k, 2] * t + turb[k, 4])
+    # The air's own velocity at the cg (core/kernel_wind.py); today's plane is Z = 0.
+    wx, wy, _ = wind_at(km_p, turb, s[S_X], s[S_Y], 0.0, t)
     uf = h * (wx - s[S_VX])
     uy = wy - s[S_VY]
     airspeed = math.sqrt(uf * uf + uy * uy)

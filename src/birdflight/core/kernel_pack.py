@@ -1,7 +1,7 @@
 """The kernel's first stage: a scenario packed into the arrays its compiled functions read.
 
 ``pack_given`` fills the parameter pack (``layout.PARAMS``: one slot a scalar, with its unit),
-the beat, the station table, the phases, the body-angle keyframes, the turbulence modes and
+the beat, the station table, the phases, the body-angle keyframes, the wind table (steady wind aside) and
 the shoulder (``KernelModel``, in the order the kernel's functions take them).  The sweep
 model's values the scenario leaves to the bird come later, from ``packing.pack``.
 """
@@ -17,6 +17,7 @@ import numpy as np
 from .aero import lag_coefficients
 from .control import MODEL_IDS, keyframe_table
 from .geometry import bird_body_mass_properties, station_table
+from .kernel_wind import wind_table
 from .kinematics import PH_CD0, PH_CLOCK, PH_COLS, PH_FLAP, PH_POSE0
 from .layout import (
     N_AM,
@@ -100,30 +101,8 @@ class KernelModel(NamedTuple):
     stations: np.ndarray  # (J, ST_COLS)
     phases: np.ndarray  # (K, PH_COLS)
     keys: np.ndarray  # (Q, 3) body-angle keyframes
-    turbulence: np.ndarray  # (M, 5) amp_x, amp_y, omega, phase_x, phase_y
+    turbulence: np.ndarray  # (1 + modes + thermals, WIND_COLS): kernel_wind.wind_table
     shoulder: np.ndarray  # (3,)
-
-
-def turbulence_table(scn: Scenario) -> np.ndarray:
-    """Sum-of-sines gusts with a von Karman longitudinal spectrum (MIL-F-8785C form).
-
-    Frozen turbulence swept past at the initial speed V gives frequencies omega = k V for
-    wavenumbers k spaced logarithmically over [0.05/L, 50/L]; amplitudes follow
-    Phi(k) ~ L / (1 + (1.339 L k)^2)^(5/6) and are scaled so each component has RMS sigma.
-    """
-    w = scn.wind
-    m = w.turbulence_modes
-    if w.turbulence_intensity == 0.0:
-        return np.zeros((1, 5))
-    length = w.turbulence_length
-    k = np.geomspace(0.05 / length, 50.0 / length, m)
-    dk = np.gradient(k)
-    phi = length / (1.0 + (1.339 * length * k) ** 2) ** (5.0 / 6.0)
-    amp = np.sqrt(phi * dk)
-    amp *= w.turbulence_intensity * np.sqrt(2.0) / np.sqrt(np.sum(amp**2))
-    rng = np.random.default_rng(w.seed)
-    speed = max(scn.initial.speed, 1.0)
-    return np.column_stack([amp, amp, k * speed, rng.uniform(0, 2 * np.pi, (2, m)).T])
 
 
 @functools.lru_cache(maxsize=32)
@@ -263,7 +242,7 @@ def pack_given(scn: Scenario) -> KernelModel:
         phases[:, PH_FLAP] = 1.0
         phases[:, PH_CLOCK] = phases[:, 0]
     keys = keyframe_table(c.body_angle)
-    return KernelModel(p, beat, stations, phases, keys, turbulence_table(scn), shoulder)
+    return KernelModel(p, beat, stations, phases, keys, wind_table(scn), shoulder)
 
 
 def state_width(km: KernelModel) -> int:

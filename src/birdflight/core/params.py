@@ -48,6 +48,9 @@ MAX_TARGETS = 1000
 #: Coordinates (positions, targets, min_altitude) within 100 km of the origin: no flight in
 #: 600 s at 100 m/s leaves a 60 km box, and the numbers stay far from float round-off.
 COORD = 1e5
+#: One foot in m; the heights of MIL-HDBK-1797's low-altitude turbulence, 10 ft to 1000 ft.
+FOOT = 0.3048
+LOW_ALTITUDE_MIN, LOW_ALTITUDE_MAX = 10.0 * FOOT, 1000.0 * FOOT
 
 
 def _bounds(kw: dict[str, float]) -> None:
@@ -549,36 +552,154 @@ class Phase(Frozen):
         return cruise if default is None else default
 
 
+class Thermal(Frozen):
+    """A thermal updraft after Allen 2006 (NASA/TM-2006-214382): the updraft, its downdraft ring
+    and the environmental sink of a convective boundary layer (docs/model.md, "Wind")."""
+
+    position: tuple[Coord, Coord] = Field(
+        (0.0, 0.0),
+        description="(X, Z) of the thermal's axis at t = 0; each within +-100 km of the origin (Z = 0: in the plane of today's flight)",
+        json_schema_extra={"unit": "m"},
+    )
+    mixing_height: Finite = _f(
+        1500.0,
+        "m",
+        "Depth zi of the convective boundary layer above the ground (100 m-5 km: a daytime mixed layer is typically 1-2 km deep, 4-5 km over deserts at most; Stull 1988)",
+        ge=100,
+        le=5000,
+    )
+    convective_velocity: Finite = _f(
+        2.0,
+        "m/s",
+        "Convective velocity scale w* (Deardorff 1970); up to 10 m/s, several times the usual 1-2 m/s (Stull 1988)",
+        gt=0,
+        le=10,
+    )
+    drift: Flag = Field(
+        True, description="true: the thermal drifts with the steady wind; false: it stays put"
+    )
+    spacing: Finite = _f(
+        0.0,
+        "m",
+        "Side of the square cell the thermal feeds, whose mass balance gives the environmental sink between thermals (0: no sink); at least 0.271 mixing_height, so the cell holds the downdraft ring",
+        ge=0,
+        le=1e5,
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> Thermal:
+        # the widest downdraft ring (2 r2 at h = zi, r2 = 0.0765 zi) fits in the cell's area
+        least = 2.0 * math.sqrt(math.pi) * 0.0765 * self.mixing_height
+        if 0.0 < self.spacing < least:
+            _raise(
+                [
+                    Rule(
+                        ("spacing",),
+                        f"a cell {_g(self.spacing)} m wide is smaller than the thermal's "
+                        f"downdraft ring (2 r2 = {_g(0.153 * self.mixing_height)} m across at "
+                        "the top of the mixing layer)",
+                        f"0, or at least {_g(least)} m",
+                        self.spacing,
+                    )
+                ]
+            )
+        return self
+
+
 class Wind(Frozen):
-    """Steady wind plus a sum-of-sines turbulence with a von Karman-like spectrum."""
+    """Steady wind, frozen von Karman turbulence (MIL-HDBK-1797) and thermals (Allen 2006).
+
+    Turbulence is given either directly (``turbulence_intensity`` and ``turbulence_length``,
+    the same for all three components) or by MIL-HDBK-1797's low-altitude model from the wind
+    at 6 m (``wind_speed_6m``), not both."""
 
     velocity: tuple[WindComponent, WindComponent] = Field(
         (0.0, 0.0),
         description="Steady wind (X, Y); each within +-100 m/s, above any gust measured",
         json_schema_extra={"unit": "m/s"},
     )
-    turbulence_intensity: Finite = _f(0.0, "m/s", "RMS of each turbulent component", ge=0, le=20)
+    turbulence_intensity: Finite = _f(
+        0.0, "m/s", "RMS of each turbulent component (u, v, w)", ge=0, le=20
+    )
     turbulence_length: Finite = _f(
         30.0,
         "m",
-        "Turbulence length scale (10 km: beyond the atmospheric boundary layer)",
+        "Turbulence length scale L of each component: the von Karman spectra's integral scale (10 km: beyond the atmospheric boundary layer)",
         gt=0,
         le=1e4,
+    )
+    wind_speed_6m: Finite = _f(
+        0.0,
+        "m/s",
+        "Wind at 6 m (20 ft) for MIL-HDBK-1797's low-altitude turbulence (sigma_w = 0.1 of it; scales from the height); 0: off. Up to 50 m/s, beyond a hurricane's surface wind",
+        ge=0,
+        le=50,
+    )
+    turbulence_height: Finite | None = _f(
+        None,
+        "m",
+        "Height above the ground at which the low-altitude model's scales and intensities are taken (3.05-305 m: its range, 10-1000 ft); none: the initial height",
+        ge=LOW_ALTITUDE_MIN,
+        le=LOW_ALTITUDE_MAX,
     )
     turbulence_modes: Whole = Field(
         24,
         ge=1,
         le=256,
-        description="Sinusoids in the turbulence sum",
+        description="Random Fourier modes of each turbulent component",
         json_schema_extra={"unit": "1"},
     )
     seed: Whole = Field(
         0,
         ge=0,
         le=2**63 - 1,
-        description="Random seed of the turbulence phases (a TOML integer: up to 2^63 - 1)",
+        description="Random seed of the turbulence (a TOML integer: up to 2^63 - 1)",
         json_schema_extra={"unit": "1"},
     )
+    thermals: list[Thermal] = Field(
+        default_factory=list,
+        max_length=100,
+        description="Thermal updrafts ([[wind.thermals]]; at most 100)",
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> Wind:
+        rules = []
+        if self.wind_speed_6m > 0.0:
+            for key in ("turbulence_intensity", "turbulence_length"):
+                if key in self.model_fields_set:
+                    rules.append(
+                        Rule(
+                            (key,),
+                            "given together with wind_speed_6m, which sets the turbulence "
+                            "from MIL-HDBK-1797's low-altitude model",
+                            f"one of {key} and wind_speed_6m",
+                            getattr(self, key),
+                        )
+                    )
+        elif self.turbulence_height is not None:
+            rules.append(
+                Rule(
+                    ("turbulence_height",),
+                    "only the low-altitude model (wind_speed_6m > 0) uses it",
+                    "none, or wind_speed_6m above 0",
+                    self.turbulence_height,
+                )
+            )
+        _raise(rules)
+        return self
+
+    def calm(self) -> Wind:
+        """Still air: no steady wind, no turbulence, no thermals (the trim searches)."""
+        return self.model_copy(
+            update={
+                "velocity": (0.0, 0.0),
+                "turbulence_intensity": 0.0,
+                "wind_speed_6m": 0.0,
+                "turbulence_height": None,
+                "thermals": [],
+            }
+        )
 
 
 class Initial(Frozen):
@@ -1176,6 +1297,33 @@ class Scenario(Frozen):
                         else "a larger simulation.dt, or a "
                         "shorter control.horizon and control.cycle_time",
                         c.search_trials,
+                    )
+                )
+        w = self.wind
+        if self.control.search == "energy" and (w.wind_speed_6m > 0.0 or w.thermals):
+            # core/energy.py builds its trim tables with the wind's velocity and
+            # turbulence_intensity set to 0, which leaves these on: refused until it clears
+            # the whole wind (Wind.calm), rather than tables trimmed in a thermal.
+            rules.append(
+                Rule(
+                    ("wind", "thermals" if w.thermals else "wind_speed_6m"),
+                    "energy control's trim tables do not yet clear thermals and the "
+                    "low-altitude turbulence from the air they are computed in",
+                    'no thermals and wind_speed_6m = 0 with control.search = "energy", '
+                    "or another search",
+                    None,
+                )
+            )
+        if w.wind_speed_6m > 0.0 and w.turbulence_height is None:
+            h0 = self.initial.position[1] - sim.ground
+            if not LOW_ALTITUDE_MIN <= h0 <= LOW_ALTITUDE_MAX:
+                rules.append(
+                    Rule(
+                        ("wind", "turbulence_height"),
+                        f"not given, and the initial height above the ground ({_g(h0)} m) is "
+                        "outside MIL-HDBK-1797's low-altitude model (10-1000 ft)",
+                        f"{_g(LOW_ALTITUDE_MIN)}-{_g(LOW_ALTITUDE_MAX)} m",
+                        None,
                     )
                 )
         y0 = self.initial.position[1]

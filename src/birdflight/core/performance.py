@@ -264,9 +264,7 @@ def _held(scn: Scenario, phase: Phase, energy: bool) -> _Held:
                     "body_angle": [(0.0, 0.0)],
                 }
             ),
-            "wind": scn.wind.model_copy(
-                update={"velocity": (0.0, 0.0), "turbulence_intensity": 0.0}
-            ),
+            "wind": scn.wind.calm(),
         }
     )
     return _Held(

@@ -75,9 +75,7 @@ def tunnel(
             "control": scn.control.model_copy(
                 update={"model": "moment", "body_angle": [(0.0, 0.0)]}
             ),
-            "wind": scn.wind.model_copy(
-                update={"velocity": (0.0, 0.0), "turbulence_intensity": 0.0}
-            ),
+            "wind": scn.wind.calm(),
         }
     )
     km = K.pack_given(held)  # the moment model: nothing to derive
