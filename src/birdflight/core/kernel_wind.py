@@ -50,11 +50,11 @@ VK_A = 1.339
 
 
 #: Wavenumbers of the modes: log-spaced over [0.02, 200] / L.  Below 0.02/L the energy
-#: spectrum holds 1e-7 of the energy; above 200/L, 1.7 % of the longitudinal variance (its
+#: spectrum holds 3e-9 of the energy; above 200/L, 1.7 % of the longitudinal variance (its
 #: spectrum falls as k^-5/3), which the scaling to the requested RMS puts back into the band.
 K_LOW, K_HIGH = 0.02, 200.0
 
-#: Allen 2006, Table 1: the smoothed updraft shape w/w_peak = 1 / (1 + (k1 |r/r2 + k3|)^k2)
+#: Allen 2006's shape constants: the smoothed updraft shape w/w_peak = 1 / (1 + (k1 |r/r2 + k3|)^k2)
 #: + k4 r/r2 for seven ratios r1/r2 of the trapezoid's inner to outer radius (columns r1/r2,
 #: k1, k2, k3, k4).
 ALLEN_SHAPES = np.array(
@@ -232,7 +232,7 @@ def allen_updraft(r, h, zi, wstar, area):
     axis and height h above the ground, in a mixing layer zi deep with convective velocity w*;
     ``area`` is the cell the thermal feeds (m^2; 0 for no environmental sink).
 
-    The smoothed trapezoid (Table 1) up to zi; the downdraft ring (pi/6) sin(pi r/r2)
+    The smoothed trapezoid (``ALLEN_SHAPES``) up to zi; the downdraft ring (pi/6) sin(pi r/r2)
     w_bar between r1 and 2 r2, weighted 2.5 (h/zi - 0.5) from h/zi = 0.5 to 0.9;
     the environmental sink w_e = -A_t w_bar (1 - s_wd) / (A - A_t), A_t = pi r_bar^2, which
     closes the cell's mass balance; outside r1 the updraft is stretched so it meets
