@@ -105,6 +105,7 @@ def fly_course(job: tuple[str, float, int, str, list[str], list[str]]) -> dict[s
     off = np.degrees(np.abs(f.body_angle - f.climb_angle))[course_rows]
     touch = touchdown_of(scn, f.rec, f.end)
     misses = [t.closest_distance for t in f.targets]
+    detail = target_detail(data["targets"], ini, f, t_land)
     works = (
         blew is None
         and all(t.closest_distance <= RADIUS for t in f.targets)
@@ -130,7 +131,45 @@ def fly_course(job: tuple[str, float, int, str, list[str], list[str]]) -> dict[s
         "causes": [t.cause for t in f.targets if t.cause],
         "verdicts": verdicts,
         "envelope_causes": outside,
+        "detail": detail,
     }
+
+
+def target_detail(
+    targets: list, ini: dict[str, Any], f: Any, t_land: float | None
+) -> list[dict[str, Any]]:
+    """Per target, what a miss is classified by (``--classify``): the closest approach's
+    distance, the bird's height above the target there (m, + above), its speed and time
+    there, whether the land phase had begun, the slope of the leg into the target and of the
+    next one (deg, + climbing along the heading), the turn between them and the leg's length."""
+    import numpy as np
+
+    h = ini.get("heading", 1)
+    pts = [tuple(ini["position"]), *map(tuple, targets)]
+    out = []
+    for k, (tx, ty) in enumerate(targets):
+        d = np.hypot(f.x - tx, f.y - ty)
+        i = int(np.argmin(d))
+        (x0, y0), (x1, y1) = pts[k], pts[k + 1]
+        slope = math.degrees(math.atan2(y1 - y0, h * (x1 - x0)))
+        nxt = None
+        if k + 2 < len(pts):
+            x2, y2 = pts[k + 2]
+            nxt = math.degrees(math.atan2(y2 - y1, h * (x2 - x1)))
+        out.append(
+            {
+                "miss_m": float(d[i]),
+                "above_m": float(f.y[i] - ty),
+                "speed": float(f.speed[i]),
+                "t": float(f.t[i]),
+                "after_land_start": bool(t_land is not None and f.t[i] >= t_land),
+                "slope_deg": slope,
+                "next_slope_deg": nxt,
+                "turn_deg": None if nxt is None else nxt - slope,
+                "leg_m": math.hypot(x1 - x0, y1 - y0),
+            }
+        )
+    return out
 
 
 def main() -> None:

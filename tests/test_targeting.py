@@ -447,14 +447,16 @@ def _check_cause(f, report) -> None:
 def test_miss_causes_agree_with_the_record(model: str) -> None:
     """Random +-25 deg courses (the benchmark's draw): every miss cause's numbers are found in
     the flight's own record.  Before, 157 of the sweep model's 286 "too steep" causes quoted an
-    angle inside the flight's own range."""
+    angle inside the flight's own range.  24 courses, not 12: with the course plan the moment
+    model misses on only 2 of the first 12, too few to check; a "too close for the turn" cause
+    of course 2028 quoted the row before the one it was decided in (59 deg for a 60 deg limit)."""
     from .conftest import random_course
 
     base = load(SCENARIOS / f"eagle_{model}.toml")
     if model == "moment":
         base = with_(base, control={"search": "energy"})
     checked = 0
-    for seed in range(12):
+    for seed in range(24):
         targets = random_course(base, 2000 + seed, 25.0)
         if min(y for _, y in targets) < base.simulation.ground:
             continue

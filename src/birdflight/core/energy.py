@@ -29,7 +29,7 @@ inversion from the bird's own table.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,6 +41,10 @@ from .params import Phase, Scenario
 #: Proportional-navigation constant: 3 to 5 is the usual range; 3 needs the least manoeuvre
 #: for a stationary target (Zarchan, Ch. 2).
 NAV_CONSTANT = 3.0
+#: The lag of a beat-mean force behind the wing's angle of attack, in wingbeats: the mean
+#: over one period of a signal delays it by half the period.  The path guidance looks ahead by
+#: it (``EnergyControl.choose``).
+BEAT_LAG = 0.5
 #: Samples of one wingbeat for each beat mean of the trim table.
 BEAT_SAMPLES = 24
 #: Angles of attack (body angle minus air-path angle) of the trim table, rad.
@@ -390,35 +394,100 @@ class LegPlan:
         return math.atan(max(b - a for a, b in zip(ys, ys[1:], strict=False)) / step)
 
     def carrot(self, s: float, y: float, reach: float) -> tuple[float, float]:
-        """The point of the path (along-track, up; m) ahead of the bird at (s, y) and
-        ``reach`` m from it: the root of |point - bird| = reach in [s, s + reach] by the
-        Illinois variant of regula falsi, to a thousandth of ``reach`` (the bird closer than
-        ``reach`` to the path; farther off, the path's point at s + reach)."""
+        """The point of the path ahead of the bird at (s, y) and ``reach`` m from it
+        (``carrot``)."""
+        return carrot(self.height, s, y, reach)
 
-        def gap(q: float) -> float:
-            return math.hypot(q - s, self.height(q) - y) - reach
 
-        a, b = s, s + reach
-        fa, fb = gap(a), gap(b)
-        if fa >= 0.0 or fb <= 0.0:
-            return b, self.height(b)
-        side = 0
-        for _ in range(20):
-            c = b - fb * (b - a) / (fb - fa)
-            fc = gap(c)
-            if abs(fc) <= 1e-3 * reach:
-                return c, self.height(c)
-            if fc > 0.0:  # the root lies in [a, c]
-                b, fb = c, fc
-                if side == 1:
-                    fa *= 0.5
-                side = 1
-            else:
-                a, fa = c, fc
-                if side == -1:
-                    fb *= 0.5
-                side = -1
-        return b, self.height(b)
+@dataclass(frozen=True)
+class CoursePlan:
+    """The path planned for the whole course at once: one ``LegPlan`` a target, the first
+    from the bird's position and path angle where the course was taken, each next one from the
+    target before it along the slope the last one reached it with, so the path is smooth
+    (continuous in height and slope) through every target.  The along-track distance s is
+    counted from the first leg's start (docs/model.md, "Energy control", "The course plan")."""
+
+    legs: tuple[LegPlan, ...]
+
+    @classmethod
+    def through(
+        cls,
+        x0: float,
+        y0: float,
+        heading: int,
+        gamma: float,
+        targets: Sequence[tuple[float, float]],
+        blend: float,
+    ) -> CoursePlan:
+        """The course from (x0, y0) at path angle ``gamma`` through ``targets``: each leg
+        arrives along the bisector of its chord and the next (``LegPlan.toward``) and the
+        next leaves along that slope."""
+        legs: list[LegPlan] = []
+        x, y, g = x0, y0, gamma
+        for k, aim in enumerate(targets):
+            after = targets[k + 1] if k + 1 < len(targets) else None
+            leg = LegPlan.toward(x, y, heading, g, aim, after, blend)
+            legs.append(leg)
+            x, y, g = float(aim[0]), float(aim[1]), math.atan(leg.end_slope)
+        return cls(tuple(legs))
+
+    def along(self, x: float) -> float:
+        """Along-track distance (m) of the world X ``x`` from the course's start."""
+        return self.legs[0].along(x)
+
+    def leg_at(self, s: float) -> LegPlan:
+        """The leg that holds the along-track distance ``s``: the first whose target lies
+        beyond it (the last leg past the last target)."""
+        x = self.legs[0].x0 + self.legs[0].heading * s
+        for leg in self.legs:
+            if leg.along(x) < leg.span:
+                return leg
+        return self.legs[-1]
+
+    def height(self, s: float) -> float:
+        """y (m) at along-track distance ``s`` (m) from the course's start."""
+        leg = self.leg_at(s)
+        return leg.height(leg.along(self.legs[0].x0 + self.legs[0].heading * s))
+
+    def carrot(self, s: float, y: float, reach: float) -> tuple[float, float]:
+        """The point of the course ahead of the bird at (s, y) and ``reach`` m from it: past
+        the current target it lies on the next leg, so the bird begins the turn at a target
+        before it gets there (``carrot``)."""
+        return carrot(self.height, s, y, reach)
+
+
+def carrot(
+    height: Callable[[float], float], s: float, y: float, reach: float
+) -> tuple[float, float]:
+    """The point of the path ``height`` (along-track, up; m) ahead of the bird at (s, y) and
+    ``reach`` m from it: the root of |point - bird| = reach in [s, s + reach] by the Illinois
+    variant of regula falsi, to a thousandth of ``reach`` (the bird closer than ``reach`` to
+    the path; farther off, the path's point at s + reach)."""
+
+    def gap(q: float) -> float:
+        return math.hypot(q - s, height(q) - y) - reach
+
+    a, b = s, s + reach
+    fa, fb = gap(a), gap(b)
+    if fa >= 0.0 or fb <= 0.0:
+        return b, height(b)
+    side = 0
+    for _ in range(20):
+        c = b - fb * (b - a) / (fb - fa)
+        fc = gap(c)
+        if abs(fc) <= 1e-3 * reach:
+            return c, height(c)
+        if fc > 0.0:  # the root lies in [a, c]
+            b, fb = c, fc
+            if side == 1:
+                fa *= 0.5
+            side = 1
+        else:
+            a, fa = c, fc
+            if side == -1:
+                fb *= 0.5
+            side = -1
+    return b, height(b)
 
 
 def needed_speed(
@@ -515,8 +584,11 @@ class EnergyControl:
         j = int(np.clip(np.searchsorted(tab.alphas, level_cruise[0]), 0, len(tab.alphas) - 1))
         swing = float(tab.normal_swing[i, j, -1])
         self.rocking = swing / (tab.mass * self.cruise * 2.0 * math.pi * scn.beat.frequency)
-        self._leg: LegPlan | None = None
         self._aim: tuple[float, float] | None = None
+        #: How far ahead (s) the path guidance looks from: half a beat (``BEAT_LAG``).
+        self.lead_time = BEAT_LAG / scn.beat.frequency
+        self._course: CoursePlan | None = None
+        self._nodes: list[tuple[float, float]] = []
 
     def _ground_floor(self, v: float, gamma: float, height: float) -> float:
         """The steepest descent (rad, <= 0) from which the bird can still level off above the
@@ -550,19 +622,42 @@ class EnergyControl:
         return math.hypot(ux, uy), math.atan2(uy, self.h * ux)
 
     def plan(
-        self, state: np.ndarray, aim: tuple[float, float], after: tuple[float, float] | None
-    ) -> LegPlan:
-        """The planned path of the leg to ``aim`` (``LegPlan.toward``), laid from the state
-        in which the leg was taken and kept while the aim stays."""
-        if self._leg is None or self._aim != aim:
-            _, gamma = self.measure(state)
-            x, y = float(state[K.S_X]), float(state[K.S_Y])
-            # Blends as long as the path loop takes to settle: 4 / (zeta omega) = 4 L1 / V
-            # of time for L1 guidance (zeta = 1/sqrt 2, omega = sqrt 2 V / L1), so 4 L1 of path.
-            blend = 4.0 * max(self.measure(state)[0] * self.tau_path, 1.0)
-            self._leg = LegPlan.toward(x, y, self.h, gamma, aim, after, blend)
+        self, state: np.ndarray, aim: tuple[float, float], ahead: Sequence[tuple[float, float]]
+    ) -> tuple[LegPlan, LegPlan | CoursePlan]:
+        """The planned leg to ``aim`` and the path the bird follows (``carrot``).  When a
+        target of the course is taken, the rest of the course is planned from the bird's state
+        then: one path through ``aim`` and every target ``ahead`` (``CoursePlan``), kept while
+        the aim stays, so the guidance sees past the target onto the next leg.  An aim off the
+        course (the level line after it) gets a leg of its own (``LegPlan.toward``)."""
+        if not self._nodes:
+            self._nodes = [(float(px), float(py)) for px, py in [aim, *ahead]]
+        if self._course is None or self._aim != aim:
+            key = (float(aim[0]), float(aim[1]))
+            if key in self._nodes:
+                self._course = self._lay(state, [aim, *ahead])
+            else:
+                self._course = self._lay(state, [aim], ahead[0] if ahead else None)
             self._aim = aim
-        return self._leg
+        course = self._course
+        return course.legs[0], course
+
+    def _lay(
+        self,
+        state: np.ndarray,
+        targets: Sequence[tuple[float, float]],
+        after: tuple[float, float] | None = None,
+    ) -> CoursePlan:
+        """The path from ``state`` through ``targets`` (arriving at the last along the bisector
+        toward ``after``, when given)."""
+        v, gamma = self.measure(state)
+        x, y = float(state[K.S_X]), float(state[K.S_Y])
+        # Blends as long as the path loop takes to settle: 4 / (zeta omega) = 4 L1 / V
+        # of time for L1 guidance (zeta = 1/sqrt 2, omega = sqrt 2 V / L1), so 4 L1 of path.
+        blend = 4.0 * max(v * self.tau_path, 1.0)
+        if after is not None:
+            leg = LegPlan.toward(x, y, self.h, gamma, targets[0], after, blend)
+            return CoursePlan((leg,))
+        return CoursePlan.through(x, y, self.h, gamma, targets, blend)
 
     def choose(
         self,
@@ -575,15 +670,23 @@ class EnergyControl:
         tab, g, m = self.table, self.g, self.table.mass
         v, gamma = self.measure(state)
         x, y = float(state[K.S_X]), float(state[K.S_Y])
-        leg = self.plan(state, aim, ahead[0] if ahead else None)
+        leg, path = self.plan(state, aim, ahead)
         # Path following: L1 guidance (Park, Deyst & How 2004) toward the point of the planned
         # path ``reach`` ahead, gamma' = 2 V sin(eta) / L1 with eta the angle from the path
         # to it.  L1 = V tau_path: the loop's natural frequency sqrt(2) V / L1 stays below
         # the inverse of its own delays; the curvature of the plan is followed without error.
-        s = leg.along(x)
         reach = max(v * self.tau_path, 1.0)
-        sc, yc = leg.carrot(s, y, reach)
-        eta = math.atan2(yc - y, sc - s) - gamma
+        # The guidance looks from where the bird will be half a wingbeat on, straight along
+        # its path: the beat-mean force follows the angle of attack as a moving mean over one
+        # beat, half a beat behind, a delay the servo's lead and L1's own anticipation do not
+        # cover (docs/model.md, "The course plan").
+        lead = v * self.lead_time
+        xp = x + self.h * lead * math.cos(gamma)
+        yp = y + lead * math.sin(gamma)
+        sp = path.along(xp)
+        sc, yc = path.carrot(sp, yp, reach)
+        eta = math.atan2(yc - yp, sc - sp) - gamma
+        s = leg.along(x)
         gamma_rate = 2.0 * v * math.sin(eta) / reach
         g_lo, g_hi = speed_priority(tab, v, gamma, self.v_protect, self.v_top, g)
         # The ground: never dive steeper than the bird can still pull out of above it.  From

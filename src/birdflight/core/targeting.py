@@ -384,6 +384,10 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
             # its path time constant take that lag instead of the moment servo's.
             energy.servo_lag = attitude.d.integral_time
             energy.tau_path = 2.0 * (energy.servo_lag + 0.125 / scn.beat.frequency)
+            # The half-beat look-ahead of the path guidance is the moment model's: measured on
+            # the sweep model it lowered the +-25 deg courses that work from 17.0 % to 11.3 %
+            # (docs/model.md, "The course plan").
+            energy.lead_time = 0.0
     effort = 1.0
     state = K.initial_state(scn)
     free = c.free_setpoint
@@ -516,7 +520,9 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
             passed = ahead < -c.target_radius
             steep = not reached and _too_steep(state[0], targets[k], h, c)
             if reached or passed or steep or done >= n_total:
-                whole = np.concatenate(parts)
+                # The record up to the state judged here: the cycle's last row starts the next
+                # cycle's part, and a cause quotes the state it was decided in.
+                whole = np.concatenate(parts if final_cycle else [*parts, r0[-1:]])
                 cause = (
                     None
                     if reached
