@@ -710,11 +710,22 @@ class EnergyControl:
         thrust = m * v_rate + tab.weight * math.sin(gamma)
         normal = tab.weight * math.cos(gamma) + m * v * gamma_rate
         alpha, effort, _ = tab.solve(v, normal, thrust)
-        # The turn the wing can give at this angle of attack, then a lead for the servo (a PD
-        # servo follows a ramp 2 zeta / omega behind), within the table's angles of attack.
+        # The turn the wing can give: the angle of attack within the table's (up to the peak
+        # of the normal force, and the level trim at v_protect when slower), then a lead for the
+        # servo (a PD servo follows a ramp 2 zeta / omega behind) on top, so the wing flies at
+        # the limit rather than a servo lag short of it while the path turns its fastest.  The
+        # lead is for the turn the wing can give at that effort, gamma' = (N - W cos gamma) /
+        # (m V) with N from the table's lowest to its highest normal force: more would only
+        # overshoot once the path stops turning.
         _, no, _ = tab._at_speed(v)
         lo_a, hi_a = float(tab.alphas[0]), float(tab.alphas[int(np.argmax(no[:, -1]))])
         if v < self.v_protect:
             hi_a = min(hi_a, self.alpha_protect)
-        alpha = min(max(alpha + self.servo_lag * gamma_rate, lo_a), hi_a)
+        k = int(np.argmin(np.abs(tab.efforts - effort)))
+        w_n = tab.weight * math.cos(gamma)
+        rate = min(
+            max(gamma_rate, (float(no[0, k]) - w_n) / (m * v)),
+            (float(no[:, k].max()) - w_n) / (m * v),
+        )
+        alpha = min(max(alpha, lo_a), hi_a) + self.servo_lag * rate
         return gamma + alpha, effort
