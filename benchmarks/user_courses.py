@@ -172,6 +172,57 @@ def target_detail(
     return out
 
 
+def miss_class(r: dict[str, Any]) -> tuple[int, str] | None:
+    """The first target a failing course misses and its class: where on the course (the first
+    leg, from the level start; a reversal, the leg climbing where the one before descends or
+    the other way round; or a leg of the same sense as the one before) and whether the bird
+    passed above or below; None when it misses none (a speed, body-angle or blow-up failure)."""
+    for k, d in enumerate(r["detail"]):
+        if d["miss_m"] > RADIUS:
+            side = "above" if d["above_m"] > 0 else "below"
+            sense = "climb" if d["slope_deg"] > 0 else "descent"
+            if k == 0:
+                where = "first leg"
+            elif (d["slope_deg"] > 0) != (r["detail"][k - 1]["slope_deg"] > 0):
+                where = "reversal"
+            else:
+                where = "same sense"
+            return k, f"{where}, {sense}, passed {side}"
+    return None
+
+
+def classify(failed: list[dict[str, Any]]) -> None:
+    """Print the failing courses (``--classify``) and a count by ``miss_class``."""
+    print(
+        "     seed  miss at  miss m  above m  speed m/s  slope  before  after  leg m  "
+        "verdicts  class"
+    )
+    counts: dict[str, int] = {}
+    for r in failed:
+        got = miss_class(r)
+        if got is None:
+            what = "no miss: " + (
+                "blew up" if r["blew_up"] else f"speed {r['speed']}, body "
+                f"{r['body_off_path_max_deg']:.0f} deg off its path"
+            )
+            counts[what] = counts.get(what, 0) + 1
+            print(f"    {r['seed']:5d}  {what}")
+            continue
+        k, what = got
+        counts[what] = counts.get(what, 0) + 1
+        d = r["detail"][k]
+        before = "start" if k == 0 else f"{r['detail'][k - 1]['slope_deg']:5.1f}"
+        after = "-" if d["next_slope_deg"] is None else f"{d['next_slope_deg']:5.1f}"
+        verdicts = "".join(v[0] for v in r["verdicts"])
+        print(
+            f"    {r['seed']:5d}  P{k + 1} of {r['n_targets']}  {d['miss_m']:6.1f}  "
+            f"{d['above_m']:7.1f}  {d['speed']:9.1f}  {d['slope_deg']:5.1f}  {before:>6s}  "
+            f"{after:>5s}  {d['leg_m']:5.1f}  {verdicts:8s}  {what}"
+        )
+    for what, n in sorted(counts.items(), key=lambda kv: -kv[1]):
+        print(f"    {n:3d}  {what}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--courses", type=int, default=200)
@@ -189,6 +240,12 @@ def main() -> None:
         help="drop a key of the shipped scenario (its default applies), e.g. control.cg_shift_limit",
     )
     ap.add_argument("--list", action="store_true", help="print every course")
+    ap.add_argument(
+        "--classify",
+        action="store_true",
+        help="print each failing course within the envelope: its first missed target and the "
+        "legs around it, and a count by class (docs/model.md, 'The course plan')",
+    )
     args = ap.parse_args()
     jobs = [
         (m, a, args.seed * 100_000 + i, args.search, args.set, args.unset)
@@ -238,6 +295,8 @@ def main() -> None:
             print(
                 f"{'':8s} {'':6s} ends: " + ", ".join(f"{k} {v}" for k, v in sorted(ends.items()))
             )
+            if args.classify:
+                classify([r for r in rs if not r["works"]])
             if args.list:
                 for r in rs:
                     print(

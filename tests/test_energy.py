@@ -172,8 +172,9 @@ def test_random_courses_at_10_deg_work() -> None:
 
 def test_random_courses_at_25_deg_work() -> None:
     """The same at +-25 deg, courses with a target below the ground or out of the envelope set
-    apart as the benchmark does (200 courses measured 70 % of the rest working; on these 40
-    seeds 20 of the 30 flown work, measured, and at least 18 must)."""
+    apart as the benchmark does (200 courses measured 94.4 % of the rest working, 69.7 % before
+    the course plan; on these 40 seeds 30 of the 30 flown work, measured, 20 before, and at
+    least 28 must)."""
     base = load(SCENARIOS / "eagle_moment.toml")
     base = with_(base, control={"search": "energy"})
     flown = works = 0
@@ -187,7 +188,7 @@ def test_random_courses_at_25_deg_work() -> None:
         flown += 1
         works += _works(fly(scn))
     assert flown == 30
-    assert works >= 18, (works, flown)
+    assert works >= 28, (works, flown)
 
 
 def test_no_target_or_start_below_the_ground() -> None:
