@@ -202,8 +202,9 @@ def classify(failed: list[dict[str, Any]]) -> None:
         got = miss_class(r)
         if got is None:
             what = "no miss: " + (
-                "blew up" if r["blew_up"] else f"speed {r['speed']}, body "
-                f"{r['body_off_path_max_deg']:.0f} deg off its path"
+                "blew up"
+                if r["blew_up"]
+                else f"speed {r['speed']}, body {r['body_off_path_max_deg']:.0f} deg off its path"
             )
             counts[what] = counts.get(what, 0) + 1
             print(f"    {r['seed']:5d}  {what}")

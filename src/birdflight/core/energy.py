@@ -587,6 +587,8 @@ class EnergyControl:
         self._aim: tuple[float, float] | None = None
         #: How far ahead (s) the path guidance looks from: half a beat (``BEAT_LAG``).
         self.lead_time = BEAT_LAG / scn.beat.frequency
+        #: Whether the servo's lead goes on top of the angle-of-attack limit (``choose``).
+        self.lead_past_limit = True
         self._course: CoursePlan | None = None
         self._nodes: list[tuple[float, float]] = []
 
@@ -727,5 +729,8 @@ class EnergyControl:
             max(gamma_rate, (float(no[0, k]) - w_n) / (m * v)),
             (float(no[:, k].max()) - w_n) / (m * v),
         )
-        alpha = min(max(alpha, lo_a), hi_a) + self.servo_lag * rate
+        if self.lead_past_limit:
+            alpha = min(max(alpha, lo_a), hi_a) + self.servo_lag * rate
+        else:  # the lead within the limit (the sweep model: see fly_targeted)
+            alpha = min(max(alpha + self.servo_lag * gamma_rate, lo_a), hi_a)
         return gamma + alpha, effort

@@ -40,8 +40,8 @@ import numpy as np
 
 from .energy import (
     PLAN_MARGIN,
+    CoursePlan,
     EnergyControl,
-    LegPlan,
     TrimTable,
     needed_speed,
     phugoid_time,
@@ -423,7 +423,7 @@ def _pursue(
     beyond: Sequence[tuple[float, float]] = (),
 ) -> _Run:
     """The controller's own schedule to (rx, ry) (along-track, up, m; ``after`` and ``beyond``
-    the next target and the rest in the same frame): the path of ``LegPlan`` followed by the
+    the next target and the rest in the same frame): the path of ``CoursePlan`` followed by the
     L1 law of ``EnergyControl.choose``, its turn no faster than the tightest pull-up or
     push-over allows, within the speed priority's limits (widened, as there, for a climb the
     speed pays for) and above the ground; the thrust asked to bring the speed to the planned
@@ -434,12 +434,14 @@ def _pursue(
     ctrl = env.control
     v, gam, t, x, y, s_total = v0, g0, t0, 0.0, 0.0, 0.0
     delay = v0 * env.delay if first else 0.0
-    plan = LegPlan.toward(0.0, 0.0, 1, g0, (rx, ry), after, 4.0 * max(v0 * ctrl.tau_path, 1.0))
+    rest = [(rx, ry), *([after] if after is not None else []), *beyond]
+    # The course plan from here (``CoursePlan``): its carrot looks past the target.
+    path = CoursePlan.through(0.0, 0.0, 1, g0, rest, 4.0 * max(v0 * ctrl.tau_path, 1.0))
+    plan = path.legs[0]
     pts = [(x, y)]
     best = (math.hypot(rx, ry), 0.0)
     fail: str | None = None
     limit = 4.0 * math.hypot(rx, ry) + 50.0
-    rest = [(rx, ry), *([after] if after is not None else []), *beyond]
     climb_gain = math.sin(ctrl.sustained[1])
     while s_total < limit:
         dx, dy = rx - x, ry - y
@@ -451,7 +453,7 @@ def _pursue(
         if dy > 0.0 and v * v - env.floor_speed**2 >= 2.0 * g * (PLAN_MARGIN * dy - beat):
             g_hi = max(g_hi, min(plan.steepest(x) + ctrl.rocking, 0.5 * math.pi))
         reach = max(v * ctrl.tau_path, 1.0)
-        sc, yc = plan.carrot(x, y, reach)
+        sc, yc = path.carrot(x, y, reach)
         rate = 2.0 * v * math.sin(math.atan2(yc - y, sc - x) - gam) / reach
         rate = min(max(rate, (g_lo - gam) / ctrl.tau_path), (g_hi - gam) / ctrl.tau_path)
         ds = STEP
