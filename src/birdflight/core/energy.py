@@ -625,7 +625,7 @@ class EnergyControl:
 
     def plan(
         self, state: np.ndarray, aim: tuple[float, float], ahead: Sequence[tuple[float, float]]
-    ) -> tuple[LegPlan, LegPlan | CoursePlan]:
+    ) -> tuple[LegPlan, CoursePlan]:
         """The planned leg to ``aim`` and the path the bird follows (``carrot``).  When a
         target of the course is taken, the rest of the course is planned from the bird's state
         then: one path through ``aim`` and every target ``ahead`` (``CoursePlan``), kept while
