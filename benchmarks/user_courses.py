@@ -105,6 +105,7 @@ def fly_course(job: tuple[str, float, int, str, list[str], list[str]]) -> dict[s
     off = np.degrees(np.abs(f.body_angle - f.climb_angle))[course_rows]
     touch = touchdown_of(scn, f.rec, f.end)
     misses = [t.closest_distance for t in f.targets]
+    detail = target_detail(data["targets"], ini, f, t_land)
     works = (
         blew is None
         and all(t.closest_distance <= RADIUS for t in f.targets)
@@ -130,7 +131,97 @@ def fly_course(job: tuple[str, float, int, str, list[str], list[str]]) -> dict[s
         "causes": [t.cause for t in f.targets if t.cause],
         "verdicts": verdicts,
         "envelope_causes": outside,
+        "detail": detail,
     }
+
+
+def target_detail(
+    targets: list, ini: dict[str, Any], f: Any, t_land: float | None
+) -> list[dict[str, Any]]:
+    """Per target, what a miss is classified by (``--classify``): the closest approach's
+    distance, the bird's height above the target there (m, + above), its speed and time
+    there, whether the land phase had begun, the slope of the leg into the target and of the
+    next one (deg, + climbing along the heading), the turn between them and the leg's length."""
+    import numpy as np
+
+    h = ini.get("heading", 1)
+    pts = [tuple(ini["position"]), *map(tuple, targets)]
+    out = []
+    for k, (tx, ty) in enumerate(targets):
+        d = np.hypot(f.x - tx, f.y - ty)
+        i = int(np.argmin(d))
+        (x0, y0), (x1, y1) = pts[k], pts[k + 1]
+        slope = math.degrees(math.atan2(y1 - y0, h * (x1 - x0)))
+        nxt = None
+        if k + 2 < len(pts):
+            x2, y2 = pts[k + 2]
+            nxt = math.degrees(math.atan2(y2 - y1, h * (x2 - x1)))
+        out.append(
+            {
+                "miss_m": float(d[i]),
+                "above_m": float(f.y[i] - ty),
+                "speed": float(f.speed[i]),
+                "t": float(f.t[i]),
+                "after_land_start": bool(t_land is not None and f.t[i] >= t_land),
+                "slope_deg": slope,
+                "next_slope_deg": nxt,
+                "turn_deg": None if nxt is None else nxt - slope,
+                "leg_m": math.hypot(x1 - x0, y1 - y0),
+            }
+        )
+    return out
+
+
+def miss_class(r: dict[str, Any]) -> tuple[int, str] | None:
+    """The first target a failing course misses and its class: where on the course (the first
+    leg, from the level start; a reversal, the leg climbing where the one before descends or
+    the other way round; or a leg of the same sense as the one before) and whether the bird
+    passed above or below; None when it misses none (a speed, body-angle or blow-up failure)."""
+    for k, d in enumerate(r["detail"]):
+        if d["miss_m"] > RADIUS:
+            side = "above" if d["above_m"] > 0 else "below"
+            sense = "climb" if d["slope_deg"] > 0 else "descent"
+            if k == 0:
+                where = "first leg"
+            elif (d["slope_deg"] > 0) != (r["detail"][k - 1]["slope_deg"] > 0):
+                where = "reversal"
+            else:
+                where = "same sense"
+            return k, f"{where}, {sense}, passed {side}"
+    return None
+
+
+def classify(failed: list[dict[str, Any]]) -> None:
+    """Print the failing courses (``--classify``) and a count by ``miss_class``."""
+    print(
+        "     seed  miss at  miss m  above m  speed m/s  slope  before  after  leg m  "
+        "verdicts  class"
+    )
+    counts: dict[str, int] = {}
+    for r in failed:
+        got = miss_class(r)
+        if got is None:
+            what = "no miss: " + (
+                "blew up"
+                if r["blew_up"]
+                else f"speed {r['speed']}, body {r['body_off_path_max_deg']:.0f} deg off its path"
+            )
+            counts[what] = counts.get(what, 0) + 1
+            print(f"    {r['seed']:5d}  {what}")
+            continue
+        k, what = got
+        counts[what] = counts.get(what, 0) + 1
+        d = r["detail"][k]
+        before = "start" if k == 0 else f"{r['detail'][k - 1]['slope_deg']:5.1f}"
+        after = "-" if d["next_slope_deg"] is None else f"{d['next_slope_deg']:5.1f}"
+        verdicts = "".join(v[0] for v in r["verdicts"])
+        print(
+            f"    {r['seed']:5d}  P{k + 1} of {r['n_targets']}  {d['miss_m']:6.1f}  "
+            f"{d['above_m']:7.1f}  {d['speed']:9.1f}  {d['slope_deg']:5.1f}  {before:>6s}  "
+            f"{after:>5s}  {d['leg_m']:5.1f}  {verdicts:8s}  {what}"
+        )
+    for what, n in sorted(counts.items(), key=lambda kv: -kv[1]):
+        print(f"    {n:3d}  {what}")
 
 
 def main() -> None:
@@ -150,6 +241,12 @@ def main() -> None:
         help="drop a key of the shipped scenario (its default applies), e.g. control.cg_shift_limit",
     )
     ap.add_argument("--list", action="store_true", help="print every course")
+    ap.add_argument(
+        "--classify",
+        action="store_true",
+        help="print each failing course within the envelope: its first missed target and the "
+        "legs around it, and a count by class (docs/model.md, 'The course plan')",
+    )
     args = ap.parse_args()
     jobs = [
         (m, a, args.seed * 100_000 + i, args.search, args.set, args.unset)
@@ -199,6 +296,8 @@ def main() -> None:
             print(
                 f"{'':8s} {'':6s} ends: " + ", ".join(f"{k} {v}" for k, v in sorted(ends.items()))
             )
+            if args.classify:
+                classify([r for r in rs if not r["works"]])
             if args.list:
                 for r in rs:
                     print(
