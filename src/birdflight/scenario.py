@@ -1061,9 +1061,6 @@ def reference() -> str:
             "excludes `wind.turbulence_intensity` and `wind.turbulence_length`; "
             "`wind.turbulence_height` needs it, and without `turbulence_height` the initial "
             "height above the ground lies within its 10-1000 ft (3.05-305 m).",
-            "- Thermals and `wind.wind_speed_6m` are refused under energy control "
-            '(`control.search = "energy"`) for now: its trim tables would be computed in '
-            "them.",
             "- Each `[[wind.thermals]]` `spacing` is 0 or at least 0.271 `mixing_height` (a "
             "cell whose area holds the widest downdraft ring, 2 r2 = 0.153 zi across).",
             "- The first of `[[phases]]` starts at 0 s; each later phase starts no earlier "

@@ -263,9 +263,7 @@ def _trim_table(scn: Scenario, phase: Phase | None = None) -> TrimTable:
             "control": scn.control.model_copy(
                 update={"model": "moment", "search": "energy", "body_angle": [(0.0, 0.0)]}
             ),
-            "wind": scn.wind.model_copy(
-                update={"velocity": (0.0, 0.0), "turbulence_intensity": 0.0}
-            ),
+            "wind": scn.wind.calm(),  # still air: no wind, turbulence or thermals
         }
     )
     km = K.pack_given(held)  # the moment model: nothing to derive

@@ -6,11 +6,63 @@ fastmath_flags.py, the kernel alone, measured side by side).  Two of its flags a
 let the compiler assume that no value is ever NaN or infinite, and so delete the kernel's own
 ``math.isfinite`` guard on the state, which is how a blown-up flight is caught.
 
-Numba's on-disk cache is keyed on the source file of each compiled function, not on this one:
-after changing the flags, delete the ``__pycache__/*.nb[ic]`` files of ``birdflight/core``.
+Numba's on-disk cache checks only the source file of each compiled function, so a caller
+keeps its compiled copy of an inlined callee, or of these flags, after that other file
+changes: an update would fly the old physics.  ``use_keyed_cache`` (called by
+``birdflight/core/__init__.py``, before any function is compiled) therefore points Numba's
+cache at a directory named by a hash of every source file of the core: any edit, or another
+Numba, starts a fresh cache, and stale entries are never read.
 """
 
 from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+CORE = Path(__file__).resolve().parent
+
+
+def source_key(folder: Path = CORE) -> str:
+    """A hash of the names and bytes of the ``*.py`` files in ``folder`` and of Numba's
+    version: what a compiled function of the core can depend on."""
+    import numba
+
+    h = hashlib.sha256(numba.__version__.encode())
+    for f in sorted(folder.glob("*.py")):
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def use_keyed_cache() -> Path:
+    """Set ``numba.config.CACHE_DIR`` to ``<base>/numba-<source_key()>`` and return it.
+
+    The base is ``$NUMBA_CACHE_DIR`` when set, else the core's ``__pycache__`` when writable,
+    else ``$XDG_CACHE_HOME/birdflight`` (``~/.cache/birdflight``).  In the core's own
+    ``__pycache__`` the caches of older sources are deleted."""
+    import shutil
+
+    import numba
+
+    own = CORE / "__pycache__"
+    env = os.environ.get("NUMBA_CACHE_DIR")
+    if env:
+        base = Path(env)
+    else:
+        try:
+            own.mkdir(exist_ok=True)
+            writable = os.access(own, os.W_OK)
+        except OSError:
+            writable = False
+        xdg = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+        base = own if writable else xdg / "birdflight"
+    path = base / f"numba-{source_key()}"
+    if base == own:
+        for old in own.glob("numba-*"):
+            if old != path:
+                shutil.rmtree(old, ignore_errors=True)
+    numba.config.CACHE_DIR = str(path)
+    return path
 
 #: LLVM fast-math flags: reciprocals, contraction into FMA, approximate functions,
 #: reassociation.  Never "no NaN" or "no infinity" (see above), and not "no signed zeros"

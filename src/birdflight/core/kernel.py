@@ -21,9 +21,9 @@ x, y, vx, vy, body angle, body rate, sweep control, its rate, effort, its rate (
 
 Integrator: Heun's method (explicit trapezoidal rule, second order; docs/model.md).
 
-Numba's on-disk cache keys each compiled function on its own source file only: after editing
-any stage, delete the core's ``__pycache__/*.nb[ic]`` files (a caller in another module would
-otherwise keep its stale copy of an inlined callee).
+Numba's on-disk cache checks each compiled function's own source file only, so a caller in
+another module would keep its stale copy of an inlined callee; the core therefore keys the
+whole cache on a hash of all its sources (``jit.use_keyed_cache``).
 """
 
 from __future__ import annotations

@@ -1300,20 +1300,6 @@ class Scenario(Frozen):
                     )
                 )
         w = self.wind
-        if self.control.search == "energy" and (w.wind_speed_6m > 0.0 or w.thermals):
-            # core/energy.py builds its trim tables with the wind's velocity and
-            # turbulence_intensity set to 0, which leaves these on: refused until it clears
-            # the whole wind (Wind.calm), rather than tables trimmed in a thermal.
-            rules.append(
-                Rule(
-                    ("wind", "thermals" if w.thermals else "wind_speed_6m"),
-                    "energy control's trim tables do not yet clear thermals and the "
-                    "low-altitude turbulence from the air they are computed in",
-                    'no thermals and wind_speed_6m = 0 with control.search = "energy", '
-                    "or another search",
-                    None,
-                )
-            )
         if w.wind_speed_6m > 0.0 and w.turbulence_height is None:
             h0 = self.initial.position[1] - sim.ground
             if not LOW_ALTITUDE_MIN <= h0 <= LOW_ALTITUDE_MAX:
