@@ -177,6 +177,69 @@ def body_mass_properties(
     return x_c, y_c, inertia
 
 
+def body_inertia(
+    body_front: float,
+    body_rear: float,
+    body_top: float,
+    body_bottom: float,
+    body_half_width: float,
+    head_length: float,
+    head_height: float,
+    head_width: float,
+    head_x: float,
+    head_y: float,
+    body_mass: float,
+    head_mass: float,
+) -> tuple[float, float, float, float]:
+    """Inertia tensor of body + head about their centre of mass, in the body frame:
+    (I_xx, I_yy, I_zz, I_xy); I_xz = I_yz = 0 by left-right symmetry.
+
+    Each quarter-ellipsoid (semi-axes a along x, b along y, the shared lateral c) carries
+    m (b^2 + c^2) / 5, m (a^2 + c^2) / 5 and m (a^2 + b^2) / 5 about the body centre's axes,
+    as a whole ellipsoid does per unit mass, and its x-y product integral x y dm is
+    +-m a b 2 / (5 pi) (over the quarter of the unit ball x, y > 0 the mean of x y is
+    (1/5)(1/2)(4/3) / (pi/3)).  The head is a whole ellipsoid at (head_x, head_y).  The
+    parallel-axis rule moves the sum to the centre of mass; I_xy = -integral x y dm.
+    """
+    c = body_half_width
+    quarters = []
+    for a, sx in ((body_front, 1.0), (body_rear, -1.0)):
+        for b, sy in ((body_top, 1.0), (body_bottom, -1.0)):
+            quarters.append((a * b, a, b, sx, sy))
+    vol = sum(q[0] for q in quarters)
+    ixx = iyy = izz = pxy = 0.0  # about the body centre; pxy = integral x y dm
+    for v, a, b, sx, sy in quarters:
+        m = body_mass * v / vol
+        ixx += m * (b * b + c * c) / 5
+        iyy += m * (a * a + c * c) / 5
+        izz += m * (a * a + b * b) / 5
+        pxy += sx * sy * m * a * b * 2 / (5 * math.pi)
+    hl, hh, hw = head_length, head_height, head_width
+    ixx += head_mass * ((hh * hh + hw * hw) / 5 + head_y**2)
+    iyy += head_mass * ((hl * hl + hw * hw) / 5 + head_x**2)
+    izz += head_mass * ((hl * hl + hh * hh) / 5 + head_x**2 + head_y**2)
+    pxy += head_mass * head_x * head_y
+    x_c, y_c, _ = body_mass_properties(
+        body_front, body_rear, body_top, body_bottom, head_length, head_height,
+        head_x, head_y, body_mass, head_mass,
+    )  # fmt: skip
+    m_tot = body_mass + head_mass
+    ixx -= m_tot * y_c * y_c
+    iyy -= m_tot * x_c * x_c
+    izz -= m_tot * (x_c * x_c + y_c * y_c)
+    pxy -= m_tot * x_c * y_c
+    return ixx, iyy, izz, -pxy
+
+
+def bird_body_inertia(b: Bird) -> tuple[float, float, float, float]:
+    """``body_inertia`` of a bird's body and head."""
+    hx, hy = b.head_centre
+    return body_inertia(
+        b.body.front, b.body.rear, b.body.top, b.body.bottom, b.body.half_width,
+        b.head.length, b.head.height, b.head.width, hx, hy, b.body_mass, b.head_mass,
+    )  # fmt: skip
+
+
 def bird_body_mass_properties(b: Bird) -> tuple[float, float, float]:
     """``body_mass_properties`` of a bird's body and head, with its mass split and its head
     where the bird places it."""

@@ -43,6 +43,18 @@ from .layout import (
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def air_wind(km_p, turb, s, t):
+    """The air's world velocity (wx, wy, wz) at the bird at time t: the steady wind and the
+    sum-of-sines gusts (``kernel_pack.turbulence_table``); wz is 0 (no lateral wind yet)."""
+    wx, wy = km_p[P_WX], km_p[P_WY]
+    for k in range(turb.shape[0]):
+        if turb[k, 0] != 0.0:
+            wx += turb[k, 0] * math.cos(turb[k, 2] * t + turb[k, 3])
+            wy += turb[k, 1] * math.cos(turb[k, 2] * t + turb[k, 4])
+    return wx, wy, 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def air_frame(km_p, keys, turb, s, t, wv):
     """The body's attitude and the air it meets at time t: (theta, theta rate, the keyed pitch
     acceleration, the freestream u_f and u_y in the forward frame x_f = h X, airspeed, the
@@ -56,11 +68,7 @@ def air_frame(km_p, keys, turb, s, t, wv):
     if model == MODEL_HANDCRAFTED:
         th, dth, ddth_key = keyframe_eval(keys, t)
     # Freestream: the air's velocity relative to the bird, in the forward frame (x_f = h X).
-    wx, wy = p[P_WX], p[P_WY]
-    for k in range(turb.shape[0]):
-        if turb[k, 0] != 0.0:
-            wx += turb[k, 0] * math.cos(turb[k, 2] * t + turb[k, 3])
-            wy += turb[k, 1] * math.cos(turb[k, 2] * t + turb[k, 4])
+    wx, wy, _ = air_wind(km_p, turb, s, t)
     uf = h * (wx - s[S_VX])
     uy = wy - s[S_VY]
     airspeed = math.sqrt(uf * uf + uy * uy)

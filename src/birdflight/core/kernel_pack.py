@@ -16,13 +16,14 @@ import numpy as np
 
 from .aero import lag_coefficients
 from .control import MODEL_IDS, keyframe_table
-from .geometry import bird_body_mass_properties, station_table
+from .geometry import bird_body_inertia, bird_body_mass_properties, station_table
 from .kinematics import PH_CD0, PH_CLOCK, PH_COLS, PH_FLAP, PH_POSE0
 from .layout import (
     N_AM,
     N_LAG,
     N_P,
     N_REC,
+    N_SIXDOF,
     N_STATE,
     P_ALPHA0,
     P_AMASS,
@@ -39,6 +40,9 @@ from .layout import (
     P_G14,
     P_HEADING,
     P_IBH,
+    P_IXX,
+    P_IXY,
+    P_IYY,
     P_KDM,
     P_KDS,
     P_KIND,
@@ -56,7 +60,9 @@ from .layout import (
     P_POLY,
     P_RGAS,
     P_RHO0,
+    P_ROLL0,
     P_SIGMA,
+    P_SIXDOF,
     P_STALL,
     P_T0,
     P_TAIL,
@@ -71,10 +77,13 @@ from .layout import (
     P_WX,
     P_WY,
     P_XBH,
+    P_YAW0,
     P_YBH,
     P_ZHI,
     P_ZLIM,
     P_ZLO,
+    S3_QW,
+    S3_QY,
     S_EFF,
     S_VX,
 )
@@ -198,6 +207,13 @@ def pack_given(scn: Scenario) -> KernelModel:
             p[P_LA1], p[P_LA2], p[P_LA3] = 0.0, 0.0, 0.0
         p[P_ETA], p[P_CDCF] = a.suction_efficiency, a.crossflow_drag
         p[P_AMASS] = float(a.added_mass)
+    if scn.simulation.dynamics == "6dof":
+        # The rigid body in 3-D (docs/model.md, "Flight in three dimensions"): its further
+        # state after the planar slots, the body and head's inertia tensor, and the attitude
+        # the hand-crafted model holds.
+        p[P_SIXDOF], p[P_NEXTRA] = 1.0, float(N_SIXDOF)
+        p[P_IXX], p[P_IYY], _, p[P_IXY] = bird_body_inertia(b)
+        p[P_ROLL0], p[P_YAW0] = scn.initial.roll_angle, scn.initial.yaw_angle
     if c.search == "energy":
         # Energy control moves the flapping effort; its actuator rises from 10 % to 90 % of a
         # step in one wingbeat (critically damped: rise time 3.36 / omega).
@@ -288,4 +304,6 @@ def initial_state_from(km: KernelModel) -> np.ndarray:
     s = np.zeros((1, state_width(km)))
     s[0, S_VX] = 10.0 * km.p[P_HEADING]
     s[0, S_EFF] = 1.0
+    if km.p[P_SIXDOF] > 0.5:  # the unit attitude of the heading (a half turn about Y for -1)
+        s[0, S3_QW if km.p[P_HEADING] > 0 else S3_QY] = 1.0
     return s

@@ -20,6 +20,7 @@ from .jit import FASTMATH
 from .kernel_air import air_impulse
 from .kernel_body import add_added_mass, bird_impulse, bird_rates, derivatives
 from .kernel_pack import KernelModel, pack_given
+from .kernel_sixdof import initial_state6, simulate6_parallel, simulate6_serial
 from .kernel_wing import angle_table, held_wing, wing, wing_scratch, wing_table
 from .layout import (
     D_INERTIA,
@@ -45,6 +46,7 @@ from .layout import (
     P_MASS,
     P_MODEL,
     P_NEXTRA,
+    P_SIXDOF,
     P_UNSTEADY,
     P_ZHI,
     P_ZLIM,
@@ -384,7 +386,10 @@ def simulate(
         tabs = wing_tables(km, i0, dt, n_steps)
     if efforts is None:
         efforts = np.ones(states.shape[0])
-    run = simulate_parallel if states.shape[0] >= PARALLEL_MIN_BIRDS else simulate_serial
+    if km.p[P_SIXDOF] > 0.5:  # the rigid body in 3-D (core/kernel_sixdof.py)
+        run = simulate6_parallel if states.shape[0] >= PARALLEL_MIN_BIRDS else simulate6_serial
+    else:
+        run = simulate_parallel if states.shape[0] >= PARALLEL_MIN_BIRDS else simulate_serial
     run(
         *km,  # p, beat, stations, phases, keys, turbulence, shoulder: the kernel's order
         tabs,
@@ -534,6 +539,15 @@ def initial_state(scn: Scenario, n: int = 1) -> np.ndarray:
     """(n, state_width) initial states of the scenario; the unsteady model's lag states start
     steady (the wing's angles of attack at t = 0 held for ever before)."""
     ini = scn.initial
+    if scn.simulation.dynamics == "6dof":  # the rigid body in 3-D
+        body = ini.body_angle
+        if scn.control.model == "handcrafted":
+            body = scn.control.body_angle[0][1] if len(scn.control.body_angle) else 0.0
+        return initial_state6(
+            ini.heading, (ini.position[0], ini.position[1], 0.0), ini.speed, ini.climb_angle,
+            body, ini.roll_angle, ini.yaw_angle, ini.sideslip_angle,
+            scn.beat.sweep_secondaries_init, n,
+        )  # fmt: skip
     unsteady = scn.aero.model == "unsteady"
     km = pack_given(scn) if unsteady else None  # its lag states' count
     s = np.zeros((n, N_STATE + (int(km.p[P_NEXTRA]) if km is not None else 0)))

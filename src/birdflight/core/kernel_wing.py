@@ -38,7 +38,7 @@ W_FLAP, W_STROKE, W_CD0, W_PHASE, W_XCG, W_YCG, W_INERTIA, W_CBS, W_CBP, W_CZS, 
 
 N_WING = 11
 
-N_POSE = 19  # wing_pose's 17 columns, then the mid-chord point (x, y) of each station
+N_POSE = 20  # wing_pose's 17 columns, then the mid-chord point (x, y, z) of each station
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -95,13 +95,15 @@ def wing_body(km_p, stations, shoulder, ang, pose, wv, twist, own_twist):
     ycg = p[P_MBH] * p[P_YBH]
     n_st = stations.shape[0]
     # Each station's mass sits at its mid-chord point: a quarter chord behind the quarter-chord
-    # point along the twisted chord c cos(theta) + n sin(theta).  Kept in pose[:, 17:19].
+    # point along the twisted chord c cos(theta) + n sin(theta).  Kept in pose[:, 17:20] (z for
+    # the inertia tensor in 3-D, core/kernel_sixdof.py).
     for j in range(n_st):
         mj = 2.0 * stations[j, ST_MASS]
         ct, st = twist[j, 0], twist[j, 1]
         xm = pose[j, 0] - 0.25 * pose[j, 16] * (pose[j, 12] * ct + pose[j, 9] * st)
         ym = pose[j, 1] - 0.25 * pose[j, 16] * (pose[j, 13] * ct + pose[j, 10] * st)
         pose[j, 17], pose[j, 18] = xm, ym
+        pose[j, 19] = pose[j, 2] - 0.25 * pose[j, 16] * (pose[j, 14] * ct + pose[j, 11] * st)
         xcg += mj * xm
         ycg += mj * ym
     xcg /= m

@@ -150,6 +150,46 @@ PARAMS: tuple[Slot, ...] = (
         "rad",
         "Body angle of attack below which the sweep's moment reverses: the attitude loop then commands the back stop",
     ),
+    Slot("P_SIXDOF", "six degrees of freedom", "1", "Flag: 1 the body is a rigid body in 3-D"),
+    Slot(
+        "P_IXX",
+        "body and head roll inertia",
+        "kg m^2",
+        "Roll inertia (about body x) of the body and head about their centre of mass",
+    ),
+    Slot(
+        "P_IYY",
+        "body and head yaw inertia",
+        "kg m^2",
+        "Yaw inertia (about body y) of the body and head about their centre of mass",
+    ),
+    Slot(
+        "P_IXY",
+        "body and head product of inertia",
+        "kg m^2",
+        "Product of inertia I_xy = -integral x y dm of the body and head about their centre of mass",
+    ),
+    Slot("P_ROLL0", "initial roll", "rad", "Roll at t = 0 (the hand-crafted model holds it)"),
+    Slot(
+        "P_YAW0",
+        "initial yaw",
+        "rad",
+        "Yaw at t = 0 from the heading (the hand-crafted model holds it)",
+    ),
+)
+
+#: The rigid body's further state in 3-D (``P_SIXDOF``), kept after the planar ``N_STATE``
+#: slots (whose ``S_DTH`` is then the pitch rate about body z and ``S_TH`` the pitch read from
+#: the attitude).  The constants are indices into the whole state.
+SIXDOF: tuple[Slot, ...] = (
+    Slot("S3_Z", "z", "m", "Position of the cg, world Z (to the right of a bird flying toward +X)"),
+    Slot("S3_VZ", "vz", "m/s", "Ground velocity, world Z"),
+    Slot("S3_QW", "attitude qw", "1", "Attitude quaternion, scalar part (body to world)"),
+    Slot("S3_QX", "attitude qx", "1", "Attitude quaternion, x part"),
+    Slot("S3_QY", "attitude qy", "1", "Attitude quaternion, y part"),
+    Slot("S3_QZ", "attitude qz", "1", "Attitude quaternion, z part"),
+    Slot("S3_P", "roll rate", "rad/s", "Body rate about body x (roll rate p, right wing down)"),
+    Slot("S3_R", "yaw rate", "rad/s", "Body rate about body y (yaw rate r, nose left)"),
 )
 
 #: The diagnostics recorded with each state, in the kernel's order.
@@ -284,6 +324,21 @@ P_KQ = 55
 P_SV0 = 56
 P_ZCLO = 57
 P_AREV = 58
+P_SIXDOF = 59
+P_IXX = 60
+P_IYY = 61
+P_IXY = 62
+P_ROLL0 = 63
+P_YAW0 = 64
+
+S3_Z = 10
+S3_VZ = 11
+S3_QW = 12
+S3_QX = 13
+S3_QY = 14
+S3_QZ = 15
+S3_P = 16
+S3_R = 17
 
 D_THRUST = 0
 D_NORMAL = 1
@@ -326,6 +381,8 @@ M_VALID = 10
 
 #: State variables of one bird.
 N_STATE = len(STATE)
+#: Further state slots of the rigid body in 3-D.
+N_SIXDOF = len(SIXDOF)
 #: Packed scalars.
 N_P = len(PARAMS)
 #: Diagnostics recorded with each state.

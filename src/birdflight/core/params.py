@@ -592,6 +592,24 @@ class Initial(Frozen):
     speed: Finite = _f(10.0, "m/s", "Flight speed", ge=0, le=100)
     climb_angle: Finite = _a(0.0, "Climb angle nu", ge=-90, le=90)
     body_angle: Finite = _a(0.0, "Body angle vartheta", ge=-90, le=90)
+    roll_angle: Finite = _a(
+        0.0,
+        'Roll phi, right wing down positive (needs simulation.dynamics = "6dof")',
+        ge=-90,
+        le=90,
+    )
+    yaw_angle: Finite = _a(
+        0.0,
+        'Yaw psi from the heading, nose left positive (needs simulation.dynamics = "6dof")',
+        ge=-180,
+        le=180,
+    )
+    sideslip_angle: Finite = _a(
+        0.0,
+        'Sideslip beta, the flight path to the right of the nose positive (needs simulation.dynamics = "6dof")',
+        ge=-45,
+        le=45,
+    )
     heading: Annotated[Literal[1, -1], BeforeValidator(_not_bool)] = Field(
         1, description="+1: flies toward +X; -1: toward -X"
     )
@@ -797,6 +815,11 @@ class Simulation(Frozen):
         "Height Y of the flat ground: no flight passes through it (the flight ends where the bird reaches it), no start or target lies below it; for open air put it far below, e.g. -1e5",
         ge=-COORD,
         le=COORD,
+    )
+
+    dynamics: Literal["planar", "6dof"] = Field(
+        "planar",
+        description='"planar": the paper\'s body in the vertical plane; "6dof": a rigid body in 3-D (docs/model.md, "Flight in three dimensions")',
     )
 
     @property
@@ -1233,6 +1256,28 @@ class Scenario(Frozen):
                         ly,
                     )
                 )
+        ini = self.initial
+        if sim.dynamics == "planar":
+            for key in ("roll_angle", "yaw_angle", "sideslip_angle"):
+                if getattr(ini, key) != 0.0:
+                    rules.append(
+                        Rule(
+                            ("initial", key),
+                            "a planar flight has no roll, yaw or sideslip",
+                            '0, or simulation.dynamics = "6dof"',
+                            getattr(ini, key),
+                        )
+                    )
+        elif self.aero.model == "unsteady":
+            rules.append(
+                Rule(
+                    ("aero", "model"),
+                    "the unsteady model (O7) is planar only: its lag states and added mass "
+                    "are not written for a body in 3-D",
+                    '"quasi_steady", or simulation.dynamics = "planar"',
+                    self.aero.model,
+                )
+            )
         if sim.min_altitude is not None and sim.min_altitude >= y0:
             rules.append(
                 Rule(

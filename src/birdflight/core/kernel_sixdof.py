@@ -1,0 +1,656 @@
+"""The kernel's rigid body in three dimensions (docs/model.md, "Flight in three dimensions").
+
+``rates6`` is ``derivatives`` for a bird with six degrees of freedom: each wing's sections in
+3-D with sideslip and body rates, the tail, the body's drag, the inertia tensor and Euler's
+equations.  ``simulate_bird6`` advances one bird with Heun's method on the vector states and
+its Lie-group form on the attitude quaternion; ``simulate6_parallel`` and ``simulate6_serial``
+are its batch runners (``kernel_run.simulate`` picks them when ``P_SIXDOF`` is set).
+``evaluate6`` samples held states (the 3-D wind tunnel).
+
+The attitude q turns body vectors into world ones.  The planar state's slots keep their
+meaning (``S_DTH`` is the body rate about body z, ``S_TH`` the pitch read from q after each
+step); ``layout.SIXDOF`` holds the rest.  The unsteady model (O7) stays planar.
+"""
+
+from __future__ import annotations
+
+import math
+import types
+
+import numpy as np
+from numba import njit, prange
+
+from .aero import angle_of_attack, section_coefficients, section_loads
+from .atmosphere import density
+from .control import MODEL_HANDCRAFTED, MODEL_MOMENT, MODEL_SWEEP, cg_shift, keyframe_eval, pd_servo
+from .geometry import ST_MASS, ST_WEIGHT
+from .jit import FASTMATH
+from .kernel_air import air_wind
+from .kernel_wing import (
+    W_CBP,
+    W_CBS,
+    W_CD0,
+    W_CZP,
+    W_CZS,
+    W_FLAP,
+    W_INERTIA,
+    W_PHASE,
+    W_STROKE,
+    W_XCG,
+    W_YCG,
+    own_wing,
+    wing,
+    wing_scratch,
+)
+from .layout import (
+    D_AERO_MOMENT,
+    D_AIRSPEED,
+    D_AX,
+    D_AY,
+    D_BS,
+    D_CLIMB,
+    D_DDTH,
+    D_FLAP,
+    D_INERTIA,
+    D_MOMENT,
+    D_NORMAL,
+    D_PHASE,
+    D_POWER,
+    D_RHO,
+    D_STROKE,
+    D_TAIL_MOMENT,
+    D_THRUST,
+    D_WING_DRAG,
+    D_WING_LIFT,
+    D_XCG,
+    D_YCG,
+    N_DIAG,
+    N_REC,
+    N_STATE,
+    P_ALPHA0,
+    P_AREV,
+    P_BRAKE_DCD,
+    P_CDA,
+    P_CLMAX,
+    P_E,
+    P_EFFORT,
+    P_EOMEGA,
+    P_F,
+    P_G,
+    P_G14,
+    P_HEADING,
+    P_IXX,
+    P_IXY,
+    P_IYY,
+    P_KDM,
+    P_KDS,
+    P_KIND,
+    P_KPM,
+    P_KPS,
+    P_KQ,
+    P_L,
+    P_MASS,
+    P_MBH,
+    P_MODEL,
+    P_POLY,
+    P_RGAS,
+    P_RHO0,
+    P_ROLL0,
+    P_SATT,
+    P_SIGMA,
+    P_STALL,
+    P_SV0,
+    P_T0,
+    P_TAIL,
+    P_TAIL_AMAX,
+    P_TAIL_CDS,
+    P_TAIL_DW,
+    P_TAIL_INC,
+    P_TAIL_K,
+    P_TAIL_X,
+    P_TAIL_Y,
+    P_XBH,
+    P_YAW0,
+    P_YBH,
+    P_ZCLO,
+    P_ZFF,
+    P_ZHI,
+    P_ZLIM,
+    P_ZLO,
+    S3_P,
+    S3_QW,
+    S3_QX,
+    S3_QY,
+    S3_QZ,
+    S3_R,
+    S3_VZ,
+    S3_Z,
+    S_DEFF,
+    S_DTH,
+    S_DZC,
+    S_EFF,
+    S_TH,
+    S_VX,
+    S_VY,
+    S_X,
+    S_Y,
+    S_ZC,
+)
+
+#: Width of a 3-D bird's state: the planar slots, then ``layout.SIXDOF``.
+N_STATE6 = S3_R + 1
+
+#: ``rates6``'s body-frame loads: force x, y, z (N) and moment about x, y, z (N m) about the
+#: moment reference, everything the air does (wings, tail, body drag; the moment model's
+#: servo is not in it).
+F3_FX, F3_FY, F3_FZ, F3_MX, F3_MY, F3_MZ = range(6)
+N_F3 = 6
+
+STATUS_OK, STATUS_NONFINITE, STATUS_RUNAWAY, STATUS_TUMBLE = 0, 1, 2, 3
+RUNAWAY_SPEED = 150.0  # m/s, as kernel_run
+RUNAWAY_RATE = 60.0  # rad/s, as kernel_run
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def quat_mul(aw, ax, ay, az, bw, bx, by, bz):
+    """The Hamilton product a b of two quaternions."""
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def quat_step(qw, qx, qy, qz, wx, wy, wz, h):
+    """q exp(h omega): the attitude q turned by the body-frame rotation vector h omega, made
+    unit again (the exponential map of the rotation group)."""
+    ax, ay, az = h * wx, h * wy, h * wz
+    ang = math.sqrt(ax * ax + ay * ay + az * az)
+    c = math.cos(0.5 * ang)
+    sn = math.sin(0.5 * ang) / ang if ang > 1e-8 else 0.5 - ang * ang / 48.0  # sin(a/2)/a
+    rw, rx, ry, rz = quat_mul(qw, qx, qy, qz, c, ax * sn, ay * sn, az * sn)
+    n = 1.0 / math.sqrt(rw * rw + rx * rx + ry * ry + rz * rz)
+    return rw * n, rx * n, ry * n, rz * n
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def rotation(qw, qx, qy, qz):
+    """The rotation matrix of a unit quaternion, body to world, row by row (9 floats)."""
+    return (
+        1.0 - 2.0 * (qy * qy + qz * qz),
+        2.0 * (qx * qy - qw * qz),
+        2.0 * (qx * qz + qw * qy),
+        2.0 * (qx * qy + qw * qz),
+        1.0 - 2.0 * (qx * qx + qz * qz),
+        2.0 * (qy * qz - qw * qx),
+        2.0 * (qx * qz - qw * qy),
+        2.0 * (qy * qz + qw * qx),
+        1.0 - 2.0 * (qx * qx + qy * qy),
+    )
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def euler_angles(qw, qx, qy, qz):
+    """(yaw psi, pitch vartheta, roll phi) of R = R_Y(psi) R_Z(vartheta) R_X(phi)."""
+    r00, _, _, r10, r11, r12, r20, _, _ = rotation(qw, qx, qy, qz)
+    pitch = math.atan2(r10, math.sqrt(r00 * r00 + r20 * r20))
+    return math.atan2(-r20, r00), pitch, math.atan2(-r12, r11)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def attitude_of(heading, yaw, pitch, roll):
+    """The quaternion of R_h R_Y(yaw) R_Z(pitch) R_X(roll); R_h is the half turn about Y for
+    heading -1, built exactly (no cos(pi/2) round-off), else the identity."""
+    hw, hy = (0.0, 1.0) if heading < 0.0 else (1.0, 0.0)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    qw, qx, qy, qz = quat_mul(hw, 0.0, hy, 0.0, cy, 0.0, sy, 0.0)
+    qw, qx, qy, qz = quat_mul(
+        qw, qx, qy, qz, math.cos(0.5 * pitch), 0.0, 0.0, math.sin(0.5 * pitch)
+    )
+    return quat_mul(qw, qx, qy, qz, math.cos(0.5 * roll), math.sin(0.5 * roll), 0.0, 0.0)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def pose_of(km_p, keys, s, t):
+    """The attitude quaternion, the body rates (p, r, q about body x, y, z) and, for the
+    hand-crafted model, their keyed rates: the hand-crafted model prescribes the attitude (yaw
+    and roll held at their initial values, the pitch keyed), the others integrate it."""
+    if int(km_p[P_MODEL]) == MODEL_HANDCRAFTED:
+        th, dth, ddth = keyframe_eval(keys, t)
+        roll = km_p[P_ROLL0]
+        qw, qx, qy, qz = attitude_of(km_p[P_HEADING], km_p[P_YAW0], th, roll)
+        sr, cr = math.sin(roll), math.cos(roll)
+        # The pitch axis is body z turned back by the roll: omega = dth (0, sin phi, cos phi).
+        return qw, qx, qy, qz, 0.0, dth * sr, dth * cr, 0.0, ddth * sr, ddth * cr
+    return (
+        s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ], s[S3_P], s[S3_R], s[S_DTH], 0.0, 0.0, 0.0,
+    )  # fmt: skip
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def inertia_tensor(km_p, stations, pose, wv):
+    """The inertia tensor about the cg in the body frame, (I_xx, I_yy, I_zz, I_xy): the body
+    and head's (packed about their own centre of mass) moved to the cg by the parallel-axis
+    rule, and every station's mass of both wings at its mid-chord point (pose[:, 17:20]).  The
+    mirror wings make I_xz and I_yz zero; I_zz is the planar pitch inertia ``wv[W_INERTIA]``."""
+    p = km_p
+    xcg, ycg = wv[W_XCG], wv[W_YCG]
+    mbh = p[P_MBH]
+    dxb, dyb = p[P_XBH] - xcg, p[P_YBH] - ycg
+    ixx = p[P_IXX] + mbh * dyb * dyb
+    iyy = p[P_IYY] + mbh * dxb * dxb
+    ixy = p[P_IXY] - mbh * dxb * dyb
+    for j in range(stations.shape[0]):
+        m2 = 2.0 * stations[j, ST_MASS]  # both wings
+        dx, dy, z = pose[j, 17] - xcg, pose[j, 18] - ycg, pose[j, 19]
+        ixx += m2 * (dy * dy + z * z)
+        iyy += m2 * (dx * dx + z * z)
+        ixy -= m2 * dx * dy
+    return ixx, iyy, wv[W_INERTIA], ixy
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, diag, f3, out):
+    """Rates of the 3-D state ``s`` (N_STATE6,) at time t into ``out``; fills ``diag`` (the
+    planar diagnostics, forces resolved in the plane-of-symmetry wind frame) and ``f3``.
+
+    The quaternion's slots of ``out`` are left 0: ``simulate_bird6`` turns the attitude by the
+    body rates itself.  ``ang``, ``pose`` and ``wv`` are the right wing's at the same instant
+    (``wing``); the left wing is its mirror image."""
+    p = km_p
+    model = int(p[P_MODEL])
+    qw, qx, qy, qz, wx, wy, wz, dwx_k, dwy_k, dwz_k = pose_of(km_p, keys, s, t)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
+    th = math.atan2(r10, math.sqrt(r00 * r00 + r20 * r20))  # pitch
+    # The air's velocity relative to the bird, world and body frames.
+    awx, awy, awz = air_wind(km_p, turb, s, t)
+    uwx, uwy, uwz = awx - s[S_VX], awy - s[S_VY], awz - s[S3_VZ]
+    ubx = r00 * uwx + r10 * uwy + r20 * uwz
+    uby = r01 * uwx + r11 * uwy + r21 * uwz
+    ubz = r02 * uwx + r12 * uwy + r22 * uwz
+    airspeed = math.sqrt(uwx * uwx + uwy * uwy + uwz * uwz)
+    u_pl = math.sqrt(ubx * ubx + uby * uby)  # the freestream in the plane of symmetry
+    climb = math.atan2(-uwy, math.sqrt(uwx * uwx + uwz * uwz)) if airspeed > 1e-9 else th
+    geo = math.atan2(uby, -ubx) if u_pl > 1e-9 else 0.0  # body angle of attack (vartheta - nu)
+    cg_, sg_ = math.cos(geo), math.sin(geo)  # flight path (cg_, -sg_), its normal (sg_, cg_)
+    x_ref = wv[W_XCG]
+    if model == MODEL_SWEEP:  # Eq. 14, as kernel_air.air_frame
+        w = 1.0 if p[P_SATT] > 0.5 else wv[W_FLAP]
+        x_ref += w * cg_shift(airspeed, p[P_E], p[P_F], p[P_G14], p[P_L])
+    ycg = wv[W_YCG]
+    rho = density(s[S_Y], p[P_RHO0], p[P_T0], p[P_POLY], p[P_RGAS], p[P_G])
+    m = p[P_MASS]
+    cd0 = wv[W_CD0]
+    if p[P_EFFORT] > 0.5 and s[S_EFF] < 0.0:  # the air brake of energy control
+        cd0 += -s[S_EFF] * p[P_BRAKE_DCD]
+    stall = p[P_STALL] > 0.5
+    # The left wing mirrors the right: with no lateral air and no roll or yaw rate its loads
+    # are the right wing's mirrored bit for bit, so the right wing's are counted twice (the
+    # same sums, without computing them again).
+    symmetric = ubz == 0.0 and wx == 0.0 and wy == 0.0
+    n_side = 1 if symmetric else 2
+    twice = 2.0 if symmetric else 1.0
+    fx = fy = fz = 0.0
+    mx = my = mz = 0.0
+    thrust = normal = power = 0.0
+    uu = ubx * ubx + uby * uby
+    for j in range(stations.shape[0]):
+        if stations[j, 0] == 0.0:
+            cb_j, cz_j = wv[W_CBS], wv[W_CZS]  # Eqs 7, 8: cos beta, cos zeta
+        else:
+            cb_j, cz_j = wv[W_CBP], wv[W_CZP]
+        wgt = twice * stations[j, ST_WEIGHT]
+        u_e = ubx * pose[j, 6] + uby * pose[j, 7]  # the plane freestream along the span
+        v_free = math.sqrt(max(uu - u_e * u_e, 0.0))  # V: normal to the span
+        rx, ry = pose[j, 0] - x_ref, pose[j, 1] - ycg
+        for k in range(n_side):
+            sd = 1.0 - 2.0 * k  # +1 the right wing, -1 the left (its mirror: z -> -z)
+            rz = sd * pose[j, 2]
+            nz_, cz_ = sd * pose[j, 11], sd * pose[j, 14]
+            # The section's motion through the plane freestream: the wing's own motion, the
+            # body's rotation about the moment reference (O3) and the lateral air (sideslip).
+            vx = pose[j, 3] + (wy * rz - wz * ry)
+            vy = pose[j, 4] + (wz * rx - wx * rz)
+            vz = sd * pose[j, 5] + (wx * ry - wy * rx) - ubz
+            v_zeta = vx * pose[j, 12] + vy * pose[j, 13] + vz * cz_  # V_zeta, along the chord
+            v_beta = vx * pose[j, 9] + vy * pose[j, 10] + vz * nz_  # V_beta, up positive
+            v_chord = v_free + v_zeta
+            alpha = angle_of_attack(pose[j, 15], geo, v_beta, v_chord)  # Eq. 9
+            cl, cd = section_coefficients(
+                alpha, p[P_SIGMA], p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND]
+            )
+            n_load, mu = section_loads(rho, pose[j, 16], v_beta, v_chord, cl, cd)  # Eqs 7-8
+            ft = mu * cz_j * wgt  # Eq. 4: along the flight path
+            fn = n_load * cb_j * wgt  # Eq. 5: normal to it
+            fsd = (n_load * nz_ + mu * cz_) * wgt  # the lateral parts, along body z
+            fxb = ft * cg_ + fn * sg_
+            fyb = fn * cg_ - ft * sg_
+            fx += fxb
+            fy += fyb
+            mz += rx * fyb - ry * fxb  # Eq. 6
+            if not symmetric:  # else the mirror wing's lateral force and moments cancel these
+                fz += fsd
+                mx += ry * fsd - rz * fyb
+                my += rz * fxb - rx * fsd
+            thrust += ft
+            normal += fn
+            power -= (n_load * v_beta + mu * v_zeta) * wgt
+    wing_normal, wing_thrust = normal, thrust
+    # Body parasite drag (O5) along the whole air velocity.
+    kd = 0.5 * rho * airspeed * p[P_CDA]
+    fx += kd * ubx
+    fy += kd * uby
+    fz += kd * ubz
+    thrust += kd * (ubx * cg_ - uby * sg_)
+    normal += kd * (ubx * sg_ + uby * cg_)
+    tail_moment = 0.0
+    if p[P_TAIL] > 0.5:
+        # The flat horizontal tail (params.Tail): lift in the body's x-y plane from the local
+        # air's inclination there (with the pitch-rate term), drag along the local air.
+        rtx, rty = p[P_TAIL_X] - x_ref, p[P_TAIL_Y] - ycg
+        wxb = ubx + wz * rty
+        wyb = uby - wz * rtx
+        wzb = ubz - (wx * rty - wy * rtx)
+        u_t = math.sqrt(wxb * wxb + wyb * wyb)
+        if u_t > 1e-9:
+            a_t = math.atan2(wyb, -wxb) + p[P_TAIL_INC] - p[P_TAIL_DW] * (geo - p[P_ALPHA0])
+            a_l = min(max(a_t, -p[P_TAIL_AMAX]), p[P_TAIL_AMAX])
+            q_t = 0.5 * rho * u_t * u_t
+            lift_t = 2.0 * q_t * p[P_TAIL_K] * a_l  # (pi/4) rho U^2 b^2 alpha (Thomas 1993)
+            drag_t = q_t * p[P_TAIL_CDS] + 0.5 * lift_t * a_l
+            txb = (lift_t * wyb + drag_t * wxb) / u_t
+            tyb = (-lift_t * wxb + drag_t * wyb) / u_t
+            tzb = drag_t * wzb / u_t  # the drag's part along the lateral air
+            fx += txb
+            fy += tyb
+            fz += tzb
+            thrust += txb * cg_ - tyb * sg_
+            normal += txb * sg_ + tyb * cg_
+            tail_moment = rtx * tyb - rty * txb
+            mx += rty * tzb
+            my -= rtx * tzb
+            mz += tail_moment
+    aero_mz = mz
+    # Translation: m a = R F + m g, gravity along world -Y at the cg.
+    ax = (r00 * fx + r01 * fy + r02 * fz) / m
+    ay = (r10 * fx + r11 * fy + r12 * fz) / m - p[P_G]
+    az = (r20 * fx + r21 * fy + r22 * fz) / m
+    # Rotation: Euler's equations I omega' = M - omega x (I omega) about the cg (gravity has no
+    # moment there); the mirror wings leave I_xz = I_yz = 0, so pitch is its own block.
+    ixx, iyy, izz, ixy = inertia_tensor(km_p, stations, pose, wv)
+    lx = ixx * wx + ixy * wy
+    ly = ixy * wx + iyy * wy
+    lz = izz * wz
+    gx = mx - (wy * lz - wz * ly)
+    gy = my - (wz * lx - wx * lz)
+    gz = mz - (wx * ly - wy * lx)
+    det2 = ixx * iyy - ixy * ixy
+    dwx = (iyy * gx - ixy * gy) / det2
+    dwy = (ixx * gy - ixy * gx) / det2
+    moment = mz
+    ddzc = 0.0
+    if model == MODEL_HANDCRAFTED:
+        dwx, dwy, dwz = dwx_k, dwy_k, dwz_k
+    elif model == MODEL_MOMENT:
+        dwz = pd_servo(th, wz, setpoint, p[P_KPM], p[P_KDM])  # Eq. 11: the servo sets the pitch
+        moment = dwz * izz
+    else:
+        dwz = gz / izz  # Eq. 3 about body z
+        if p[P_SATT] > 0.5:  # energy control's attitude loop, as kernel_body.derivatives
+            cmd = min(max(p[P_ZFF] + p[P_KQ] * wz, p[P_ZCLO]), p[P_ZHI])
+            if geo < p[P_AREV]:
+                cmd = p[P_ZHI]
+            rr = max(airspeed, 0.5 * p[P_SV0]) / p[P_SV0]
+            ddzc = pd_servo(s[S_ZC], s[S_DZC], cmd, p[P_KPS] * rr * rr, p[P_KDS] * rr)
+        else:
+            ddzc = pd_servo(s[S_ZC], s[S_DZC], setpoint, p[P_KPS], p[P_KDS])  # Eq. 13
+    ddeff = 0.0
+    if p[P_EFFORT] > 0.5:
+        om = p[P_EOMEGA]
+        ddeff = pd_servo(s[S_EFF], s[S_DEFF], effort, om * om, 2.0 * om)
+    for q in range(out.shape[0]):
+        out[q] = 0.0
+    out[S_X], out[S_Y], out[S3_Z] = s[S_VX], s[S_VY], s[S3_VZ]
+    out[S_VX], out[S_VY], out[S3_VZ] = ax, ay, az
+    out[S3_P], out[S3_R], out[S_DTH] = dwx, dwy, dwz
+    out[S_ZC], out[S_DZC], out[S_EFF], out[S_DEFF] = s[S_DZC], ddzc, s[S_DEFF], ddeff
+    f3[F3_FX], f3[F3_FY], f3[F3_FZ] = fx, fy, fz
+    f3[F3_MX], f3[F3_MY], f3[F3_MZ] = mx, my, aero_mz
+    diag[D_THRUST], diag[D_NORMAL], diag[D_MOMENT] = thrust, normal, moment
+    for i in range(6):
+        diag[D_BS + i] = ang[i]
+    diag[D_STROKE], diag[D_PHASE] = wv[W_STROKE], wv[W_PHASE]
+    diag[D_CLIMB], diag[D_AIRSPEED], diag[D_AX], diag[D_AY] = climb, airspeed, ax, ay
+    diag[D_DDTH], diag[D_FLAP], diag[D_INERTIA] = dwz, wv[W_FLAP], izz
+    diag[D_XCG], diag[D_YCG], diag[D_RHO] = wv[W_XCG], ycg, rho
+    diag[D_AERO_MOMENT], diag[D_TAIL_MOMENT] = aero_mz, tail_moment
+    diag[D_POWER] = power
+    diag[D_WING_LIFT], diag[D_WING_DRAG] = 0.5 * wing_normal, -0.5 * wing_thrust
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def wing_at(
+    km_p, beat, stations, phases, shoulder, ang_tab, pose_tab, wv_tab, shared, i, s, t,
+    ang, work, twist, pose, wv,
+):  # fmt: skip
+    """The bird's wing at step ``i``: the shared tables' row, or its own (``own_wing``)."""
+    if shared:
+        return ang_tab[i], pose_tab[i], wv_tab[i]
+    j = min(i, ang_tab.shape[0] - 1)
+    own_wing(
+        km_p, beat, stations, phases, shoulder, ang_tab[j], pose_tab[j], wv_tab[j], s, t,
+        ang, work, twist, pose, wv,
+    )  # fmt: skip
+    return ang, pose, wv
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def set_keyed_attitude(km_p, keys, s, t):
+    """The hand-crafted model's attitude and body rates at time t written into ``s``."""
+    qw, qx, qy, qz, wx, wy, wz, _, _, _ = pose_of(km_p, keys, s, t)
+    s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ] = qw, qx, qy, qz
+    s[S3_P], s[S3_R], s[S_DTH] = wx, wy, wz
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def simulate_bird6(
+    km_p, beat, stations, phases, keys, turb, shoulder, ang_tab, pose_tab, wv_tab,
+    s, setpoint, effort, i0, dt, n_steps, rec, rec_every,
+):  # fmt: skip
+    """``kernel_run.simulate_bird`` for a bird with six degrees of freedom (``s`` is
+    (N_STATE6,)); returns (status, failing step).
+
+    Heun's method on every vector state; on the attitude its Lie-group form: the predictor
+    q exp(dt omega_n), the corrector q exp(dt (omega_n + omega_p) / 2), each made unit."""
+    n_st = stations.shape[0]
+    model = int(km_p[P_MODEL])
+    handcrafted = model == MODEL_HANDCRAFTED
+    shared = model != MODEL_SWEEP and km_p[P_EFFORT] < 0.5
+    n_rows = rec.shape[0]
+    ns = s.shape[0]
+    k1 = np.empty(ns)
+    k2 = np.empty(ns)
+    tmp = np.empty(ns)
+    f3 = np.empty(N_F3)
+    ang, work, twist, pose, wv = wing_scratch(n_st)
+    diag = np.empty(N_DIAG)
+    diag2 = np.empty(N_DIAG)
+    row = 0
+    if handcrafted:
+        set_keyed_attitude(km_p, keys, s, i0 * dt)
+    for i in range(n_steps + 1):
+        t = (i0 + i) * dt
+        t_next = (i0 + i + 1) * dt
+        a_, p_, w_ = wing_at(
+            km_p, beat, stations, phases, shoulder, ang_tab, pose_tab, wv_tab, shared, i, s, t,
+            ang, work, twist, pose, wv,
+        )  # fmt: skip
+        rates6(km_p, stations, keys, turb, s, setpoint, effort, t, a_, p_, w_, diag, f3, k1)
+        if (i % rec_every == 0 or i == n_steps) and row < n_rows:
+            if i == n_steps:
+                row = n_rows - 1
+            rec[row, 0] = t
+            for q in range(N_STATE):
+                rec[row, 1 + q] = s[q]
+            for q in range(N_DIAG):
+                rec[row, 1 + N_STATE + q] = diag[q]
+            for q in range(N_STATE, ns):
+                rec[row, N_REC + q - N_STATE] = s[q]
+            row += 1
+        if i == n_steps:
+            break
+        for q in range(ns):
+            tmp[q] = s[q] + dt * k1[q]
+        tmp[S3_QW], tmp[S3_QX], tmp[S3_QY], tmp[S3_QZ] = quat_step(
+            s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ], s[S3_P], s[S3_R], s[S_DTH], dt
+        )
+        a_, p_, w_ = wing_at(
+            km_p, beat, stations, phases, shoulder, ang_tab, pose_tab, wv_tab, shared, i + 1,
+            tmp, t_next, ang, work, twist, pose, wv,
+        )  # fmt: skip
+        rates6(km_p, stations, keys, turb, tmp, setpoint, effort, t_next, a_, p_, w_, diag2, f3, k2)
+        hx = 0.5 * (s[S3_P] + tmp[S3_P])
+        hy = 0.5 * (s[S3_R] + tmp[S3_R])
+        hz = 0.5 * (s[S_DTH] + tmp[S_DTH])
+        qw, qx, qy, qz = quat_step(s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ], hx, hy, hz, dt)
+        for q in range(ns):
+            s[q] += 0.5 * dt * (k1[q] + k2[q])
+        s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ] = qw, qx, qy, qz
+        if handcrafted:  # the attitude is given, not integrated
+            set_keyed_attitude(km_p, keys, s, t_next)
+        _, s[S_TH], _ = euler_angles(s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ])
+        if km_p[P_ZLIM] > 0.5:  # joint stops of the controlled sweep, as kernel_run
+            if s[S_ZC] < km_p[P_ZLO]:
+                s[S_ZC] = km_p[P_ZLO]
+                s[S_DZC] = max(s[S_DZC], 0.0)
+            elif s[S_ZC] > km_p[P_ZHI]:
+                s[S_ZC] = km_p[P_ZHI]
+                s[S_DZC] = min(s[S_DZC], 0.0)
+        if km_p[P_EFFORT] > 0.5:
+            if s[S_EFF] < -1.0:
+                s[S_EFF] = -1.0
+                s[S_DEFF] = max(s[S_DEFF], 0.0)
+            elif s[S_EFF] > 1.0:
+                s[S_EFF] = 1.0
+                s[S_DEFF] = min(s[S_DEFF], 0.0)
+        for q in range(ns):
+            if not math.isfinite(s[q]):
+                return STATUS_NONFINITE, i + 1
+        vx, vy, vz = s[S_VX], s[S_VY], s[S3_VZ]
+        speed2 = vx * vx + vy * vy + vz * vz
+        if (
+            speed2 > RUNAWAY_SPEED**2
+            or abs(s[S_DTH]) > RUNAWAY_RATE
+            or abs(s[S3_P]) > RUNAWAY_RATE
+            or abs(s[S3_R]) > RUNAWAY_RATE
+            or abs(s[S_DZC]) > RUNAWAY_RATE
+        ):
+            return STATUS_RUNAWAY, i + 1
+        if speed2 > 1.0:
+            # Tumbling: the body axis more than 90 deg from the ground path (kernel_run).
+            r00, _, _, r10, _, _, r20, _, _ = rotation(s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ])
+            if r00 * vx + r10 * vy + r20 * vz < 0.0:
+                return STATUS_TUMBLE, i + 1
+    return STATUS_OK, 0
+
+
+def _batch6(
+    km_p, beat, stations, phases, keys, turb, shoulder, tabs, states, setpoints, efforts,
+    i0, dt, n_steps, rec, rec_every, status, fail_step,
+):  # fmt: skip
+    """``simulate_bird6`` over a batch (``kernel_run._batch``'s 3-D twin)."""
+    for b in prange(states.shape[0]):
+        status[b], fail_step[b] = simulate_bird6(
+            km_p, beat, stations, phases, keys, turb, shoulder, tabs[0], tabs[1], tabs[2],
+            states[b], setpoints[b], efforts[b], i0, dt, n_steps, rec[b], rec_every,
+        )  # fmt: skip
+
+
+def _compiled(f, name, parallel):
+    """``f`` compiled as ``name`` (see ``kernel_run._compiled``: one cache entry each)."""
+    g = types.FunctionType(f.__code__, f.__globals__, name, f.__defaults__, f.__closure__)
+    g.__qualname__ = name
+    g.__doc__ = f.__doc__
+    return njit(cache=True, parallel=parallel)(g)
+
+
+simulate6_parallel = _compiled(_batch6, "simulate6_parallel", True)
+simulate6_serial = _compiled(_batch6, "simulate6_serial", False)
+
+
+@njit(cache=True, parallel=True)
+def evaluate6(km_p, beat, stations, phases, keys, turb, shoulder, states, times, setpoints, out):
+    """The air's body-frame loads (``F3_*``: force, and moment about the moment reference) on
+    each held 3-D state ``states[b]`` at ``times[b]``, into ``out`` (n, N_F3): the 3-D wind
+    tunnel's sampler."""
+    n_st = stations.shape[0]
+    for b in prange(states.shape[0]):
+        ang, work, twist, pose, wv = wing_scratch(n_st)
+        s = states[b]
+        rate = np.empty(s.shape[0])
+        diag = np.empty(N_DIAG)
+        wing(
+            km_p, beat, stations, phases, shoulder, times[b], s[S_ZC], s[S_DZC], 1.0, 0.0,
+            ang, work, twist, pose, wv,
+        )  # fmt: skip
+        rates6(
+            km_p, stations, keys, turb, s, setpoints[b], 1.0, times[b], ang, pose, wv, diag,
+            out[b], rate,
+        )  # fmt: skip
+
+
+def initial_state6(
+    heading: float,
+    position: tuple[float, float, float],
+    speed: float,
+    climb: float,
+    body_angle: float,
+    roll: float,
+    yaw: float,
+    sideslip: float,
+    sweep: float,
+    n: int = 1,
+) -> np.ndarray:
+    """(n, N_STATE6) initial 3-D states.  The velocity's direction is the climb angle above
+    the horizontal, turned from the heading by the yaw less the sideslip (a sideslip beta > 0
+    carries the bird to the right of its nose: the air meets it from the right)."""
+    s = np.zeros((n, N_STATE6))
+    s[:, S_X], s[:, S_Y], s[:, S3_Z] = position
+    # The velocity: heading h along X, turned about Y by (yaw - sideslip) (nose left positive).
+    psi_v = yaw - sideslip
+    vh = speed * math.cos(climb)
+    s[:, S_VX] = heading * vh * math.cos(psi_v)
+    s[:, S_VY] = speed * math.sin(climb)
+    s[:, S3_VZ] = -heading * vh * math.sin(psi_v)
+    q = attitude_of(float(heading), yaw, body_angle, roll)
+    s[:, S3_QW], s[:, S3_QX], s[:, S3_QY], s[:, S3_QZ] = q
+    s[:, S_TH] = euler_angles(*q)[1]
+    s[:, S_ZC] = sweep
+    s[:, S_EFF] = 1.0
+    return s
+
+
+__all__ = [
+    "F3_FX",
+    "F3_FY",
+    "F3_FZ",
+    "F3_MX",
+    "F3_MY",
+    "F3_MZ",
+    "N_F3",
+    "N_STATE6",
+    "attitude_of",
+    "euler_angles",
+    "evaluate6",
+    "inertia_tensor",
+    "initial_state6",
+    "quat_mul",
+    "quat_step",
+    "rates6",
+    "rotation",
+    "simulate6_parallel",
+    "simulate6_serial",
+    "simulate_bird6",
+]
