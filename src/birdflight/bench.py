@@ -64,21 +64,57 @@ def time_model(model: str, repeats: int) -> dict[str, float] | None:
 
 def throughput(n_birds: int, steps: int, repeats: int) -> float:
     """Bird-steps per second of the hand-crafted eagle for a batch of ``n_birds``."""
-    from .core import kernel as K
-    from .core import packing
-    from .core.flight import run_segment, warm_up
+    return throughputs(n_birds, steps, repeats, ("planar",))["planar"]
+
+
+#: The bodies ``throughputs`` can time: the planar kernel; the 3-D kernel on the same planar
+#: flight (no roll, yaw or sideslip: each wing's loads mirror the other's, counted twice);
+#: and the 3-D kernel banked 10 deg with 2 deg of sideslip (both wings computed).
+BODIES = ("planar", "3-D in the plane", "3-D banked")
+
+
+def _bench_scenario(body: str):  # -> Scenario
+    from .core.params import DEG
     from .scenario import load
 
     scn = load(scenario_dir() / SCENARIOS["handcrafted"])
-    km = packing.pack(scn)
-    warm_up(km)
-    best = np.inf
+    if body == "planar":
+        return scn
+    initial = {"roll_angle": 10 * DEG, "sideslip_angle": 2 * DEG} if body == "3-D banked" else {}
+    return scn.model_copy(
+        update={
+            "simulation": scn.simulation.model_copy(update={"dynamics": "6dof"}),
+            "initial": scn.initial.model_copy(update=initial),
+        }
+    )
+
+
+def throughputs(
+    n_birds: int, steps: int, repeats: int, bodies: tuple[str, ...] = BODIES
+) -> dict[str, float]:
+    """Bird-steps per second of the hand-crafted eagle for a batch of ``n_birds``, for each of
+    ``bodies`` (``BODIES``), timed in turn within each repeat (side by side: the machine's
+    load falls on all alike); the best repeat of each is kept."""
+    from .core import kernel as K
+    from .core import packing
+    from .core.flight import run_segment, warm_up
+
+    scns = {b: _bench_scenario(b) for b in bodies}
+    kms = {b: packing.pack(scn) for b, scn in scns.items()}
+    for b, km in kms.items():
+        warm_up(km)
+        run_segment(km, K.initial_state(scns[b], 1), np.zeros(1), 0, 0.02, 2, rec_every=2)
+    best = dict.fromkeys(bodies, np.inf)
     for _ in range(repeats):
-        states = K.initial_state(scn, n_birds)
-        t0 = time.perf_counter()
-        run_segment(km, states, np.zeros(n_birds), 0, scn.simulation.dt, steps, rec_every=steps)
-        best = min(best, time.perf_counter() - t0)
-    return n_birds * steps / best
+        for b in bodies:
+            scn = scns[b]
+            states = K.initial_state(scn, n_birds)
+            t0 = time.perf_counter()
+            run_segment(
+                kms[b], states, np.zeros(n_birds), 0, scn.simulation.dt, steps, rec_every=steps
+            )
+            best[b] = min(best[b], time.perf_counter() - t0)
+    return {b: n_birds * steps / best[b] for b in bodies}
 
 
 def run_bench(
@@ -120,14 +156,22 @@ def run_bench(
         )
     console.print(table)
 
-    tp = Table(title=f"kernel throughput ({numba.get_num_threads()} threads)")
+    tp = Table(
+        title=f"kernel throughput ({numba.get_num_threads()} threads), the hand-crafted eagle; "
+        "cost per bird-step relative to the planar kernel's, timed side by side"
+    )
     tp.add_column("birds", justify="right")
     tp.add_column("steps", justify="right")
+    tp.add_column("body")
     tp.add_column("bird-steps / s", justify="right")
+    tp.add_column("cost / planar", justify="right")
     for n, steps in ((1, 650), (birds, 100)):
-        rate = throughput(n, steps, repeats)
-        results[f"bird_steps_per_s_{n}"] = rate
-        tp.add_row(f"{n:,}", str(steps), f"{rate:,.0f}")
+        rates = throughputs(n, steps, repeats)
+        results[f"bird_steps_per_s_{n}"] = rates["planar"]
+        for body, rate in rates.items():
+            if body != "planar":
+                results[f"bird_steps_per_s_{n}_{body}"] = rate
+            tp.add_row(f"{n:,}", str(steps), body, f"{rate:,.0f}", f"{rates['planar'] / rate:.2f}")
     console.print(tp)
     console.print(
         f"start-up: imports {import_s:.2f} s; JIT compile or cache load {jit_s:.2f} s (not in S)"

@@ -252,6 +252,62 @@ def inertia_tensor(km_p, stations, pose, wv):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def wing_loads(
+    km_p, stations, pose, wv, sd, times, planar, ubx, uby, ubz, wx, wy, wz, x_ref, ycg, geo,
+    cg_, sg_, rho, cd0,
+):  # fmt: skip
+    """One wing's loads in the body frame, ``times`` over: force (3), moment about the moment
+    reference (3), and the planar sums of Eqs 4-5 and the beat's power.  ``sd`` is +1 for the
+    right wing (``pose``), -1 for the left, its mirror (z -> -z).  ``planar``: the lateral
+    parts are left out (the mirror wing cancels them)."""
+    p = km_p
+    stall = p[P_STALL] > 0.5
+    fx = fy = fz = 0.0
+    mx = my = mz = 0.0
+    thrust = normal = power = 0.0
+    uu = ubx * ubx + uby * uby
+    for j in range(stations.shape[0]):
+        if stations[j, 0] == 0.0:
+            cb_j, cz_j = wv[W_CBS], wv[W_CZS]  # Eqs 7, 8: cos beta, cos zeta
+        else:
+            cb_j, cz_j = wv[W_CBP], wv[W_CZP]
+        wgt = times * stations[j, ST_WEIGHT]
+        u_e = ubx * pose[j, 6] + uby * pose[j, 7]  # the plane freestream along the span
+        v_free = math.sqrt(max(uu - u_e * u_e, 0.0))  # V: normal to the span
+        rx, ry, rz = pose[j, 0] - x_ref, pose[j, 1] - ycg, sd * pose[j, 2]
+        nz_, cz_ = sd * pose[j, 11], sd * pose[j, 14]
+        # The section's motion through the plane freestream: the wing's own motion, the body's
+        # rotation about the moment reference (O3) and the lateral air (sideslip).
+        vx = pose[j, 3] + (wy * rz - wz * ry)
+        vy = pose[j, 4] + (wz * rx - wx * rz)
+        vz = sd * pose[j, 5] + (wx * ry - wy * rx) - ubz
+        v_zeta = vx * pose[j, 12] + vy * pose[j, 13] + vz * cz_  # V_zeta, along the chord
+        v_beta = vx * pose[j, 9] + vy * pose[j, 10] + vz * nz_  # V_beta, up positive
+        v_chord = v_free + v_zeta
+        alpha = angle_of_attack(pose[j, 15], geo, v_beta, v_chord)  # Eq. 9
+        cl, cd = section_coefficients(
+            alpha, p[P_SIGMA], p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND]
+        )
+        n_load, mu = section_loads(rho, pose[j, 16], v_beta, v_chord, cl, cd)  # Eqs 7-8
+        ft = mu * cz_j * wgt  # Eq. 4: along the flight path
+        fn = n_load * cb_j * wgt  # Eq. 5: normal to it
+        fxb = ft * cg_ + fn * sg_
+        fyb = fn * cg_ - ft * sg_
+        fx += fxb
+        fy += fyb
+        mz += rx * fyb - ry * fxb  # Eq. 6
+        if not planar:
+            fsd = (n_load * nz_ + mu * cz_) * wgt  # the lateral parts, along body z
+            fz += fsd
+            mx += ry * fsd - rz * fyb
+            my += rz * fxb - rx * fsd
+        thrust += ft
+        normal += fn
+        power -= (n_load * v_beta + mu * v_zeta) * wgt
+    return fx, fy, fz, mx, my, mz, thrust, normal, power
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, diag, f3, out):
     """Rates of the 3-D state ``s`` (N_STATE6,) at time t into ``out``; fills ``diag`` (the
     planar diagnostics, forces resolved in the plane-of-symmetry wind frame) and ``f3``.
@@ -263,7 +319,6 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
     model = int(p[P_MODEL])
     qw, qx, qy, qz, wx, wy, wz, dwx_k, dwy_k, dwz_k = pose_of(km_p, keys, s, t)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
-    th = math.atan2(r10, math.sqrt(r00 * r00 + r20 * r20))  # pitch
     # The air's velocity relative to the bird, world and body frames.
     awx, awy, awz = air_wind(km_p, turb, s, t)
     uwx, uwy, uwz = awx - s[S_VX], awy - s[S_VY], awz - s[S3_VZ]
@@ -272,9 +327,13 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
     ubz = r02 * uwx + r12 * uwy + r22 * uwz
     airspeed = math.sqrt(uwx * uwx + uwy * uwy + uwz * uwz)
     u_pl = math.sqrt(ubx * ubx + uby * uby)  # the freestream in the plane of symmetry
-    climb = math.atan2(-uwy, math.sqrt(uwx * uwx + uwz * uwz)) if airspeed > 1e-9 else th
-    geo = math.atan2(uby, -ubx) if u_pl > 1e-9 else 0.0  # body angle of attack (vartheta - nu)
-    cg_, sg_ = math.cos(geo), math.sin(geo)  # flight path (cg_, -sg_), its normal (sg_, cg_)
+    # The body angle of attack (vartheta - nu in the plane) and its cos and sin: the flight
+    # path is (cg_, -sg_) in the body frame, its normal (sg_, cg_).
+    if u_pl > 1e-9:
+        geo = math.atan2(uby, -ubx)
+        cg_, sg_ = -ubx / u_pl, uby / u_pl
+    else:
+        geo, cg_, sg_ = 0.0, 1.0, 0.0
     x_ref = wv[W_XCG]
     if model == MODEL_SWEEP:  # Eq. 14, as kernel_air.air_frame
         w = 1.0 if p[P_SATT] > 0.5 else wv[W_FLAP]
@@ -285,58 +344,21 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
     cd0 = wv[W_CD0]
     if p[P_EFFORT] > 0.5 and s[S_EFF] < 0.0:  # the air brake of energy control
         cd0 += -s[S_EFF] * p[P_BRAKE_DCD]
-    stall = p[P_STALL] > 0.5
     # The left wing mirrors the right: with no lateral air and no roll or yaw rate its loads
     # are the right wing's mirrored bit for bit, so the right wing's are counted twice (the
-    # same sums, without computing them again).
+    # same sums, without computing them again) and its lateral parts cancel.
     symmetric = ubz == 0.0 and wx == 0.0 and wy == 0.0
-    n_side = 1 if symmetric else 2
-    twice = 2.0 if symmetric else 1.0
-    fx = fy = fz = 0.0
-    mx = my = mz = 0.0
-    thrust = normal = power = 0.0
-    uu = ubx * ubx + uby * uby
-    for j in range(stations.shape[0]):
-        if stations[j, 0] == 0.0:
-            cb_j, cz_j = wv[W_CBS], wv[W_CZS]  # Eqs 7, 8: cos beta, cos zeta
-        else:
-            cb_j, cz_j = wv[W_CBP], wv[W_CZP]
-        wgt = twice * stations[j, ST_WEIGHT]
-        u_e = ubx * pose[j, 6] + uby * pose[j, 7]  # the plane freestream along the span
-        v_free = math.sqrt(max(uu - u_e * u_e, 0.0))  # V: normal to the span
-        rx, ry = pose[j, 0] - x_ref, pose[j, 1] - ycg
-        for k in range(n_side):
-            sd = 1.0 - 2.0 * k  # +1 the right wing, -1 the left (its mirror: z -> -z)
-            rz = sd * pose[j, 2]
-            nz_, cz_ = sd * pose[j, 11], sd * pose[j, 14]
-            # The section's motion through the plane freestream: the wing's own motion, the
-            # body's rotation about the moment reference (O3) and the lateral air (sideslip).
-            vx = pose[j, 3] + (wy * rz - wz * ry)
-            vy = pose[j, 4] + (wz * rx - wx * rz)
-            vz = sd * pose[j, 5] + (wx * ry - wy * rx) - ubz
-            v_zeta = vx * pose[j, 12] + vy * pose[j, 13] + vz * cz_  # V_zeta, along the chord
-            v_beta = vx * pose[j, 9] + vy * pose[j, 10] + vz * nz_  # V_beta, up positive
-            v_chord = v_free + v_zeta
-            alpha = angle_of_attack(pose[j, 15], geo, v_beta, v_chord)  # Eq. 9
-            cl, cd = section_coefficients(
-                alpha, p[P_SIGMA], p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND]
-            )
-            n_load, mu = section_loads(rho, pose[j, 16], v_beta, v_chord, cl, cd)  # Eqs 7-8
-            ft = mu * cz_j * wgt  # Eq. 4: along the flight path
-            fn = n_load * cb_j * wgt  # Eq. 5: normal to it
-            fsd = (n_load * nz_ + mu * cz_) * wgt  # the lateral parts, along body z
-            fxb = ft * cg_ + fn * sg_
-            fyb = fn * cg_ - ft * sg_
-            fx += fxb
-            fy += fyb
-            mz += rx * fyb - ry * fxb  # Eq. 6
-            if not symmetric:  # else the mirror wing's lateral force and moments cancel these
-                fz += fsd
-                mx += ry * fsd - rz * fyb
-                my += rz * fxb - rx * fsd
-            thrust += ft
-            normal += fn
-            power -= (n_load * v_beta + mu * v_zeta) * wgt
+    fx, fy, fz, mx, my, mz, thrust, normal, power = wing_loads(
+        km_p, stations, pose, wv, 1.0, 2.0 if symmetric else 1.0, symmetric, ubx, uby, ubz,
+        wx, wy, wz, x_ref, ycg, geo, cg_, sg_, rho, cd0,
+    )  # fmt: skip
+    if not symmetric:
+        fx2, fy2, fz2, mx2, my2, mz2, th2, nm2, pw2 = wing_loads(
+            km_p, stations, pose, wv, -1.0, 1.0, False, ubx, uby, ubz, wx, wy, wz, x_ref, ycg,
+            geo, cg_, sg_, rho, cd0,
+        )  # fmt: skip
+        fx, fy, fz, mx, my, mz = fx + fx2, fy + fy2, fz + fz2, mx + mx2, my + my2, mz + mz2
+        thrust, normal, power = thrust + th2, normal + nm2, power + pw2
     wing_normal, wing_thrust = normal, thrust
     # Body parasite drag (O5) along the whole air velocity.
     kd = 0.5 * rho * airspeed * p[P_CDA]
@@ -394,6 +416,7 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
     if model == MODEL_HANDCRAFTED:
         dwx, dwy, dwz = dwx_k, dwy_k, dwz_k
     elif model == MODEL_MOMENT:
+        th = math.atan2(r10, math.sqrt(r00 * r00 + r20 * r20))  # the pitch vartheta
         dwz = pd_servo(th, wz, setpoint, p[P_KPM], p[P_KDM])  # Eq. 11: the servo sets the pitch
         moment = dwz * izz
     else:
@@ -422,6 +445,10 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
     for i in range(6):
         diag[D_BS + i] = ang[i]
     diag[D_STROKE], diag[D_PHASE] = wv[W_STROKE], wv[W_PHASE]
+    if airspeed > 1e-9:  # the climb angle of the air path
+        climb = math.atan2(-uwy, math.sqrt(uwx * uwx + uwz * uwz))
+    else:
+        climb = math.atan2(r10, math.sqrt(r00 * r00 + r20 * r20))
     diag[D_CLIMB], diag[D_AIRSPEED], diag[D_AX], diag[D_AY] = climb, airspeed, ax, ay
     diag[D_DDTH], diag[D_FLAP], diag[D_INERTIA] = dwz, wv[W_FLAP], izz
     diag[D_XCG], diag[D_YCG], diag[D_RHO] = wv[W_XCG], ycg, rho
@@ -503,24 +530,28 @@ def simulate_bird6(
             break
         for q in range(ns):
             tmp[q] = s[q] + dt * k1[q]
-        tmp[S3_QW], tmp[S3_QX], tmp[S3_QY], tmp[S3_QZ] = quat_step(
-            s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ], s[S3_P], s[S3_R], s[S_DTH], dt
-        )
+        if not handcrafted:  # (the hand-crafted attitude is the keys', at every instant)
+            tmp[S3_QW], tmp[S3_QX], tmp[S3_QY], tmp[S3_QZ] = quat_step(
+                s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ], s[S3_P], s[S3_R], s[S_DTH], dt
+            )
         a_, p_, w_ = wing_at(
             km_p, beat, stations, phases, shoulder, ang_tab, pose_tab, wv_tab, shared, i + 1,
             tmp, t_next, ang, work, twist, pose, wv,
         )  # fmt: skip
         rates6(km_p, stations, keys, turb, tmp, setpoint, effort, t_next, a_, p_, w_, diag2, f3, k2)
-        hx = 0.5 * (s[S3_P] + tmp[S3_P])
-        hy = 0.5 * (s[S3_R] + tmp[S3_R])
-        hz = 0.5 * (s[S_DTH] + tmp[S_DTH])
-        qw, qx, qy, qz = quat_step(s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ], hx, hy, hz, dt)
+        qw, qx, qy, qz = s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ]
+        if not handcrafted:
+            hx = 0.5 * (s[S3_P] + tmp[S3_P])
+            hy = 0.5 * (s[S3_R] + tmp[S3_R])
+            hz = 0.5 * (s[S_DTH] + tmp[S_DTH])
+            qw, qx, qy, qz = quat_step(qw, qx, qy, qz, hx, hy, hz, dt)
         for q in range(ns):
             s[q] += 0.5 * dt * (k1[q] + k2[q])
         s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ] = qw, qx, qy, qz
         if handcrafted:  # the attitude is given, not integrated
             set_keyed_attitude(km_p, keys, s, t_next)
-        _, s[S_TH], _ = euler_angles(s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ])
+        r00, _, _, r10, _, _, r20, _, _ = rotation(s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ])
+        s[S_TH] = math.atan2(r10, math.sqrt(r00 * r00 + r20 * r20))  # the pitch
         if km_p[P_ZLIM] > 0.5:  # joint stops of the controlled sweep, as kernel_run
             if s[S_ZC] < km_p[P_ZLO]:
                 s[S_ZC] = km_p[P_ZLO]
