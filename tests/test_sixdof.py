@@ -298,3 +298,26 @@ def test_lateral_starts_need_six_degrees_of_freedom() -> None:
         Scenario(initial={"roll_angle": 0.1})
     with pytest.raises(ValueError, match="planar only"):
         Scenario(simulation={"dynamics": "6dof"}, aero={"model": "unsteady"})
+
+
+def test_outputs_carry_the_3d_columns_only_in_3d(tmp_path: Path) -> None:
+    """trajectory.csv of a 3-D flight has z, vz, roll, pitch, yaw and p, q, r after the planar
+    columns; the keyed bird holds its 5 deg roll and drifts right under its banked lift.  A
+    planar flight's columns are the planar ones only."""
+    import csv
+
+    from birdflight.core.columns import COLUMNS, columns_of
+    from birdflight.export.tables import write_csv
+
+    scn = with_(load(SCENARIOS / "eagle_handcrafted.toml"), simulation={"duration": 2.0})
+    flat = fly(scn)
+    assert columns_of(flat) == COLUMNS
+    flight = fly(six(scn, roll_angle=5 * DEG))
+    write_csv(flight, tmp_path / "t.csv")
+    rows = list(csv.reader(open(tmp_path / "t.csv")))
+    names = [c.name for c in COLUMNS]
+    assert rows[0] == [*names, "z", "vz", "roll_deg", "pitch_deg", "yaw_deg", "p", "q", "r"]
+    last = dict(zip(rows[0], rows[-1], strict=True))
+    assert float(last["roll_deg"]) == pytest.approx(5.0, abs=1e-9)
+    assert float(last["pitch_deg"]) == pytest.approx(float(last["body_deg"]), abs=1e-6)
+    assert float(last["z"]) > 0.1

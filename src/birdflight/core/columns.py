@@ -157,3 +157,71 @@ COLUMNS: tuple[Column, ...] = (
 
 #: The columns by name.
 BY_NAME = {c.name: c for c in COLUMNS}
+
+
+def _extra(slot: int) -> Callable[[Flight], np.ndarray]:
+    """A ``layout.SIXDOF`` slot's column of the record (kept after the diagnostics)."""
+
+    def get(flight: Flight) -> np.ndarray:
+        return flight.rec[:, K.N_REC + slot - K.N_STATE]
+
+    return get
+
+
+def _euler(k: int) -> Callable[[Flight], np.ndarray]:
+    """Yaw (0), pitch (1) or roll (2) of the record's attitude quaternions (R = R_Y(yaw)
+    R_Z(pitch) R_X(roll), docs/model.md, "Flight in three dimensions")."""
+
+    def get(flight: Flight) -> np.ndarray:
+        q = [_extra(slot)(flight) for slot in (K.S3_QW, K.S3_QX, K.S3_QY, K.S3_QZ)]
+        return np.array([K.euler_angles(*row)[k] for row in zip(*q, strict=True)])
+
+    return get
+
+
+def _slot(name: str, slot: int) -> Column:
+    """A column of a ``layout.SIXDOF`` slot: unit and meaning from its row."""
+    row = K.SIXDOF[slot - K.N_STATE]
+    return Column(name, row.unit, row.description, "real", _extra(slot), studio=False)
+
+
+#: The further columns of a flight in 3-D (``simulation.dynamics = "6dof"``), after
+#: ``COLUMNS``: a planar flight's outputs have none of them.
+SIXDOF_COLUMNS: tuple[Column, ...] = (
+    _slot("z", K.S3_Z),
+    _slot("vz", K.S3_VZ),
+    Column("roll_deg", "deg", "Roll, right wing down positive", "angle", _euler(2), studio=False),
+    Column(
+        "pitch_deg",
+        "deg",
+        "Pitch of the body axis above the horizontal",
+        "angle",
+        _euler(1),
+        studio=False,
+    ),  # fmt: skip
+    Column(
+        "yaw_deg",
+        "deg",
+        "Yaw of the nose from world +X about the vertical, nose left (toward -Z) positive",
+        "angle",
+        _euler(0),
+        studio=False,
+    ),
+    _slot("p", K.S3_P),
+    Column(
+        "q",
+        "rad/s",
+        "Body rate about body z (pitch rate, nose up)",
+        "real",
+        lambda f: f.rec[:, 1 + K.S_DTH],
+        studio=False,
+    ),  # fmt: skip
+    _slot("r", K.S3_R),
+)
+
+
+def columns_of(flight: Flight) -> tuple[Column, ...]:
+    """The output columns of ``flight``: ``COLUMNS``, and in 3-D ``SIXDOF_COLUMNS`` after them."""
+    if flight.scenario.simulation.dynamics == "6dof":
+        return COLUMNS + SIXDOF_COLUMNS
+    return COLUMNS

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..core import kernel as K
 from ..core import packing
-from ..core.columns import COLUMNS
+from ..core.columns import columns_of
 from ..core.flight import ENDS, Failure, Flight, TargetReport
 from ..scenario import ScenarioError, dumps, load
 from . import plots, tables
@@ -33,7 +33,9 @@ NPZ_COLUMNS = "columns/"
 def column_table(flight: Flight) -> dict[str, object]:
     """columns.json: trajectory.csv's and flight.npz's columns (``core.columns.COLUMNS``), in
     order, each with its unit, kind and meaning, and a label column's names by code."""
-    return {"columns": [{**c.to_dict(flight), "npz": NPZ_COLUMNS + c.name} for c in COLUMNS]}
+    return {
+        "columns": [{**c.to_dict(flight), "npz": NPZ_COLUMNS + c.name} for c in columns_of(flight)]
+    }
 
 
 class FlightDirError(ValueError):
@@ -60,7 +62,7 @@ def write(
         "station_cl": per_station[:, :, 1],
         "station_re": per_station[:, :, 2],
     }
-    arrays.update({NPZ_COLUMNS + c.name: c.values(flight) for c in COLUMNS})
+    arrays.update({NPZ_COLUMNS + c.name: c.values(flight) for c in columns_of(flight)})
     np.savez_compressed(folder / "flight.npz", **arrays)
     tables.write_csv(flight, folder / "trajectory.csv")
     (folder / "columns.json").write_text(json.dumps(column_table(flight), indent=2) + "\n")

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.columns import COLUMNS, STROKES
+from ..core.columns import COLUMNS, STROKES, columns_of
 from ..core.flight import ENDS, Flight
 from ..core.landing import touchdown_of
 from ..core.tunnel import TunnelResult
@@ -24,7 +24,8 @@ def write_csv(flight: Flight, path: str | Path) -> None:
     digits (angles in degrees, forces in N, moment in N m, power in W), a label column's code in
     words (stroke down/up/none, the phase's mode), an integer column as an integer."""
     cells: list[list[str]] = []
-    for c in COLUMNS:
+    columns = columns_of(flight)  # in 3-D the further columns come after the planar ones
+    for c in columns:
         v = c.values(flight)
         if c.labels is not None:
             names = c.labels(flight)
@@ -35,7 +36,7 @@ def write_csv(flight: Flight, path: str | Path) -> None:
             cells.append([f"{x:.6g}" for x in v])
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(CSV_COLUMNS)
+        w.writerow([c.name for c in columns])
         w.writerows(zip(*cells, strict=True))
 
 
