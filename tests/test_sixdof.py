@@ -321,3 +321,47 @@ def test_outputs_carry_the_3d_columns_only_in_3d(tmp_path: Path) -> None:
     assert float(last["roll_deg"]) == pytest.approx(5.0, abs=1e-9)
     assert float(last["pitch_deg"]) == pytest.approx(float(last["body_deg"]), abs=1e-6)
     assert float(last["z"]) > 0.1
+
+
+def _asym(**offsets: float) -> Scenario:
+    return Scenario.model_validate({**_glide().model_dump(), "asymmetry": offsets})
+
+
+def test_one_sided_offsets_mirror_between_the_wings() -> None:
+    """An offset on the right wing and the same on the left give mirror-image loads: side
+    force, roll and yaw change sign, the rest stays the same, to round-off."""
+    s = K.initial_state(_glide(body_angle=4 * DEG))
+    for key in ("dihedral", "sweep", "twist"):
+        right = _loads(_asym(**{f"{key}_right": 3 * DEG}), s)[0]
+        left = _loads(_asym(**{f"{key}_left": 3 * DEG}), s)[0]
+        scale = np.max(np.abs(right))
+        for k in (K.F3_FZ, K.F3_MX, K.F3_MY):
+            assert right[k] == pytest.approx(-left[k], abs=1e-12 * scale), (key, k)
+            assert abs(right[k]) > 1e-3, (key, k)  # the offset does make a lateral load
+        for k in (K.F3_FX, K.F3_FY, K.F3_MZ):
+            assert right[k] == pytest.approx(left[k], abs=1e-12 * scale), (key, k)
+
+
+def test_the_two_sided_path_is_the_mirror_path_when_the_wings_agree() -> None:
+    """Offsets of 1e-200 rad take the path where each wing has its own pose, cg and full
+    inertia tensor; the loads are the mirror path's, with no lateral part."""
+    s = K.initial_state(_glide(body_angle=4 * DEG))
+    mirror = _loads(_glide(), s)[0]
+    both = _loads(_asym(twist_right=1e-200, twist_left=1e-200), s)[0]
+    np.testing.assert_allclose(both[[0, 1, 5]], mirror[[0, 1, 5]], rtol=1e-12)
+    assert np.all(np.abs(both[[2, 3, 4]]) < 1e-12)
+
+
+def test_lateral_tunnel_signs() -> None:
+    """The 3-D tunnel (gliding eagle, 15 m/s): a sideslip's side force opposes it and its roll
+    is the dihedral effect's; a roll rate is damped; more twist on the right wing lifts it
+    (roll negative); more dihedral on the right tilts its lift inward (side force left)."""
+    from birdflight.core.tunnel import lateral_tunnel
+
+    scn = load(SCENARIOS / "eagle_sweep.toml")
+    scn = scn.model_copy(update={"phases": [Phase(mode="glide")]})
+    rows = {r.name: r for r in lateral_tunnel(scn, 15.0, 4 * DEG)}
+    assert rows["sideslip"].side < 0 and rows["sideslip"].roll < 0
+    assert rows["roll rate p"].roll < 0
+    assert rows["twist offset, right wing"].roll < 0
+    assert rows["dihedral offset, right wing"].side < 0

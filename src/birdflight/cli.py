@@ -253,15 +253,44 @@ def tunnel_cmd(
     out: Annotated[
         Path | None, typer.Option("--out", help="Write tunnel.csv (and tunnel.png) here")
     ] = None,
+    lateral: Annotated[
+        bool,
+        typer.Option(
+            "--lateral",
+            help="The bird in 3-D: side force, roll and yaw moments per sideslip, body rate "
+            "and one-sided wing offset",
+        ),
+    ] = False,
 ) -> None:
     """Hold the bird at a fixed speed and attitude; print force and moment means over the beat."""
-    from .core.tunnel import tunnel
+    from .core.tunnel import lateral_tunnel, tunnel
 
     scn = _load(scenario)
     if not (math.isfinite(speed) and speed > 0):
         _fail(f"--speed = {speed} m/s: must be a positive number of m/s")
     if cycles < 1:
         _fail(f"--cycles = {cycles}: must be at least 1")
+    if lateral:
+        rows = lateral_tunnel(scn, speed, math.radians(body_angle_deg))
+        table = Table(
+            title=escape(
+                f"3-D wind tunnel: {scn.name}, {speed:g} m/s, body {body_angle_deg:g} deg, "
+                f"{scn.phases[0].mode}; beat means about the cg, body frame"
+            )
+        )
+        for col in ("input", "value", "side force (N)", "roll (N m)", "yaw (N m)", "d pitch (N m)"):
+            table.add_column(col, justify="left" if col == "input" else "right")
+        for r in rows:
+            v = math.degrees(r.value) if r.unit == "deg" else r.value
+            table.add_row(
+                r.name, f"{v:g} {r.unit}", f"{r.side:.3f}", f"{r.roll:.3f}", f"{r.yaw:.3f}",
+                f"{r.pitch:.3f}",
+            )  # fmt: skip
+        table.caption = (
+            "side force along body z (right); roll right wing down, yaw nose left positive"
+        )
+        Console().print(table)
+        return
     res = tunnel(
         scn, speed, math.radians(body_angle_deg), cycles, climb_angle=math.radians(climb_angle_deg)
     )

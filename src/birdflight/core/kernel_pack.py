@@ -27,10 +27,17 @@ from .layout import (
     N_STATE,
     P_ALPHA0,
     P_AMASS,
+    P_ASYM,
     P_BRAKE_DCD,
     P_CDA,
     P_CDCF,
     P_CLMAX,
+    P_DB_L,
+    P_DB_R,
+    P_DT_L,
+    P_DT_R,
+    P_DZ_L,
+    P_DZ_R,
     P_E,
     P_EFFORT,
     P_EOMEGA,
@@ -214,6 +221,12 @@ def pack_given(scn: Scenario) -> KernelModel:
         p[P_SIXDOF], p[P_NEXTRA] = 1.0, float(N_SIXDOF)
         p[P_IXX], p[P_IYY], _, p[P_IXY] = bird_body_inertia(b)
         p[P_ROLL0], p[P_YAW0] = scn.initial.roll_angle, scn.initial.yaw_angle
+        asy = scn.asymmetry
+        if asy.any:
+            p[P_ASYM] = 1.0
+            p[P_DB_R], p[P_DB_L] = asy.dihedral_right, asy.dihedral_left
+            p[P_DZ_R], p[P_DZ_L] = asy.sweep_right, asy.sweep_left
+            p[P_DT_R], p[P_DT_L] = asy.twist_right, asy.twist_left
     if c.search == "energy":
         # Energy control moves the flapping effort; its actuator rises from 10 % to 90 % of a
         # step in one wingbeat (critically damped: rise time 3.36 / omega).

@@ -23,15 +23,11 @@ from numba import njit, prange
 from .aero import angle_of_attack, section_coefficients, section_loads
 from .atmosphere import density
 from .control import MODEL_HANDCRAFTED, MODEL_MOMENT, MODEL_SWEEP, cg_shift, keyframe_eval, pd_servo
-from .geometry import ST_MASS, ST_WEIGHT
+from .geometry import ST_MASS, ST_WEIGHT, wing_pose
 from .jit import FASTMATH
 from .kernel_air import air_wind
 from .kernel_wing import (
-    W_CBP,
-    W_CBS,
     W_CD0,
-    W_CZP,
-    W_CZS,
     W_FLAP,
     W_INERTIA,
     W_PHASE,
@@ -69,9 +65,16 @@ from .layout import (
     N_STATE,
     P_ALPHA0,
     P_AREV,
+    P_ASYM,
     P_BRAKE_DCD,
     P_CDA,
     P_CLMAX,
+    P_DB_L,
+    P_DB_R,
+    P_DT_L,
+    P_DT_R,
+    P_DZ_L,
+    P_DZ_R,
     P_E,
     P_EFFORT,
     P_EOMEGA,
@@ -79,6 +82,7 @@ from .layout import (
     P_G,
     P_G14,
     P_HEADING,
+    P_IBH,
     P_IXX,
     P_IXY,
     P_IYY,
@@ -253,7 +257,7 @@ def inertia_tensor(km_p, stations, pose, wv):
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def wing_loads(
-    km_p, stations, pose, wv, sd, times, planar, ubx, uby, ubz, wx, wy, wz, x_ref, ycg, geo,
+    km_p, stations, pose, sd, times, planar, ubx, uby, ubz, wx, wy, wz, x_ref, ycg, zref, geo,
     cg_, sg_, rho, cd0,
 ):  # fmt: skip
     """One wing's loads in the body frame, ``times`` over: force (3), moment about the moment
@@ -267,14 +271,11 @@ def wing_loads(
     thrust = normal = power = 0.0
     uu = ubx * ubx + uby * uby
     for j in range(stations.shape[0]):
-        if stations[j, 0] == 0.0:
-            cb_j, cz_j = wv[W_CBS], wv[W_CZS]  # Eqs 7, 8: cos beta, cos zeta
-        else:
-            cb_j, cz_j = wv[W_CBP], wv[W_CZP]
+        cb_j, cz_j = pose[j, 10], pose[j, 12]  # Eqs 7, 8: cos beta (n_y), cos zeta (c_x)
         wgt = times * stations[j, ST_WEIGHT]
         u_e = ubx * pose[j, 6] + uby * pose[j, 7]  # the plane freestream along the span
         v_free = math.sqrt(max(uu - u_e * u_e, 0.0))  # V: normal to the span
-        rx, ry, rz = pose[j, 0] - x_ref, pose[j, 1] - ycg, sd * pose[j, 2]
+        rx, ry, rz = pose[j, 0] - x_ref, pose[j, 1] - ycg, sd * pose[j, 2] - zref
         nz_, cz_ = sd * pose[j, 11], sd * pose[j, 14]
         # The section's motion through the plane freestream: the wing's own motion, the body's
         # rotation about the moment reference (O3) and the lateral air (sideslip).
@@ -308,7 +309,68 @@ def wing_loads(
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, diag, f3, out):
+def asym_wings(km_p, stations, shoulder, ang, pose_r, pose_l, ang_s):
+    """Left and right wings that differ (``P_ASYM``): each side's pose from the shared angles
+    ``ang`` with its own offsets of dihedral, sweep (both segments) and twist (every section),
+    into ``pose_r`` and ``pose_l`` (each in the right wing's coordinates: ``wing_loads``
+    mirrors the left), and the mass properties of the whole bird: the cg (x, y, z) and the
+    inertia tensor about it (I_xx, I_yy, I_zz, I_xy, I_xz, I_yz)."""
+    p = km_p
+    m = p[P_MASS]
+    mbh = p[P_MBH]
+    sx, sy, sz = mbh * p[P_XBH], mbh * p[P_YBH], 0.0
+    n_st = stations.shape[0]
+    for k in range(2):
+        sd = 1.0 - 2.0 * k
+        pose = pose_r if k == 0 else pose_l
+        db = p[P_DB_R] if k == 0 else p[P_DB_L]
+        dz = p[P_DZ_R] if k == 0 else p[P_DZ_L]
+        dtw = p[P_DT_R] if k == 0 else p[P_DT_L]
+        for q in range(12):
+            ang_s[q] = ang[q]
+        ang_s[0] += db
+        ang_s[1] += db
+        ang_s[2] += dz
+        ang_s[3] += dz
+        wing_pose(ang_s, stations, shoulder, pose)
+        for j in range(n_st):
+            pose[j, 15] += dtw
+            ct, st = math.cos(pose[j, 15]), math.sin(pose[j, 15])
+            h = 0.25 * pose[j, 16]  # the mid-chord point, as kernel_wing.wing_body
+            pose[j, 17] = pose[j, 0] - h * (pose[j, 12] * ct + pose[j, 9] * st)
+            pose[j, 18] = pose[j, 1] - h * (pose[j, 13] * ct + pose[j, 10] * st)
+            pose[j, 19] = pose[j, 2] - h * (pose[j, 14] * ct + pose[j, 11] * st)
+            mj = stations[j, ST_MASS]
+            sx += mj * pose[j, 17]
+            sy += mj * pose[j, 18]
+            sz += mj * sd * pose[j, 19]
+    xcg, ycg, zcg = sx / m, sy / m, sz / m
+    dxb, dyb, dzb = p[P_XBH] - xcg, p[P_YBH] - ycg, -zcg
+    ixx = p[P_IXX] + mbh * (dyb * dyb + dzb * dzb)
+    iyy = p[P_IYY] + mbh * (dxb * dxb + dzb * dzb)
+    izz = p[P_IBH] + mbh * (dxb * dxb + dyb * dyb)
+    ixy = p[P_IXY] - mbh * dxb * dyb
+    ixz = -mbh * dxb * dzb
+    iyz = -mbh * dyb * dzb
+    for k in range(2):
+        sd = 1.0 - 2.0 * k
+        pose = pose_r if k == 0 else pose_l
+        for j in range(n_st):
+            mj = stations[j, ST_MASS]
+            dx, dy, dz = pose[j, 17] - xcg, pose[j, 18] - ycg, sd * pose[j, 19] - zcg
+            ixx += mj * (dy * dy + dz * dz)
+            iyy += mj * (dx * dx + dz * dz)
+            izz += mj * (dx * dx + dy * dy)
+            ixy -= mj * dx * dy
+            ixz -= mj * dx * dz
+            iyz -= mj * dy * dz
+    return xcg, ycg, zcg, ixx, iyy, izz, ixy, ixz, iyz
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def rates6(
+    km_p, stations, shoulder, keys, turb, s, setpoint, effort, t, ang, pose, wv, diag, f3, out
+):
     """Rates of the 3-D state ``s`` (N_STATE6,) at time t into ``out``; fills ``diag`` (the
     planar diagnostics, forces resolved in the plane-of-symmetry wind frame) and ``f3``.
 
@@ -334,11 +396,22 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
         cg_, sg_ = -ubx / u_pl, uby / u_pl
     else:
         geo, cg_, sg_ = 0.0, 1.0, 0.0
-    x_ref = wv[W_XCG]
+    asym = p[P_ASYM] > 0.5
+    pose_l = pose
+    if asym:  # the wings differ: each its own pose, the cg off the mid-plane
+        pose_r, pose_l = np.empty_like(pose), np.empty_like(pose)
+        xcg, ycg, zcg, ixx, iyy, izz, ixy, ixz, iyz = asym_wings(
+            km_p, stations, shoulder, ang, pose_r, pose_l, np.empty(12)
+        )
+        pose = pose_r
+    else:
+        xcg, ycg, zcg = wv[W_XCG], wv[W_YCG], 0.0
+        ixx, iyy, izz, ixy = inertia_tensor(km_p, stations, pose, wv)
+        ixz = iyz = 0.0
+    x_ref = xcg
     if model == MODEL_SWEEP:  # Eq. 14, as kernel_air.air_frame
         w = 1.0 if p[P_SATT] > 0.5 else wv[W_FLAP]
         x_ref += w * cg_shift(airspeed, p[P_E], p[P_F], p[P_G14], p[P_L])
-    ycg = wv[W_YCG]
     rho = density(s[S_Y], p[P_RHO0], p[P_T0], p[P_POLY], p[P_RGAS], p[P_G])
     m = p[P_MASS]
     cd0 = wv[W_CD0]
@@ -347,15 +420,15 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
     # The left wing mirrors the right: with no lateral air and no roll or yaw rate its loads
     # are the right wing's mirrored bit for bit, so the right wing's are counted twice (the
     # same sums, without computing them again) and its lateral parts cancel.
-    symmetric = ubz == 0.0 and wx == 0.0 and wy == 0.0
+    symmetric = ubz == 0.0 and wx == 0.0 and wy == 0.0 and not asym
     fx, fy, fz, mx, my, mz, thrust, normal, power = wing_loads(
-        km_p, stations, pose, wv, 1.0, 2.0 if symmetric else 1.0, symmetric, ubx, uby, ubz,
-        wx, wy, wz, x_ref, ycg, geo, cg_, sg_, rho, cd0,
+        km_p, stations, pose, 1.0, 2.0 if symmetric else 1.0, symmetric, ubx, uby, ubz,
+        wx, wy, wz, x_ref, ycg, zcg, geo, cg_, sg_, rho, cd0,
     )  # fmt: skip
     if not symmetric:
         fx2, fy2, fz2, mx2, my2, mz2, th2, nm2, pw2 = wing_loads(
-            km_p, stations, pose, wv, -1.0, 1.0, False, ubx, uby, ubz, wx, wy, wz, x_ref, ycg,
-            geo, cg_, sg_, rho, cd0,
+            km_p, stations, pose_l, -1.0, 1.0, False, ubx, uby, ubz, wx, wy, wz, x_ref, ycg,
+            zcg, geo, cg_, sg_, rho, cd0,
         )  # fmt: skip
         fx, fy, fz, mx, my, mz = fx + fx2, fy + fy2, fz + fz2, mx + mx2, my + my2, mz + mz2
         thrust, normal, power = thrust + th2, normal + nm2, power + pw2
@@ -371,9 +444,9 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
     if p[P_TAIL] > 0.5:
         # The flat horizontal tail (params.Tail): lift in the body's x-y plane from the local
         # air's inclination there (with the pitch-rate term), drag along the local air.
-        rtx, rty = p[P_TAIL_X] - x_ref, p[P_TAIL_Y] - ycg
-        wxb = ubx + wz * rty
-        wyb = uby - wz * rtx
+        rtx, rty, rtz = p[P_TAIL_X] - x_ref, p[P_TAIL_Y] - ycg, -zcg
+        wxb = ubx - (wy * rtz - wz * rty)
+        wyb = uby - (wz * rtx - wx * rtz)
         wzb = ubz - (wx * rty - wy * rtx)
         u_t = math.sqrt(wxb * wxb + wyb * wyb)
         if u_t > 1e-9:
@@ -391,8 +464,8 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
             thrust += txb * cg_ - tyb * sg_
             normal += txb * sg_ + tyb * cg_
             tail_moment = rtx * tyb - rty * txb
-            mx += rty * tzb
-            my -= rtx * tzb
+            mx += rty * tzb - rtz * tyb
+            my += rtz * txb - rtx * tzb
             mz += tail_moment
     aero_mz = mz
     # Translation: m a = R F + m g, gravity along world -Y at the cg.
@@ -401,16 +474,24 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
     az = (r20 * fx + r21 * fy + r22 * fz) / m
     # Rotation: Euler's equations I omega' = M - omega x (I omega) about the cg (gravity has no
     # moment there); the mirror wings leave I_xz = I_yz = 0, so pitch is its own block.
-    ixx, iyy, izz, ixy = inertia_tensor(km_p, stations, pose, wv)
-    lx = ixx * wx + ixy * wy
-    ly = ixy * wx + iyy * wy
-    lz = izz * wz
+    lx = ixx * wx + ixy * wy + ixz * wz
+    ly = ixy * wx + iyy * wy + iyz * wz
+    lz = ixz * wx + iyz * wy + izz * wz
     gx = mx - (wy * lz - wz * ly)
     gy = my - (wz * lx - wx * lz)
     gz = mz - (wx * ly - wy * lx)
     det2 = ixx * iyy - ixy * ixy
-    dwx = (iyy * gx - ixy * gy) / det2
-    dwy = (ixx * gy - ixy * gx) / det2
+    if asym:  # the whole tensor: its inverse by cofactors
+        c00, c11, c22 = iyy * izz - iyz * iyz, ixx * izz - ixz * ixz, det2
+        c01, c02, c12 = ixz * iyz - ixy * izz, ixy * iyz - ixz * iyy, ixy * ixz - ixx * iyz
+        det = ixx * c00 + ixy * c01 + ixz * c02
+        dwx = (c00 * gx + c01 * gy + c02 * gz) / det
+        dwy = (c01 * gx + c11 * gy + c12 * gz) / det
+        dwz_free = (c02 * gx + c12 * gy + c22 * gz) / det
+    else:  # I_xz = I_yz = 0: pitch is its own block
+        dwx = (iyy * gx - ixy * gy) / det2
+        dwy = (ixx * gy - ixy * gx) / det2
+        dwz_free = gz / izz
     moment = mz
     ddzc = 0.0
     if model == MODEL_HANDCRAFTED:
@@ -419,8 +500,12 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
         th = math.atan2(r10, math.sqrt(r00 * r00 + r20 * r20))  # the pitch vartheta
         dwz = pd_servo(th, wz, setpoint, p[P_KPM], p[P_KDM])  # Eq. 11: the servo sets the pitch
         moment = dwz * izz
+        if asym:  # roll and yaw with the servo's pitch acceleration given
+            rx_, ry_ = gx - ixz * dwz, gy - iyz * dwz
+            dwx = (iyy * rx_ - ixy * ry_) / det2
+            dwy = (ixx * ry_ - ixy * rx_) / det2
     else:
-        dwz = gz / izz  # Eq. 3 about body z
+        dwz = dwz_free  # Eq. 3 about body z
         if p[P_SATT] > 0.5:  # energy control's attitude loop, as kernel_body.derivatives
             cmd = min(max(p[P_ZFF] + p[P_KQ] * wz, p[P_ZCLO]), p[P_ZHI])
             if geo < p[P_AREV]:
@@ -451,7 +536,7 @@ def rates6(km_p, stations, keys, turb, s, setpoint, effort, t, ang, pose, wv, di
         climb = math.atan2(r10, math.sqrt(r00 * r00 + r20 * r20))
     diag[D_CLIMB], diag[D_AIRSPEED], diag[D_AX], diag[D_AY] = climb, airspeed, ax, ay
     diag[D_DDTH], diag[D_FLAP], diag[D_INERTIA] = dwz, wv[W_FLAP], izz
-    diag[D_XCG], diag[D_YCG], diag[D_RHO] = wv[W_XCG], ycg, rho
+    diag[D_XCG], diag[D_YCG], diag[D_RHO] = xcg, ycg, rho
     diag[D_AERO_MOMENT], diag[D_TAIL_MOMENT] = aero_mz, tail_moment
     diag[D_POWER] = power
     diag[D_WING_LIFT], diag[D_WING_DRAG] = 0.5 * wing_normal, -0.5 * wing_thrust
@@ -514,7 +599,9 @@ def simulate_bird6(
             km_p, beat, stations, phases, shoulder, ang_tab, pose_tab, wv_tab, shared, i, s, t,
             ang, work, twist, pose, wv,
         )  # fmt: skip
-        rates6(km_p, stations, keys, turb, s, setpoint, effort, t, a_, p_, w_, diag, f3, k1)
+        rates6(
+            km_p, stations, shoulder, keys, turb, s, setpoint, effort, t, a_, p_, w_, diag, f3, k1
+        )
         if (i % rec_every == 0 or i == n_steps) and row < n_rows:
             if i == n_steps:
                 row = n_rows - 1
@@ -538,7 +625,10 @@ def simulate_bird6(
             km_p, beat, stations, phases, shoulder, ang_tab, pose_tab, wv_tab, shared, i + 1,
             tmp, t_next, ang, work, twist, pose, wv,
         )  # fmt: skip
-        rates6(km_p, stations, keys, turb, tmp, setpoint, effort, t_next, a_, p_, w_, diag2, f3, k2)
+        rates6(
+            km_p, stations, shoulder, keys, turb, tmp, setpoint, effort, t_next, a_, p_, w_,
+            diag2, f3, k2,
+        )  # fmt: skip
         qw, qx, qy, qz = s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ]
         if not handcrafted:
             hx = 0.5 * (s[S3_P] + tmp[S3_P])
@@ -627,7 +717,7 @@ def evaluate6(km_p, beat, stations, phases, keys, turb, shoulder, states, times,
             ang, work, twist, pose, wv,
         )  # fmt: skip
         rates6(
-            km_p, stations, keys, turb, s, setpoints[b], 1.0, times[b], ang, pose, wv, diag,
+            km_p, stations, shoulder, keys, turb, s, setpoints[b], 1.0, times[b], ang, pose, wv, diag,
             out[b], rate,
         )  # fmt: skip
 

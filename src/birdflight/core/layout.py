@@ -176,6 +176,13 @@ PARAMS: tuple[Slot, ...] = (
         "rad",
         "Yaw at t = 0 from the heading (the hand-crafted model holds it)",
     ),
+    Slot("P_ASYM", "asymmetry", "1", "Flag: 1 the left and right wings differ (P_DB_R to P_DT_L)"),
+    Slot("P_DB_R", "dihedral offset right", "rad", "Dihedral added to the right wing"),
+    Slot("P_DB_L", "dihedral offset left", "rad", "Dihedral added to the left wing"),
+    Slot("P_DZ_R", "sweep offset right", "rad", "Sweep added to the right wing"),
+    Slot("P_DZ_L", "sweep offset left", "rad", "Sweep added to the left wing"),
+    Slot("P_DT_R", "twist offset right", "rad", "Twist added to every right-wing section"),
+    Slot("P_DT_L", "twist offset left", "rad", "Twist added to every left-wing section"),
 )
 
 #: The rigid body's further state in 3-D (``P_SIXDOF``), kept after the planar ``N_STATE``
@@ -330,6 +337,13 @@ P_IYY = 61
 P_IXY = 62
 P_ROLL0 = 63
 P_YAW0 = 64
+P_ASYM = 65
+P_DB_R = 66
+P_DB_L = 67
+P_DZ_R = 68
+P_DZ_L = 69
+P_DT_R = 70
+P_DT_L = 71
 
 S3_Z = 10
 S3_VZ = 11

@@ -858,6 +858,29 @@ class Simulation(Frozen):
         return self
 
 
+class Asymmetry(Frozen):
+    """Left and right wings made to differ (needs ``simulation.dynamics = "6dof"``): offsets
+    added to each side's dihedral and sweep (both segments) and to every section's twist,
+    held over the whole flight (open-loop control inputs; docs/model.md, "Flight in three
+    dimensions")."""
+
+    dihedral_right: Finite = _a(0.0, "Dihedral offset of the right wing", ge=-30, le=30)
+    dihedral_left: Finite = _a(0.0, "Dihedral offset of the left wing", ge=-30, le=30)
+    sweep_right: Finite = _a(0.0, "Sweep offset of the right wing (back positive)", ge=-30, le=30)
+    sweep_left: Finite = _a(0.0, "Sweep offset of the left wing (back positive)", ge=-30, le=30)
+    twist_right: Finite = _a(
+        0.0, "Twist offset of every section of the right wing (leading edge up)", ge=-15, le=15
+    )
+    twist_left: Finite = _a(
+        0.0, "Twist offset of every section of the left wing (leading edge up)", ge=-15, le=15
+    )
+
+    @property
+    def any(self) -> bool:
+        """Some offset is not 0: the wings differ."""
+        return any(v != 0.0 for v in self.model_dump().values())
+
+
 class Landing(Frozen):
     """Where the flight ends: on the ground or on a perch (docs/model.md, "Landing").
 
@@ -1143,6 +1166,7 @@ class Scenario(Frozen):
         description="Where the flight ends (none: it flies on, or lands ahead once a land phase begins)",
     )
     appearance: Appearance = Appearance()
+    asymmetry: Asymmetry = Asymmetry()
 
     @model_validator(mode="after")
     def _check(self) -> Scenario:
@@ -1257,6 +1281,14 @@ class Scenario(Frozen):
                     )
                 )
         ini = self.initial
+        if sim.dynamics == "planar" and self.asymmetry.any:
+            rules.append(
+                Rule(
+                    ("asymmetry",),
+                    "a planar flight has mirror wings: left and right cannot differ",
+                    'no offsets, or simulation.dynamics = "6dof"',
+                )
+            )
         if sim.dynamics == "planar":
             for key in ("roll_angle", "yaw_angle", "sideslip_angle"):
                 if getattr(ini, key) != 0.0:

@@ -114,3 +114,96 @@ def tunnel(
         body_angle=body_angle,
         period=period,
     )
+
+
+#: The 3-D tunnel's inputs: (name, unit, value in SI).  Each is applied alone to the symmetric
+#: bird; the offsets to the right wing only.
+LATERAL_INPUTS: tuple[tuple[str, str, float], ...] = (
+    ("sideslip", "deg", 5.0 * math.pi / 180.0),
+    ("roll rate p", "rad/s", 0.5),
+    ("yaw rate r", "rad/s", 0.5),
+    ("dihedral offset, right wing", "deg", 5.0 * math.pi / 180.0),
+    ("sweep offset, right wing", "deg", 5.0 * math.pi / 180.0),
+    ("twist offset, right wing", "deg", 2.0 * math.pi / 180.0),
+)
+
+
+@dataclass(frozen=True)
+class LateralRow:
+    """The beat-mean lateral loads of one input (body frame, about the cg): side force along
+    body z (right), roll moment about body x (right wing down positive), yaw moment about body
+    y (nose left positive), and the pitching moment's change."""
+
+    name: str
+    unit: str
+    value: float  # SI (rad, rad/s)
+    side: float  # N
+    roll: float  # N m
+    yaw: float  # N m
+    pitch: float  # N m, less the symmetric bird's
+
+
+def lateral_tunnel(
+    scn: Scenario, speed: float, body_angle: float, samples_per_cycle: int = 100
+) -> list[LateralRow]:
+    """The bird in 3-D held at ``speed`` and ``body_angle`` (level freestream, the first
+    phase held, the wing beating): for each of ``LATERAL_INPUTS`` alone, the side force, roll
+    and yaw moments averaged over one wingbeat (``kernel.evaluate6``, the flight's loads)."""
+    if speed <= 0 or not math.isfinite(speed):
+        raise ValueError(f"tunnel speed must be a positive number of m/s, got {speed}")
+    from .kernel_sixdof import initial_state6
+
+    def held(asym: dict[str, float]) -> Scenario:
+        return Scenario.model_validate(
+            {
+                **scn.model_dump(),
+                "phases": [Phase(start=0.0, mode=scn.phases[0].mode, pose=scn.phases[0].pose)],
+                "control": {**scn.control.model_dump(), "model": "moment", "search": "line"},
+                "wind": {
+                    **scn.wind.model_dump(),
+                    "velocity": (0.0, 0.0),
+                    "turbulence_intensity": 0.0,
+                },
+                "simulation": {**scn.simulation.model_dump(), "dynamics": "6dof"},
+                "aero": {**scn.aero.model_dump(), "model": "quasi_steady"},
+                "asymmetry": asym,
+                "targets": [],
+                "landing": None,
+            }
+        )
+
+    period = 1.0 / scn.beat.frequency
+    times = np.arange(samples_per_cycle) * period / samples_per_cycle
+
+    def mean_loads(variant: Scenario, sideslip: float, p: float, r: float) -> np.ndarray:
+        km = K.pack_given(variant)
+        s = initial_state6(
+            1, (scn.initial.position[0], scn.initial.position[1], 0.0), speed, 0.0, body_angle,
+            0.0, 0.0, sideslip, scn.beat.sweep_secondaries_init, samples_per_cycle,
+        )  # fmt: skip
+        s[:, K.S3_P], s[:, K.S3_R] = p, r
+        out = np.zeros((samples_per_cycle, K.N_F3))
+        K.evaluate6(*km, s, times, np.full(samples_per_cycle, body_angle), out)
+        return out.mean(axis=0)
+
+    base = mean_loads(held({}), 0.0, 0.0, 0.0)
+    rows = []
+    for name, unit, value in LATERAL_INPUTS:
+        slip = value if name == "sideslip" else 0.0
+        p = value if name == "roll rate p" else 0.0
+        r = value if name == "yaw rate r" else 0.0
+        key = {"dihedral": "dihedral_right", "sweep": "sweep_right", "twist": "twist_right"}
+        asym = {key[w]: value for w in key if name.startswith(w)}
+        f = mean_loads(held(asym), slip, p, r)
+        rows.append(
+            LateralRow(
+                name,
+                unit,
+                value,
+                float(f[K.F3_FZ]),
+                float(f[K.F3_MX]),
+                float(f[K.F3_MY]),
+                float(f[K.F3_MZ] - base[K.F3_MZ]),
+            )  # fmt: skip
+        )
+    return rows
