@@ -85,3 +85,15 @@ def test_one_batch_loop_compiled_twice() -> None:
     assert serial.py_func.__code__ is parallel.py_func.__code__
     assert serial.py_func.__qualname__ != parallel.py_func.__qualname__
     assert parallel.targetoptions.get("parallel") and not serial.targetoptions.get("parallel")
+
+
+def test_sixdof_slots_follow_the_planar_state() -> None:
+    """The 3-D body's slots (layout.SIXDOF) are indices into the whole state, after N_STATE;
+    no S3_ constant lacks a row, and each has an SI unit."""
+    rows = {slot.const for slot in L.SIXDOF}
+    assert {n for n, v in vars(L).items() if n.startswith("S3_") and type(v) is int} == rows
+    for i, slot in enumerate(L.SIXDOF):
+        assert getattr(L, slot.const) == L.N_STATE + i, slot
+        assert getattr(K, slot.const) == L.N_STATE + i, slot
+        assert _si(slot.unit) and slot.description, slot
+    assert K.N_STATE6 == L.N_STATE + L.N_SIXDOF

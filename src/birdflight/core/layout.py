@@ -9,8 +9,8 @@ integers; tests/test_layout.py checks each against its row.  The counts are the 
 lengths.
 
 A record row is the time, the ``N_STATE`` state variables and the ``N_DIAG`` diagnostics
-(then, with the unsteady model, its lag states and the added mass's memory:
-``kernel.record_width``).  ``params`` bounds a flight's steps by the memory its record takes.
+(then, with the unsteady model, its lag states and the added mass's memory; in 3-D the
+``SIXDOF`` slots, whose ``S3_*`` constants index the whole state: ``kernel.record_width``).  ``params`` bounds a flight's steps by the memory its record takes.
 This module imports nothing of the core, so both ``params`` and the kernel can import it.
 """
 
