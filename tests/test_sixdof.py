@@ -365,3 +365,39 @@ def test_lateral_tunnel_signs() -> None:
     assert rows["roll rate p"].roll < 0
     assert rows["twist offset, right wing"].roll < 0
     assert rows["dihedral offset, right wing"].side < 0
+
+
+def test_a_larger_beat_on_one_wing_mirrors_and_rolls() -> None:
+    """The flapping eagle (eagle_moment's beat) with a 1.2 times larger beat on the right wing
+    and the same on the left: mirror-image loads at each instant of the beat.  Over the beat
+    the right wing's larger stroke rolls the bird; held (gliding) the factor does nothing."""
+    from birdflight.core.tunnel import lateral_tunnel
+
+    scn = six(load(SCENARIOS / "eagle_moment.toml"))
+    flap = Scenario.model_validate(
+        {**scn.model_dump(), "phases": [Phase(mode="flap").model_dump()]}
+    )
+    s = np.repeat(K.initial_state(flap), 7, axis=0)
+    times = np.linspace(0.0, 1.0 / flap.beat.frequency, 7, endpoint=False)
+    km = {}
+    out = {}
+    for side in ("right", "left"):
+        v = Scenario.model_validate(
+            {**flap.model_dump(), "asymmetry": {f"beat_amplitude_{side}": 1.2}}
+        )
+        km[side] = packing.pack(v)
+        out[side] = np.zeros((7, K.N_F3))
+        K.evaluate6(*km[side], s, times, np.zeros(7), out[side])
+    scale = np.max(np.abs(out["right"]))
+    for k in (K.F3_FZ, K.F3_MX, K.F3_MY):
+        np.testing.assert_allclose(out["right"][:, k], -out["left"][:, k], atol=1e-12 * scale)
+        assert np.max(np.abs(out["right"][:, k])) > 1e-2
+    for k in (K.F3_FX, K.F3_FY, K.F3_MZ):
+        np.testing.assert_allclose(out["right"][:, k], out["left"][:, k], atol=1e-12 * scale)
+    glide = Scenario.model_validate(
+        {**scn.model_dump(), "phases": [Phase(mode="glide").model_dump()]}
+    )
+    rows = {r.name: r for r in lateral_tunnel(glide, 15.0, 4 * DEG)}
+    assert rows["beat amplitude, right wing"].roll == 0.0
+    rows = {r.name: r for r in lateral_tunnel(flap, 15.0, 4 * DEG)}
+    assert abs(rows["beat amplitude, right wing"].roll) > 0.1

@@ -28,10 +28,14 @@ from .layout import (
     P_ALPHA0,
     P_AMASS,
     P_ASYM,
+    P_BMEAN,
+    P_BMEANP,
     P_BRAKE_DCD,
     P_CDA,
     P_CDCF,
     P_CLMAX,
+    P_DA_L,
+    P_DA_R,
     P_DB_L,
     P_DB_R,
     P_DT_L,
@@ -227,6 +231,12 @@ def pack_given(scn: Scenario) -> KernelModel:
             p[P_DB_R], p[P_DB_L] = asy.dihedral_right, asy.dihedral_left
             p[P_DZ_R], p[P_DZ_L] = asy.sweep_right, asy.sweep_left
             p[P_DT_R], p[P_DT_L] = asy.twist_right, asy.twist_left
+            p[P_DA_R], p[P_DA_L] = asy.beat_amplitude_right - 1.0, asy.beat_amplitude_left - 1.0
+            # Eq. 10: the secondaries' dihedral swings from beta_si to beta_si - 2 A_s, its
+            # mean beta_si - A_s; the primaries' follows it, offset by beta_pi (and folds
+            # further in the upstroke): their excursion is about that mean plus beta_pi.
+            p[P_BMEAN] = bt.dihedral_secondaries_init - bt.flap_amplitude_secondaries
+            p[P_BMEANP] = p[P_BMEAN] + bt.dihedral_primaries_init
     if c.search == "energy":
         # Energy control moves the flapping effort; its actuator rises from 10 % to 90 % of a
         # step in one wingbeat (critically damped: rise time 3.36 / omega).

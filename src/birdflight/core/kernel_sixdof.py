@@ -66,9 +66,13 @@ from .layout import (
     P_ALPHA0,
     P_AREV,
     P_ASYM,
+    P_BMEAN,
+    P_BMEANP,
     P_BRAKE_DCD,
     P_CDA,
     P_CLMAX,
+    P_DA_L,
+    P_DA_R,
     P_DB_L,
     P_DB_R,
     P_DT_L,
@@ -309,9 +313,12 @@ def wing_loads(
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def asym_wings(km_p, stations, shoulder, ang, pose_r, pose_l, ang_s):
+def asym_wings(km_p, stations, shoulder, ang, flap, pose_r, pose_l, ang_s):
     """Left and right wings that differ (``P_ASYM``): each side's pose from the shared angles
-    ``ang`` with its own offsets of dihedral, sweep (both segments) and twist (every section),
+    ``ang`` with its own offsets of dihedral, sweep (both segments) and twist (every section)
+    and its beat amplitude (the dihedral's excursion about the beat's mean P_BMEAN scaled by
+    the side's factor, in proportion to the flap weight ``flap``: exact while the wing beats
+    fully or is held, taken from the blended angle during a blend between the two),
     into ``pose_r`` and ``pose_l`` (each in the right wing's coordinates: ``wing_loads``
     mirrors the left), and the mass properties of the whole bird: the cg (x, y, z) and the
     inertia tensor about it (I_xx, I_yy, I_zz, I_xy, I_xz, I_yz)."""
@@ -326,10 +333,13 @@ def asym_wings(km_p, stations, shoulder, ang, pose_r, pose_l, ang_s):
         db = p[P_DB_R] if k == 0 else p[P_DB_L]
         dz = p[P_DZ_R] if k == 0 else p[P_DZ_L]
         dtw = p[P_DT_R] if k == 0 else p[P_DT_L]
+        da = flap * (p[P_DA_R] if k == 0 else p[P_DA_L])
         for q in range(12):
             ang_s[q] = ang[q]
-        ang_s[0] += db
-        ang_s[1] += db
+        ang_s[0] += db + da * (ang[0] - p[P_BMEAN])  # Eq. 10's excursions, scaled
+        ang_s[1] += db + da * (ang[1] - p[P_BMEANP])
+        ang_s[6] += da * ang[6]
+        ang_s[7] += da * ang[7]
         ang_s[2] += dz
         ang_s[3] += dz
         wing_pose(ang_s, stations, shoulder, pose)
@@ -401,7 +411,7 @@ def rates6(
     if asym:  # the wings differ: each its own pose, the cg off the mid-plane
         pose_r, pose_l = np.empty_like(pose), np.empty_like(pose)
         xcg, ycg, zcg, ixx, iyy, izz, ixy, ixz, iyz = asym_wings(
-            km_p, stations, shoulder, ang, pose_r, pose_l, np.empty(12)
+            km_p, stations, shoulder, ang, wv[W_FLAP], pose_r, pose_l, np.empty(12)
         )
         pose = pose_r
     else:

@@ -183,6 +183,20 @@ PARAMS: tuple[Slot, ...] = (
     Slot("P_DZ_L", "sweep offset left", "rad", "Sweep added to the left wing"),
     Slot("P_DT_R", "twist offset right", "rad", "Twist added to every right-wing section"),
     Slot("P_DT_L", "twist offset left", "rad", "Twist added to every left-wing section"),
+    Slot(
+        "P_DA_R",
+        "beat amplitude change right",
+        "1",
+        "Right wing's beat amplitude factor less 1 (its dihedral excursion about P_BMEAN)",
+    ),
+    Slot("P_DA_L", "beat amplitude change left", "1", "Left wing's beat amplitude factor less 1"),
+    Slot("P_BMEAN", "beat mean dihedral", "rad", "Mean dihedral of the secondaries over the beat"),
+    Slot(
+        "P_BMEANP",
+        "beat reference dihedral primaries",
+        "rad",
+        "The primaries' dihedral at the secondaries' mean: their excursion's reference",
+    ),
 )
 
 #: The rigid body's further state in 3-D (``P_SIXDOF``), kept after the planar ``N_STATE``
@@ -344,6 +358,10 @@ P_DZ_R = 68
 P_DZ_L = 69
 P_DT_R = 70
 P_DT_L = 71
+P_DA_R = 72
+P_DA_L = 73
+P_BMEAN = 74
+P_BMEANP = 75
 
 S3_Z = 10
 S3_VZ = 11

@@ -874,11 +874,26 @@ class Asymmetry(Frozen):
     twist_left: Finite = _a(
         0.0, "Twist offset of every section of the left wing (leading edge up)", ge=-15, le=15
     )
+    beat_amplitude_right: Finite = _f(
+        1.0,
+        "1",
+        "Factor on the right wing's dihedral excursion about the beat's mean while it beats",
+        ge=0,
+        le=2,
+    )
+    beat_amplitude_left: Finite = _f(
+        1.0,
+        "1",
+        "Factor on the left wing's dihedral excursion about the beat's mean while it beats",
+        ge=0,
+        le=2,
+    )
 
     @property
     def any(self) -> bool:
-        """Some offset is not 0: the wings differ."""
-        return any(v != 0.0 for v in self.model_dump().values())
+        """Some offset is not 0 or some factor not 1: the wings differ."""
+        amps = ("beat_amplitude_right", "beat_amplitude_left")
+        return any(v != (1.0 if k in amps else 0.0) for k, v in self.model_dump().items())
 
 
 class Landing(Frozen):

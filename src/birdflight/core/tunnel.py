@@ -125,6 +125,7 @@ LATERAL_INPUTS: tuple[tuple[str, str, float], ...] = (
     ("dihedral offset, right wing", "deg", 5.0 * math.pi / 180.0),
     ("sweep offset, right wing", "deg", 5.0 * math.pi / 180.0),
     ("twist offset, right wing", "deg", 2.0 * math.pi / 180.0),
+    ("beat amplitude, right wing", "x", 1.2),
 )
 
 
@@ -192,7 +193,12 @@ def lateral_tunnel(
         slip = value if name == "sideslip" else 0.0
         p = value if name == "roll rate p" else 0.0
         r = value if name == "yaw rate r" else 0.0
-        key = {"dihedral": "dihedral_right", "sweep": "sweep_right", "twist": "twist_right"}
+        key = {
+            "dihedral": "dihedral_right",
+            "sweep": "sweep_right",
+            "twist": "twist_right",
+            "beat": "beat_amplitude_right",
+        }
         asym = {key[w]: value for w in key if name.startswith(w)}
         f = mean_loads(held(asym), slip, p, r)
         rows.append(
