@@ -26,7 +26,7 @@ SHIPPED = sorted(p.stem for p in SCENARIOS.glob("*.toml"))
 #: section loads in another order (body-frame vectors turned by the attitude matrix, not the
 #: planar flight-path frame) and reads the pitch from a quaternion, so the two flights differ
 #: by round-off, about 1e-16 relative a step, grown over the flight (measured: at most
-#: 3.4e-13 m and 1.4e-14 rad, eagle_moment).  1e-9 m (1e-10 rad) leaves that room a thousand
+#: 2.0e-13 m and 1.5e-14 rad, eagle_moment).  1e-9 m (1e-10 rad) leaves that room a thousand
 #: times over and is still far below anything the flights resolve (targets' radius 2 m): a
 #: change of any load's formula (not its summation order) moves the flights by far more.
 REPRO_M = 1e-9
