@@ -401,3 +401,24 @@ def test_a_larger_beat_on_one_wing_mirrors_and_rolls() -> None:
     assert rows["beat amplitude, right wing"].roll == 0.0
     rows = {r.name: r for r in lateral_tunnel(flap, 15.0, 4 * DEG)}
     assert abs(rows["beat amplitude, right wing"].roll) > 0.1
+
+
+def test_a_twisted_tail_pushes_its_side_and_yaws_the_nose_away() -> None:
+    """eagle_sweep's tail turned 10 deg right side down: its lift tilts right, so a side force
+    to the right and, the tail being behind the cg, the nose yaws left; -10 deg mirrors it."""
+    base = _glide(body_angle=4 * DEG)
+    s = K.initial_state(base)
+    loads = {}
+    for tw in (10.0, -10.0):
+        tail = {**base.bird.tail.model_dump(), "twist": tw * DEG}
+        v = Scenario.model_validate(
+            {**base.model_dump(), "bird": {**base.bird.model_dump(), "tail": tail}}
+        )
+        loads[tw] = _loads(v, s)[0]
+    assert base.bird.tail.enabled
+    assert loads[10.0][K.F3_FZ] > 0.05 and loads[10.0][K.F3_MY] > 0.0
+    scale = np.max(np.abs(loads[10.0]))
+    for k in (K.F3_FZ, K.F3_MX, K.F3_MY):
+        assert loads[10.0][k] == pytest.approx(-loads[-10.0][k], abs=1e-12 * scale)
+    with pytest.raises(ValueError, match="twist"):
+        Scenario(bird={"tail": {"twist": 0.1}})

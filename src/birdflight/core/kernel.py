@@ -234,6 +234,7 @@ from .layout import (
     P_TAIL_DW,
     P_TAIL_INC,
     P_TAIL_K,
+    P_TAIL_TWIST,
     P_TAIL_X,
     P_TAIL_Y,
     P_UNSTEADY,
@@ -499,4 +500,5 @@ __all__ = [
     "P_DA_L",
     "P_DA_R",
     "P_BMEANP",
+    "P_TAIL_TWIST",
 ]

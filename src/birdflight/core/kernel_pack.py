@@ -82,6 +82,7 @@ from .layout import (
     P_TAIL_DW,
     P_TAIL_INC,
     P_TAIL_K,
+    P_TAIL_TWIST,
     P_TAIL_X,
     P_TAIL_Y,
     P_UNSTEADY,
@@ -225,6 +226,7 @@ def pack_given(scn: Scenario) -> KernelModel:
         p[P_SIXDOF], p[P_NEXTRA] = 1.0, float(N_SIXDOF)
         p[P_IXX], p[P_IYY], _, p[P_IXY] = bird_body_inertia(b)
         p[P_ROLL0], p[P_YAW0] = scn.initial.roll_angle, scn.initial.yaw_angle
+        p[P_TAIL_TWIST] = tl.twist
         asy = scn.asymmetry
         if asy.any:
             p[P_ASYM] = 1.0

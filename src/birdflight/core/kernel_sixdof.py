@@ -115,6 +115,7 @@ from .layout import (
     P_TAIL_DW,
     P_TAIL_INC,
     P_TAIL_K,
+    P_TAIL_TWIST,
     P_TAIL_X,
     P_TAIL_Y,
     P_XBH,
@@ -458,16 +459,26 @@ def rates6(
         wxb = ubx - (wy * rtz - wz * rty)
         wyb = uby - (wz * rtx - wx * rtz)
         wzb = ubz - (wx * rty - wy * rtx)
-        u_t = math.sqrt(wxb * wxb + wyb * wyb)
+        # A tail twisted by tau about the body axis (right side down positive) has the normal
+        # n_t = (0, cos tau, sin tau) and the in-plate lateral s_t = (0, -sin tau, cos tau):
+        # its lift tilts sideways, a side force and, behind the cg, a yaw moment.
+        ct_, st_ = 1.0, 0.0
+        if p[P_TAIL_TWIST] != 0.0:
+            ct_, st_ = math.cos(p[P_TAIL_TWIST]), math.sin(p[P_TAIL_TWIST])
+        w_n = wyb * ct_ + wzb * st_  # the local air along the plate's normal
+        w_s = wzb * ct_ - wyb * st_  # and along its lateral
+        u_t = math.sqrt(wxb * wxb + w_n * w_n)
         if u_t > 1e-9:
-            a_t = math.atan2(wyb, -wxb) + p[P_TAIL_INC] - p[P_TAIL_DW] * (geo - p[P_ALPHA0])
+            a_t = math.atan2(w_n, -wxb) + p[P_TAIL_INC] - p[P_TAIL_DW] * (geo - p[P_ALPHA0])
             a_l = min(max(a_t, -p[P_TAIL_AMAX]), p[P_TAIL_AMAX])
             q_t = 0.5 * rho * u_t * u_t
             lift_t = 2.0 * q_t * p[P_TAIL_K] * a_l  # (pi/4) rho U^2 b^2 alpha (Thomas 1993)
             drag_t = q_t * p[P_TAIL_CDS] + 0.5 * lift_t * a_l
-            txb = (lift_t * wyb + drag_t * wxb) / u_t
-            tyb = (-lift_t * wxb + drag_t * wyb) / u_t
-            tzb = drag_t * wzb / u_t  # the drag's part along the lateral air
+            txb = (lift_t * w_n + drag_t * wxb) / u_t
+            tnb = (-lift_t * wxb + drag_t * w_n) / u_t  # along n_t
+            tsb = drag_t * w_s / u_t  # the drag's part along the plate's lateral air
+            tyb = tnb * ct_ - tsb * st_
+            tzb = tnb * st_ + tsb * ct_
             fx += txb
             fy += tyb
             fz += tzb

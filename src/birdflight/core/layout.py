@@ -197,6 +197,12 @@ PARAMS: tuple[Slot, ...] = (
         "rad",
         "The primaries' dihedral at the secondaries' mean: their excursion's reference",
     ),
+    Slot(
+        "P_TAIL_TWIST",
+        "tail twist",
+        "rad",
+        "Tail turned about the body axis, right side down positive (3-D only)",
+    ),
 )
 
 #: The rigid body's further state in 3-D (``P_SIXDOF``), kept after the planar ``N_STATE``
@@ -362,6 +368,7 @@ P_DA_R = 72
 P_DA_L = 73
 P_BMEAN = 74
 P_BMEANP = 75
+P_TAIL_TWIST = 76
 
 S3_Z = 10
 S3_VZ = 11

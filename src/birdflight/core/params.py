@@ -234,6 +234,12 @@ class Tail(Frozen):
         ge=0,
         lt=1,
     )
+    twist: Finite = _a(
+        0.0,
+        'Tail turned about the body axis, right side down positive: its lift tilts sideways (needs simulation.dynamics = "6dof")',
+        ge=-45,
+        le=45,
+    )
 
     @property
     def area(self) -> float:
@@ -1296,6 +1302,15 @@ class Scenario(Frozen):
                     )
                 )
         ini = self.initial
+        if sim.dynamics == "planar" and self.bird.tail.twist != 0.0:
+            rules.append(
+                Rule(
+                    ("bird", "tail", "twist"),
+                    "a planar flight's tail is level: a twisted tail's lift leaves the plane",
+                    '0, or simulation.dynamics = "6dof"',
+                    self.bird.tail.twist,
+                )
+            )
         if sim.dynamics == "planar" and self.asymmetry.any:
             rules.append(
                 Rule(

@@ -126,6 +126,7 @@ LATERAL_INPUTS: tuple[tuple[str, str, float], ...] = (
     ("sweep offset, right wing", "deg", 5.0 * math.pi / 180.0),
     ("twist offset, right wing", "deg", 2.0 * math.pi / 180.0),
     ("beat amplitude, right wing", "x", 1.2),
+    ("tail twist (tail on)", "deg", 10.0 * math.pi / 180.0),
 )
 
 
@@ -200,7 +201,12 @@ def lateral_tunnel(
             "beat": "beat_amplitude_right",
         }
         asym = {key[w]: value for w in key if name.startswith(w)}
-        f = mean_loads(held(asym), slip, p, r)
+        variant = held(asym)
+        if name.startswith("tail twist"):
+            tail = {**variant.bird.tail.model_dump(), "enabled": True, "twist": value}
+            bird = {**variant.bird.model_dump(), "tail": tail}
+            variant = Scenario.model_validate({**variant.model_dump(), "bird": bird})
+        f = mean_loads(variant, slip, p, r)
         rows.append(
             LateralRow(
                 name,
