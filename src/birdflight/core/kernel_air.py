@@ -32,7 +32,9 @@ from .layout import (
     P_RGAS,
     P_RHO0,
     P_SATT,
+    P_SIXDOF,
     P_T0,
+    S3_Z,
     S_DTH,
     S_TH,
     S_VX,
@@ -40,6 +42,14 @@ from .layout import (
     S_X,
     S_Y,
 )
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def air_wind(km_p, turb, s, t):
+    """The air's world velocity (wx, wy, wz) at the bird's cg at time t
+    (``kernel_wind.wind_at``): in the plane at Z = 0, in 3-D at the bird's own Z."""
+    z = s[S3_Z] if km_p[P_SIXDOF] > 0.5 else 0.0
+    return wind_at(km_p, turb, s[S_X], s[S_Y], z, t)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -57,8 +67,7 @@ def air_frame(km_p, keys, turb, s, t, wv):
     if model == MODEL_HANDCRAFTED:
         th, dth, ddth_key = keyframe_eval(keys, t)
     # Freestream: the air's velocity relative to the bird, in the forward frame (x_f = h X).
-    # The air's own velocity at the cg (core/kernel_wind.py); today's plane is Z = 0.
-    wx, wy, _ = wind_at(km_p, turb, s[S_X], s[S_Y], 0.0, t)
+    wx, wy, _ = air_wind(km_p, turb, s, t)
     uf = h * (wx - s[S_VX])
     uy = wy - s[S_VY]
     airspeed = math.sqrt(uf * uf + uy * uy)

@@ -16,7 +16,7 @@ import numpy as np
 
 from .aero import lag_coefficients
 from .control import MODEL_IDS, keyframe_table
-from .geometry import bird_body_mass_properties, station_table
+from .geometry import bird_body_inertia, bird_body_mass_properties, station_table
 from .kernel_wind import wind_table
 from .kinematics import PH_CD0, PH_CLOCK, PH_COLS, PH_FLAP, PH_POSE0
 from .layout import (
@@ -24,13 +24,25 @@ from .layout import (
     N_LAG,
     N_P,
     N_REC,
+    N_SIXDOF,
     N_STATE,
     P_ALPHA0,
     P_AMASS,
+    P_ASYM,
+    P_BMEAN,
+    P_BMEANP,
     P_BRAKE_DCD,
     P_CDA,
     P_CDCF,
     P_CLMAX,
+    P_DA_L,
+    P_DA_R,
+    P_DB_L,
+    P_DB_R,
+    P_DT_L,
+    P_DT_R,
+    P_DZ_L,
+    P_DZ_R,
     P_E,
     P_EFFORT,
     P_EOMEGA,
@@ -40,6 +52,9 @@ from .layout import (
     P_G14,
     P_HEADING,
     P_IBH,
+    P_IXX,
+    P_IXY,
+    P_IYY,
     P_KDM,
     P_KDS,
     P_KIND,
@@ -57,7 +72,9 @@ from .layout import (
     P_POLY,
     P_RGAS,
     P_RHO0,
+    P_ROLL0,
     P_SIGMA,
+    P_SIXDOF,
     P_STALL,
     P_T0,
     P_TAIL,
@@ -66,16 +83,20 @@ from .layout import (
     P_TAIL_DW,
     P_TAIL_INC,
     P_TAIL_K,
+    P_TAIL_TWIST,
     P_TAIL_X,
     P_TAIL_Y,
     P_UNSTEADY,
     P_WX,
     P_WY,
     P_XBH,
+    P_YAW0,
     P_YBH,
     P_ZHI,
     P_ZLIM,
     P_ZLO,
+    S3_QW,
+    S3_QY,
     S_EFF,
     S_VX,
 )
@@ -177,6 +198,26 @@ def pack_given(scn: Scenario) -> KernelModel:
             p[P_LA1], p[P_LA2], p[P_LA3] = 0.0, 0.0, 0.0
         p[P_ETA], p[P_CDCF] = a.suction_efficiency, a.crossflow_drag
         p[P_AMASS] = float(a.added_mass)
+    if scn.simulation.dynamics == "6dof":
+        # The rigid body in 3-D (docs/model.md, "Flight in three dimensions"): its further
+        # state after the planar slots, the body and head's inertia tensor, and the attitude
+        # the hand-crafted model holds.
+        p[P_SIXDOF], p[P_NEXTRA] = 1.0, float(N_SIXDOF)
+        p[P_IXX], p[P_IYY], _, p[P_IXY] = bird_body_inertia(b)
+        p[P_ROLL0], p[P_YAW0] = scn.initial.roll_angle, scn.initial.yaw_angle
+        p[P_TAIL_TWIST] = tl.twist
+        asy = scn.asymmetry
+        if asy.any:
+            p[P_ASYM] = 1.0
+            p[P_DB_R], p[P_DB_L] = asy.dihedral_right, asy.dihedral_left
+            p[P_DZ_R], p[P_DZ_L] = asy.sweep_right, asy.sweep_left
+            p[P_DT_R], p[P_DT_L] = asy.twist_right, asy.twist_left
+            p[P_DA_R], p[P_DA_L] = asy.beat_amplitude_right - 1.0, asy.beat_amplitude_left - 1.0
+            # Eq. 10: the secondaries' dihedral swings from beta_si to beta_si - 2 A_s, its
+            # mean beta_si - A_s; the primaries' follows it, offset by beta_pi (and folds
+            # further in the upstroke): their excursion is about that mean plus beta_pi.
+            p[P_BMEAN] = bt.dihedral_secondaries_init - bt.flap_amplitude_secondaries
+            p[P_BMEANP] = p[P_BMEAN] + bt.dihedral_primaries_init
     if c.search == "energy":
         # Energy control moves the flapping effort; its actuator rises from 10 % to 90 % of a
         # step in one wingbeat (critically damped: rise time 3.36 / omega).
@@ -267,4 +308,6 @@ def initial_state_from(km: KernelModel) -> np.ndarray:
     s = np.zeros((1, state_width(km)))
     s[0, S_VX] = 10.0 * km.p[P_HEADING]
     s[0, S_EFF] = 1.0
+    if km.p[P_SIXDOF] > 0.5:  # the unit attitude of the heading (a half turn about Y for -1)
+        s[0, S3_QW if km.p[P_HEADING] > 0 else S3_QY] = 1.0
     return s

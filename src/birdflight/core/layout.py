@@ -9,8 +9,8 @@ integers; tests/test_layout.py checks each against its row.  The counts are the 
 lengths.
 
 A record row is the time, the ``N_STATE`` state variables and the ``N_DIAG`` diagnostics
-(then, with the unsteady model, its lag states and the added mass's memory:
-``kernel.record_width``).  ``params`` bounds a flight's steps by the memory its record takes.
+(then, with the unsteady model, its lag states and the added mass's memory; in 3-D the
+``SIXDOF`` slots, whose ``S3_*`` constants index the whole state: ``kernel.record_width``).  ``params`` bounds a flight's steps by the memory its record takes.
 This module imports nothing of the core, so both ``params`` and the kernel can import it.
 """
 
@@ -150,6 +150,73 @@ PARAMS: tuple[Slot, ...] = (
         "rad",
         "Body angle of attack below which the sweep's moment reverses: the attitude loop then commands the back stop",
     ),
+    Slot("P_SIXDOF", "six degrees of freedom", "1", "Flag: 1 the body is a rigid body in 3-D"),
+    Slot(
+        "P_IXX",
+        "body and head roll inertia",
+        "kg m^2",
+        "Roll inertia (about body x) of the body and head about their centre of mass",
+    ),
+    Slot(
+        "P_IYY",
+        "body and head yaw inertia",
+        "kg m^2",
+        "Yaw inertia (about body y) of the body and head about their centre of mass",
+    ),
+    Slot(
+        "P_IXY",
+        "body and head product of inertia",
+        "kg m^2",
+        "Product of inertia I_xy = -integral x y dm of the body and head about their centre of mass",
+    ),
+    Slot("P_ROLL0", "initial roll", "rad", "Roll at t = 0 (the hand-crafted model holds it)"),
+    Slot(
+        "P_YAW0",
+        "initial yaw",
+        "rad",
+        "Yaw at t = 0 from the heading (the hand-crafted model holds it)",
+    ),
+    Slot("P_ASYM", "asymmetry", "1", "Flag: 1 the left and right wings differ (P_DB_R to P_DT_L)"),
+    Slot("P_DB_R", "dihedral offset right", "rad", "Dihedral added to the right wing"),
+    Slot("P_DB_L", "dihedral offset left", "rad", "Dihedral added to the left wing"),
+    Slot("P_DZ_R", "sweep offset right", "rad", "Sweep added to the right wing"),
+    Slot("P_DZ_L", "sweep offset left", "rad", "Sweep added to the left wing"),
+    Slot("P_DT_R", "twist offset right", "rad", "Twist added to every right-wing section"),
+    Slot("P_DT_L", "twist offset left", "rad", "Twist added to every left-wing section"),
+    Slot(
+        "P_DA_R",
+        "beat amplitude change right",
+        "1",
+        "Right wing's beat amplitude factor less 1 (its dihedral excursion about P_BMEAN)",
+    ),
+    Slot("P_DA_L", "beat amplitude change left", "1", "Left wing's beat amplitude factor less 1"),
+    Slot("P_BMEAN", "beat mean dihedral", "rad", "Mean dihedral of the secondaries over the beat"),
+    Slot(
+        "P_BMEANP",
+        "beat reference dihedral primaries",
+        "rad",
+        "The primaries' dihedral at the secondaries' mean: their excursion's reference",
+    ),
+    Slot(
+        "P_TAIL_TWIST",
+        "tail twist",
+        "rad",
+        "Tail turned about the body axis, right side down positive (3-D only)",
+    ),
+)
+
+#: The rigid body's further state in 3-D (``P_SIXDOF``), kept after the planar ``N_STATE``
+#: slots (whose ``S_DTH`` is then the pitch rate about body z and ``S_TH`` the pitch read from
+#: the attitude).  The constants are indices into the whole state.
+SIXDOF: tuple[Slot, ...] = (
+    Slot("S3_Z", "z", "m", "Position of the cg, world Z (to the right of a bird flying toward +X)"),
+    Slot("S3_VZ", "vz", "m/s", "Ground velocity, world Z"),
+    Slot("S3_QW", "attitude qw", "1", "Attitude quaternion, scalar part (body to world)"),
+    Slot("S3_QX", "attitude qx", "1", "Attitude quaternion, x part"),
+    Slot("S3_QY", "attitude qy", "1", "Attitude quaternion, y part"),
+    Slot("S3_QZ", "attitude qz", "1", "Attitude quaternion, z part"),
+    Slot("S3_P", "roll rate", "rad/s", "Body rate about body x (roll rate p, right wing down)"),
+    Slot("S3_R", "yaw rate", "rad/s", "Body rate about body y (yaw rate r, nose left)"),
 )
 
 #: The diagnostics recorded with each state, in the kernel's order.
@@ -284,6 +351,33 @@ P_KQ = 55
 P_SV0 = 56
 P_ZCLO = 57
 P_AREV = 58
+P_SIXDOF = 59
+P_IXX = 60
+P_IYY = 61
+P_IXY = 62
+P_ROLL0 = 63
+P_YAW0 = 64
+P_ASYM = 65
+P_DB_R = 66
+P_DB_L = 67
+P_DZ_R = 68
+P_DZ_L = 69
+P_DT_R = 70
+P_DT_L = 71
+P_DA_R = 72
+P_DA_L = 73
+P_BMEAN = 74
+P_BMEANP = 75
+P_TAIL_TWIST = 76
+
+S3_Z = 10
+S3_VZ = 11
+S3_QW = 12
+S3_QX = 13
+S3_QY = 14
+S3_QZ = 15
+S3_P = 16
+S3_R = 17
 
 D_THRUST = 0
 D_NORMAL = 1
@@ -326,6 +420,8 @@ M_VALID = 10
 
 #: State variables of one bird.
 N_STATE = len(STATE)
+#: Further state slots of the rigid body in 3-D.
+N_SIXDOF = len(SIXDOF)
 #: Packed scalars.
 N_P = len(PARAMS)
 #: Diagnostics recorded with each state.

@@ -237,6 +237,12 @@ class Tail(Frozen):
         ge=0,
         lt=1,
     )
+    twist: Finite = _a(
+        0.0,
+        'Tail turned about the body axis, right side down positive: its lift tilts sideways (needs simulation.dynamics = "6dof")',
+        ge=-45,
+        le=45,
+    )
 
     @property
     def area(self) -> float:
@@ -713,6 +719,24 @@ class Initial(Frozen):
     speed: Finite = _f(10.0, "m/s", "Flight speed", ge=0, le=100)
     climb_angle: Finite = _a(0.0, "Climb angle nu", ge=-90, le=90)
     body_angle: Finite = _a(0.0, "Body angle vartheta", ge=-90, le=90)
+    roll_angle: Finite = _a(
+        0.0,
+        'Roll phi, right wing down positive (needs simulation.dynamics = "6dof")',
+        ge=-90,
+        le=90,
+    )
+    yaw_angle: Finite = _a(
+        0.0,
+        'Yaw psi from the heading, nose left positive (needs simulation.dynamics = "6dof")',
+        ge=-180,
+        le=180,
+    )
+    sideslip_angle: Finite = _a(
+        0.0,
+        'Sideslip beta, the flight path to the right of the nose positive (needs simulation.dynamics = "6dof")',
+        ge=-45,
+        le=45,
+    )
     heading: Annotated[Literal[1, -1], BeforeValidator(_not_bool)] = Field(
         1, description="+1: flies toward +X; -1: toward -X"
     )
@@ -920,6 +944,11 @@ class Simulation(Frozen):
         le=COORD,
     )
 
+    dynamics: Literal["planar", "6dof"] = Field(
+        "planar",
+        description='"planar": the paper\'s body in the vertical plane; "6dof": a rigid body in 3-D (docs/model.md, "Flight in three dimensions")',
+    )
+
     @property
     def steps(self) -> int:
         """Number of time steps the flight takes (as ``core.flight`` counts them)."""
@@ -954,6 +983,44 @@ class Simulation(Frozen):
             )
         _raise(rules)
         return self
+
+
+class Asymmetry(Frozen):
+    """Left and right wings made to differ (needs ``simulation.dynamics = "6dof"``): offsets
+    added to each side's dihedral and sweep (both segments) and to every section's twist,
+    held over the whole flight (open-loop control inputs; docs/model.md, "Flight in three
+    dimensions")."""
+
+    dihedral_right: Finite = _a(0.0, "Dihedral offset of the right wing", ge=-30, le=30)
+    dihedral_left: Finite = _a(0.0, "Dihedral offset of the left wing", ge=-30, le=30)
+    sweep_right: Finite = _a(0.0, "Sweep offset of the right wing (back positive)", ge=-30, le=30)
+    sweep_left: Finite = _a(0.0, "Sweep offset of the left wing (back positive)", ge=-30, le=30)
+    twist_right: Finite = _a(
+        0.0, "Twist offset of every section of the right wing (leading edge up)", ge=-15, le=15
+    )
+    twist_left: Finite = _a(
+        0.0, "Twist offset of every section of the left wing (leading edge up)", ge=-15, le=15
+    )
+    beat_amplitude_right: Finite = _f(
+        1.0,
+        "1",
+        "Factor on the right wing's dihedral excursion about the beat's mean while it beats",
+        ge=0,
+        le=2,
+    )
+    beat_amplitude_left: Finite = _f(
+        1.0,
+        "1",
+        "Factor on the left wing's dihedral excursion about the beat's mean while it beats",
+        ge=0,
+        le=2,
+    )
+
+    @property
+    def any(self) -> bool:
+        """Some offset is not 0 or some factor not 1: the wings differ."""
+        amps = ("beat_amplitude_right", "beat_amplitude_left")
+        return any(v != (1.0 if k in amps else 0.0) for k, v in self.model_dump().items())
 
 
 class Landing(Frozen):
@@ -1241,6 +1308,7 @@ class Scenario(Frozen):
         description="Where the flight ends (none: it flies on, or lands ahead once a land phase begins)",
     )
     appearance: Appearance = Appearance()
+    asymmetry: Asymmetry = Asymmetry()
 
     @model_validator(mode="after")
     def _check(self) -> Scenario:
@@ -1367,6 +1435,45 @@ class Scenario(Frozen):
                         ly,
                     )
                 )
+        ini = self.initial
+        if sim.dynamics == "planar" and self.bird.tail.twist != 0.0:
+            rules.append(
+                Rule(
+                    ("bird", "tail", "twist"),
+                    "a planar flight's tail is level: a twisted tail's lift leaves the plane",
+                    '0, or simulation.dynamics = "6dof"',
+                    self.bird.tail.twist,
+                )
+            )
+        if sim.dynamics == "planar" and self.asymmetry.any:
+            rules.append(
+                Rule(
+                    ("asymmetry",),
+                    "a planar flight has mirror wings: left and right cannot differ",
+                    'no offsets, or simulation.dynamics = "6dof"',
+                )
+            )
+        if sim.dynamics == "planar":
+            for key in ("roll_angle", "yaw_angle", "sideslip_angle"):
+                if getattr(ini, key) != 0.0:
+                    rules.append(
+                        Rule(
+                            ("initial", key),
+                            "a planar flight has no roll, yaw or sideslip",
+                            '0, or simulation.dynamics = "6dof"',
+                            getattr(ini, key),
+                        )
+                    )
+        elif self.aero.model == "unsteady":
+            rules.append(
+                Rule(
+                    ("aero", "model"),
+                    "the unsteady model (O7) is planar only: its lag states and added mass "
+                    "are not written for a body in 3-D",
+                    '"quasi_steady", or simulation.dynamics = "planar"',
+                    self.aero.model,
+                )
+            )
         if sim.min_altitude is not None and sim.min_altitude >= y0:
             rules.append(
                 Rule(
