@@ -20,6 +20,8 @@ from .conftest import EXTRA_HINT
 pygltflib = pytest.importorskip("pygltflib", reason=f"glTF export needs {EXTRA_HINT['render']}")
 
 from birdflight.cli import app  # noqa: E402
+from birdflight.core import kernel as K  # noqa: E402
+from birdflight.core.columns import columns_of  # noqa: E402
 from birdflight.core.flight import Flight, fly  # noqa: E402
 from birdflight.core.params import Scenario  # noqa: E402
 from birdflight.export import flightdir, gltf  # noqa: E402
@@ -747,3 +749,138 @@ def test_fly_glb_writes_flight_glb(handcrafted: Scenario, tmp_path: Path) -> Non
     doc, _ = _load(out / "flight.glb")
     assert [a.name for a in doc.animations] == ["flight", "flap_cycle", "glide"]
     assert [n.name for n in doc.nodes].count("target.P2") == 1
+
+
+# --- a flight in three dimensions -------------------------------------------------------
+
+
+@pytest.fixture(scope="module", params=[1, -1], ids=["3d-toward+X", "3d-toward-X"])
+def flight3d(request: pytest.FixtureRequest, handcrafted: Scenario) -> Flight:
+    from .flight3d import banked_flight
+
+    return banked_flight(handcrafted, DURATION, request.param, targets=TARGETS)
+
+
+@pytest.fixture(scope="module")
+def glb3d(flight3d: Flight, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("glb3d") / "flight3d.glb"
+    gltf.write(path, flight3d)
+    return path
+
+
+def _rig_keys(doc: pygltflib.GLTF2, blob: bytes, path: str) -> np.ndarray:
+    (anim,) = [a for a in doc.animations if a.name == "flight"]
+    names = [n.name for n in doc.nodes]
+    ch = next(
+        c for c in anim.channels if names[c.target.node] == gltf.RIG_NAME and c.target.path == path
+    )
+    return _accessor(doc, blob, anim.samplers[ch.sampler].output).astype(float)
+
+
+def test_3d_root_turns_by_the_records_quaternion_and_moves_in_3d(
+    glb3d: Path, flight3d: Flight
+) -> None:
+    """The rig node's rotation key at every frame (50 fps: every step) is the record's attitude
+    quaternion with its vector part turned into glTF axes (x_gltf = -z, z_gltf = X; the scalar
+    part stays), up to its sign; its translation puts the cg at the record's (x, y, z)."""
+    doc, blob = _load(glb3d)
+    rot = _rig_keys(doc, blob, "rotation")
+    q = R.attitudes(flight3d)  # w, x, y, z (world)
+    vec = q[:, 1:] @ gltf.WORLD_TO_GLTF.T
+    expected = np.column_stack([vec, q[:, 0]])  # glTF order x, y, z, w
+    assert len(rot) == len(q)
+    dots = np.abs(np.einsum("nk,nk->n", rot, expected))
+    np.testing.assert_allclose(dots, 1.0, atol=1e-6)
+    # Out of the plane: a planar turn (pitch, about world Z = glTF -x) has only x and w parts;
+    # the 20 deg yaw (about glTF y) and the 15 deg bank (about glTF z) give y and z parts.
+    assert np.abs(rot[:, 1]).min() > 0.1 and np.abs(rot[:, 2]).min() > 0.05
+    trans = _rig_keys(doc, blob, "translation")
+    cg_body = np.column_stack([flight3d.diag(K.D_XCG), flight3d.diag(K.D_YCG), np.zeros(len(q))])
+    cg = np.einsum("nab,nb->na", R.quaternion_matrices(q), cg_body) @ gltf.WORLD_TO_GLTF.T + trans
+    world = np.column_stack([flight3d.x, flight3d.y, R.world_z(flight3d)]) @ gltf.WORLD_TO_GLTF.T
+    np.testing.assert_allclose(cg, world, atol=1e-4)
+    h = flight3d.scenario.initial.heading
+    assert h * R.world_z(flight3d)[-1] > 0.05  # drifted to its right under the banked lift
+
+
+def test_3d_banked_bird_has_its_right_wing_down(glb3d: Path, flight3d: Flight) -> None:
+    """Skinned from the file alone, at every tenth frame: the right wing's tip (its vertices
+    farthest out along the body's span) is lower than the left's by the bank, by
+    2 z sin(roll) cos(pitch) for the mirror-image tips at +-z of the body (roll and pitch the
+    trajectory's columns), and the skinned mesh is world_mesh in glTF axes."""
+    from birdflight.core.columns import SIXDOF_COLUMNS
+
+    from .flight3d import ROLL
+
+    doc, blob = _load(glb3d)
+    model = M.model(flight3d.scenario)
+    cols = {c.name: c.compute(flight3d) for c in SIXDOF_COLUMNS}
+    for i in range(0, len(flight3d.t), 10):
+        got = _skinned(doc, blob, i * flight3d.scenario.simulation.dt)
+        expected = M.world_mesh(flight3d, i)[0] @ gltf.WORLD_TO_GLTF.T
+        assert np.abs(got - expected).max() < 1e-4
+        body = M.bird_mesh(flight3d.scenario, np.zeros(6), drive=M.flight_drive(flight3d).at(i))[0]
+        tips = []
+        for part in (M.PART_WING_R, M.PART_WING_L):
+            v = np.unique(model.faces[model.part_ids == part])
+            z = body[v, 2]
+            tips.append(v[np.abs(z) > 0.97 * np.abs(z).max()])
+        right, left = (got[t, 1].mean() for t in tips)  # glTF y is up
+        zr = body[tips[0], 2].mean()
+        assert cols["roll_deg"][i] == pytest.approx(ROLL, abs=1e-9)
+        drop = 2 * zr * math.sin(cols["roll_deg"][i]) * math.cos(cols["pitch_deg"][i])
+        assert right < left - 0.3
+        assert left - right == pytest.approx(drop, rel=0.05)
+
+
+def test_3d_glb_is_valid(glb3d: Path) -> None:
+    report = _validate(glb3d)
+    assert report["issues"]["numInfos"] == report["issues"]["numHints"] == 0, report["issues"][
+        "messages"
+    ]
+
+
+def test_planar_flight_flown_in_3d_exports_the_planar_root_motion(handcrafted: Scenario) -> None:
+    """The planar flight flown with six degrees of freedom (no roll, yaw or slip) has the
+    planar flight's root motion, through the 3-D path (quaternions) instead of the planar one
+    (body angle and heading): the two agree to float32 round-off, both headings."""
+    for h in (1, -1):
+        scn = _short(handcrafted, h)
+        flat = gltf.flight_tracks(fly(scn))
+        six = gltf.flight_tracks(fly(with_(scn, simulation={"dynamics": "6dof"})))
+        np.testing.assert_allclose(six.translation, flat.translation, atol=1e-5)
+        dots = np.abs(np.einsum("nk,nk->n", six.rotation, flat.rotation))
+        np.testing.assert_allclose(dots, 1.0, atol=1e-6)
+        np.testing.assert_allclose(six.joints, flat.joints, atol=1e-6)
+
+
+@pytest.mark.blender
+def test_blender_poses_the_banked_bird(glb3d: Path, flight3d: Flight, tmp_path: Path) -> None:
+    """tools/blender/import_flight.py on the 3-D flight: Blender's deformed bird is world_mesh
+    (in Blender's axes) at the first, a middle and the last frame, and its right wingtip (the
+    point farthest out along the body's +z) is lower than its left: the bank puts the right
+    wing down."""
+    script = tmp_path / "import_glb.py"
+    script.write_text(_BLENDER_SCRIPT)
+    n = len(flight3d.t)
+    frames = [0, n // 2, n - 1]
+    verts = tmp_path / "verts.npz"
+    blender_report(script, ROOT / "tools/blender", glb3d, verts, ",".join(map(str, frames)))
+    got = np.load(verts)
+    cols = {c.name: c.compute(flight3d) for c in columns_of(flight3d)}
+    roll, pitch = cols["roll_deg"], cols["pitch_deg"]  # radians (compute is SI)
+    to_b = gltf.WORLD_TO_GLTF.T  # world row vectors to glTF ones
+    for frame in frames:
+        expected = _to_blender(M.world_mesh(flight3d, frame)[0] @ to_b)
+        b = got[str(frame)]
+        assert max(_nearest(b, expected), _nearest(expected, b)) < 1e-4
+        rot, _ = M.body_to_world(flight3d, frame)
+        right = _to_blender(rot[:, 2][None] @ to_b)[0]  # the body's +z (right wing), Blender axes
+        out = b @ right
+        tip_r, tip_l = b[np.argmax(out)], b[np.argmin(out)]
+        # Mirror-image tips at +-z of the body: heights (Blender's z is up) apart by
+        # 2 z sin(roll) cos(pitch), the roll and pitch of the trajectory's columns.
+        z = 0.5 * float((tip_r - tip_l) @ right)
+        drop = 2 * z * math.sin(roll[frame]) * math.cos(pitch[frame])
+        assert drop > 0.2
+        assert tip_l[2] - tip_r[2] == pytest.approx(drop, rel=0.02)

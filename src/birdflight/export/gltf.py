@@ -14,7 +14,9 @@ asset.  Blender's importer turns glTF (x, y, z) into Blender (x, -z, y): there t
 
 Nodes: ``bird`` (the skinned mesh, at the scene root as glTF asks), ``bird.rig`` (the root of
 the skeleton, not itself a joint: Blender's importer makes it the armature object; it carries
-the flight's world motion), the joints of ``rig.skeleton`` under it (``body`` first, at rest in
+the flight's world motion: ``mesh.body_to_world_at``, the cg on the path and the body pitched
+by its body angle, or for a flight in 3-D (``simulation.dynamics = "6dof"``) the cg at
+(X, Y, Z) and the body turned by the record's attitude quaternion, ``rig.body_to_world_3d``), the joints of ``rig.skeleton`` under it (``body`` first, at rest in
 every animation), ``target.P1`` ... (the markers, outside the rig).  Every joint's translation
 is its rest translation (a chain child sits at (0, L, 0) of its parent, along the parent's
 bone); animations rotate joints and move only the rig node.

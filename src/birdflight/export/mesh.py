@@ -973,8 +973,12 @@ def body_to_world(flight: Flight, i: int) -> tuple[np.ndarray, np.ndarray]:
 
     The cg, at (D_XCG, D_YCG, 0) in the body frame, is at (x, y, 0) in the world; the body is
     pitched by the body angle about z and, for heading -1, turned 180 deg about the vertical
-    (x -> -x, z -> -z).
+    (x -> -x, z -> -z).  A 3-D flight's body is turned by its attitude quaternion and its cg
+    is at (x, y, z) (``rig.body_to_world_3d``).
     """
+    if R.is_3d(flight):
+        rot3, t3 = R.body_to_world_3d(flight, np.array([flight.t[i] - flight.t[0]]))
+        return rot3[0], t3[0]
     h = float(flight.scenario.initial.heading)
     th = float(flight.body_angle[i])
     c, s = math.cos(th), math.sin(th)
@@ -987,7 +991,9 @@ def body_to_world(flight: Flight, i: int) -> tuple[np.ndarray, np.ndarray]:
 def body_to_world_at(flight: Flight, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``body_to_world`` at ``times`` (s from the start), the flight's record linearly
     interpolated between steps: rotations (n, 3, 3), translations (n, 3).  The root motion the
-    glTF rig node and the USD SkelRoot carry."""
+    glTF rig node and the USD SkelRoot carry (in 3-D ``rig.body_to_world_3d``)."""
+    if R.is_3d(flight):
+        return R.body_to_world_3d(flight, np.asarray(times, dtype=float))
     t_rec = flight.t - flight.t[0]
 
     def f(a: np.ndarray) -> np.ndarray:

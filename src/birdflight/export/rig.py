@@ -482,3 +482,86 @@ def glide_drive(scn: Scenario, frames: int) -> Drive:
     """The glide held for ``frames`` + 1 instants: fingers spread, tail half fanned, legs up."""
     one = np.ones(frames + 1)
     return Drive(np.tile(glide_pose(scn), (frames + 1, 1)), one, 0.5 * one, 0 * one, 0 * one)
+
+
+# --- the body in the world, in three dimensions ----------------------------------------------
+
+
+def is_3d(flight: Flight) -> bool:
+    """The flight was flown with six degrees of freedom (``simulation.dynamics = "6dof"``)."""
+    return flight.scenario.simulation.dynamics == "6dof"
+
+
+def _sixdof(flight: Flight, slot: int) -> np.ndarray:
+    """The record's column of a ``layout.SIXDOF`` slot (kept after the diagnostics)."""
+    return flight.rec[:, K.N_REC + slot - K.N_STATE]
+
+
+def world_z(flight: Flight) -> np.ndarray:
+    """World Z of the cg at every step (m): the record's in 3-D, zero for a planar flight."""
+    if is_3d(flight):
+        return _sixdof(flight, K.S3_Z)
+    return np.zeros(len(flight.t))
+
+
+def world_vz(flight: Flight) -> np.ndarray:
+    """World Z velocity at every step (m/s): the record's in 3-D, zero for a planar flight."""
+    if is_3d(flight):
+        return _sixdof(flight, K.S3_VZ)
+    return np.zeros(len(flight.t))
+
+
+def attitudes(flight: Flight) -> np.ndarray:
+    """(steps, 4) the record's attitude quaternions (w, x, y, z), body to world, of a 3-D
+    flight."""
+    if not is_3d(flight):
+        raise ValueError(f"{flight.scenario.name}: a planar flight has no attitude quaternion")
+    return np.column_stack([_sixdof(flight, s) for s in (K.S3_QW, K.S3_QX, K.S3_QY, K.S3_QZ)])
+
+
+def quaternion_matrices(q: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) rotation matrices of unit quaternions (..., 4) in the order (w, x, y, z):
+    the matrix R(q) with R(q) b = q b q*, the formula of ``core.kernel_sixdof.rotation``."""
+    w, x, y, z = (q[..., k] for k in range(4))
+    rows = (
+        (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+        (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+        (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
+    )
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def attitudes_at(flight: Flight, times: np.ndarray) -> np.ndarray:
+    """(n, 4) attitude quaternions (w, x, y, z) of a 3-D flight at ``times`` (s from the
+    start): between two recorded steps the normalised linear blend of their quaternions (the
+    second's sign taken in the first's hemisphere), which is the record's quaternion at a
+    recorded step and within O(angle^3) of the slerp between (the record's steps turn the body
+    by a few hundredths of a radian)."""
+    q = attitudes(flight)
+    t_rec = flight.t - flight.t[0]
+    times = np.asarray(times, dtype=float)
+    if len(t_rec) == 1:
+        return np.tile(q[0], (len(times), 1))
+    i = np.clip(np.searchsorted(t_rec, times, side="right") - 1, 0, len(t_rec) - 2)
+    u = np.clip((times - t_rec[i]) / (t_rec[i + 1] - t_rec[i]), 0.0, 1.0)[:, None]
+    a, b = q[i], q[i + 1]
+    b = np.where(np.einsum("nk,nk->n", a, b)[:, None] < 0, -b, b)
+    out = np.where(u == 0.0, a, np.where(u == 1.0, b, (1 - u) * a + u * b))
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
+def body_to_world_3d(flight: Flight, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotations (n, 3, 3) and translations (n, 3) (m) taking body-frame points of a 3-D flight
+    to the world frame at ``times`` (s from the start): p_world = R p_body + t, R the attitude
+    (``attitudes_at``), t placing the cg, at (D_XCG, D_YCG, 0) in the body frame, on the path
+    (X, Y, Z linearly interpolated between steps)."""
+    t_rec = flight.t - flight.t[0]
+
+    def f(a: np.ndarray) -> np.ndarray:
+        return np.interp(times, t_rec, np.asarray(a, dtype=float))
+
+    rot = quaternion_matrices(attitudes_at(flight, times))
+    n = len(times)
+    cg_body = np.column_stack([f(flight.diag(K.D_XCG)), f(flight.diag(K.D_YCG)), np.zeros(n)])
+    cg_world = np.column_stack([f(flight.x), f(flight.y), f(world_z(flight))])
+    return rot, cg_world - np.einsum("nab,nb->na", rot, cg_body)

@@ -6,7 +6,8 @@ Layout of the stage (``write``)::
       /Flight/Bird              SkelRoot; its time-sampled transform is the flight's motion:
                                 the body frame of ``mesh.body_to_world`` (pitched by the body
                                 angle about z, half a turn about Y for heading -1, placed so
-                                the cg is on the path)
+                                the cg is on the path; in 3-D turned by the attitude
+                                quaternion, the cg at (X, Y, Z): ``rig.body_to_world_3d``)
         /Flight/Bird/Skeleton   Skeleton: the joints of ``rig.skeleton`` as paths down the
                                 hierarchy ("body/chest/wing_R_shoulder", a dot is not allowed
                                 in a path, so it becomes "_"), the rig's own names in
