@@ -411,3 +411,33 @@ def test_same_motion_as_the_gltf_export_between_steps(flight: Flight, tmp_path: 
             q = rots[j]
             q_usd = np.array([*q.GetImaginary(), q.GetReal()])
             assert abs(abs(float(np.dot(q_usd, track[(name, "rotation")][k]))) - 1) < 1e-6, name
+
+
+def test_3d_flight_turns_and_moves_in_3d(handcrafted, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """A banked, yawed 3-D flight written and read back: the SkelRoot's rotation at each
+    frame is the record's attitude quaternion (as a matrix), its cg on the record's (x, y, z);
+    UsdSkel's skinning is world_mesh there; the right wingtip (farthest out along the body's
+    +z) lies lower than the left."""
+    from birdflight.core import kernel as K
+
+    from .flight3d import banked_flight
+
+    fl = banked_flight(handcrafted, 0.4, targets=[(30.0, 21.0)])
+    out = tmp_path / "bird3d.usda"
+    usd_export.write(out, fl)
+    stage = Usd.Stage.Open(str(out))
+    root = UsdGeom.Xformable(stage.GetPrimAtPath("/Flight/Bird"))
+    q = rig.attitudes(fl)
+    span = video.wingspan(fl)
+    for k in (0, 9, len(fl.t) - 1):
+        m = np.asarray(root.ComputeLocalToWorldTransform(Usd.TimeCode(k))).T  # column vectors
+        rot = rig.quaternion_matrices(q[k])
+        np.testing.assert_allclose(m[:3, :3], rot, atol=1e-12)
+        cg = m[:3, :3] @ [fl.diag(K.D_XCG)[k], fl.diag(K.D_YCG)[k], 0.0] + m[:3, 3]
+        np.testing.assert_allclose(cg, [fl.x[k], fl.y[k], rig.world_z(fl)[k]], atol=1e-9)
+        got = _skinned_world(stage, k)
+        assert np.abs(got - np.asarray(mesh.world_mesh(fl, k)[0])).max() < TOLERANCE * span
+        out_r = got @ rot[:, 2]
+        assert got[np.argmax(out_r), 1] < got[np.argmin(out_r), 1] - 0.2
+    assert rig.world_z(fl)[-1] > 0.1  # drifted to its right under the banked lift
+    assert abs(q[:, 2]).min() > 0.1  # yawed: turned about the vertical, out of the plane
