@@ -104,3 +104,66 @@ def test_shade_strokes_draws_each_stroke_to_the_midpoints_between_samples() -> N
     plt.close(fig)
     # down 0-1, up 2-4, (none at 5), down 6; each sample covers +-dt/2
     np.testing.assert_allclose(extents, [(-0.01, 0.03), (0.03, 0.09), (0.11, 0.13)], atol=1e-12)
+
+
+# --- a flight in three dimensions -------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def flight3d(handcrafted) -> Flight:  # type: ignore[no-untyped-def]
+    """The banked, yawed eagle in 3-D (tests/flight3d.py), 3 s, past two targets."""
+    from .flight3d import banked_flight
+
+    return banked_flight(handcrafted, 3.0, targets=[(20.0, 22.0), (35.0, 18.0)])
+
+
+def test_plot_of_a_3d_flight_folder_has_the_top_view(flight3d: Flight, tmp_path: Path) -> None:
+    """`birdflight plot` of a 3-D flight's folder (read back from flight.npz): trajectory.png
+    and motion.png at their 3-D sizes, the others at the planar ones."""
+    folder = tmp_path / "f3d"
+    folder.mkdir()
+    flightdir.write(flight3d, folder)
+    out = tmp_path / "figs"
+    res = CliRunner().invoke(app, ["plot", str(folder), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    for name in FIGURES:
+        with Image.open(out / name) as im:
+            assert im.size == plots.FIGURE_PIXELS_3D[name], name
+    assert plots.FIGURE_PIXELS_3D["trajectory.png"] != plots.FIGURE_PIXELS["trajectory.png"]
+
+
+def test_top_view_draws_the_ground_track_seen_from_above(flight3d: Flight) -> None:
+    """The top view's path is (X, Z) of the record, Z growing down the page (seen from
+    above, the right of a bird flying toward +X is down); the targets sit at Z = 0; the body
+    axis ticks point along the nose's ground projection: yawed 20 deg to the right of +X."""
+    from birdflight.export import rig as R
+
+    fig, ax = plt.subplots()
+    plots.draw_top_view(ax, flight3d)
+    path = ax.lines[0]
+    np.testing.assert_array_equal(path.get_xdata(), flight3d.x)
+    np.testing.assert_array_equal(path.get_ydata(), R.world_z(flight3d))
+    assert R.world_z(flight3d)[-1] > 5.0  # it drifted well to its right
+    assert ax.yaxis_inverted()
+    tick = ax.lines[1]
+    (x0, x1), (z0, z1) = tick.get_xdata(), tick.get_ydata()
+    assert np.degrees(np.arctan2(z1 - z0, x1 - x0)) == pytest.approx(20.0, abs=1e-6)
+    targets = [ln for ln in ax.lines if ln.get_marker() == "o" and ln.get_markersize() == 10]
+    assert [(float(ln.get_xdata()[0]), float(ln.get_ydata()[0])) for ln in targets] == [
+        (20.0, 0.0),
+        (35.0, 0.0),
+    ]
+    plt.close(fig)
+
+
+def test_3d_motion_uses_the_3d_speed_and_climb(flight3d: Flight) -> None:
+    """A 3-D flight's ground speed counts vz and its climb angle is above the horizontal: in
+    still air the ground speed is the airspeed (the record's), which the planar (X, Y) speed
+    is not once the bird drifts sideways."""
+    from birdflight.export import rig as R
+
+    air = flight3d.diag(K.D_AIRSPEED)
+    np.testing.assert_allclose(R.ground_speed(flight3d), air, rtol=1e-9)
+    assert np.max(np.abs(flight3d.speed - air)) > 0.5
+    vh = np.hypot(flight3d.vx, R.world_vz(flight3d))
+    np.testing.assert_allclose(np.tan(R.climb_angle(flight3d)), flight3d.vy / vh, rtol=1e-9)

@@ -15,15 +15,18 @@ from ..core import kernel as K  # noqa: E402
 from ..core.flight import Flight  # noqa: E402
 from ..core.landing import touchdown_of  # noqa: E402
 from ..core.tunnel import TunnelResult  # noqa: E402
+from . import rig as R  # noqa: E402
 
 TARGET_STYLE = {"ms": 10, "mec": "darkgoldenrod", "mew": 1.5}
 
 
-def draw_targets(ax: plt.Axes, flights: list[Flight]) -> None:
+def draw_targets(ax: plt.Axes, flights: list[Flight], top: bool = False) -> None:
     """The targets of the first flight: filled where every flight reached it, hollow where
-    none did, half filled where some did (those that missed it are named beside it)."""
+    none did, half filled where some did (those that missed it are named beside it).  ``top``:
+    in a top view (X, Z), where every target lies at Z = 0."""
     names = [f.scenario.control.model for f in flights]
-    for k, (tx, ty) in enumerate(flights[0].scenario.targets):
+    for k, (tx, t_y) in enumerate(flights[0].scenario.targets):
+        ty = 0.0 if top else t_y
         missed = [
             n
             for n, f in zip(names, flights, strict=True)
@@ -87,8 +90,92 @@ def draw_trajectory(
         draw_targets(ax, [flight])
 
 
+def draw_top_view(
+    ax: plt.Axes,
+    flight: Flight,
+    label: str | None = None,
+    color: str = "C0",
+    ticks: float = 0.5,
+    targets: bool = True,
+) -> None:
+    """A 3-D flight seen from above: the ground track (X, Z), the body axis projected on the
+    ground every ``ticks`` seconds (dot = head), the targets (at Z = 0).  Z grows down the
+    page, so the view is from above (X to the right, Y toward the reader) and a bird flying
+    toward +X has its right wing toward the bottom."""
+    z = R.world_z(flight)
+    ax.plot(flight.x, z, color=color, lw=1.6, label=label or flight.scenario.control.model)
+    step = max(1, int(round(ticks / flight.scenario.simulation.dt)))
+    half = 0.012 * max(np.ptp(flight.x), np.ptp(flight.y), np.ptp(z), 1.0)
+    idx = np.arange(0, len(flight.t), step)
+    nose = R.quaternion_matrices(R.attitudes(flight)[idx])[:, :, 0]  # body x in the world
+    for i, (nx, _, nz) in zip(idx, nose, strict=True):
+        dx, dz = half * nx, half * nz
+        ax.plot([flight.x[i] - dx, flight.x[i] + dx], [z[i] - dz, z[i] + dz], color="k", lw=1.2)
+        ax.plot(flight.x[i] + dx, z[i] + dz, "o", color="k", ms=2.0)
+    if targets and flight.scenario.targets:
+        draw_targets(ax, [flight], top=True)
+    if not ax.yaxis_inverted():
+        ax.invert_yaxis()
+
+
+def _draw_side_view_3d(ax: plt.Axes, flight: Flight, ticks: float = 0.5) -> None:
+    """``draw_trajectory`` of a 3-D flight: the body axis drawn is its projection on the
+    X-Y plane (the attitude's body x), so a yawed body's tick shortens."""
+    ax.plot(flight.x, flight.y, color="C0", lw=1.6, label=flight.scenario.control.model)
+    step = max(1, int(round(ticks / flight.scenario.simulation.dt)))
+    half = 0.012 * max(np.ptp(flight.x), np.ptp(flight.y), np.ptp(R.world_z(flight)), 1.0)
+    idx = np.arange(0, len(flight.t), step)
+    nose = R.quaternion_matrices(R.attitudes(flight)[idx])[:, :, 0]
+    for i, (nx, ny, _) in zip(idx, nose, strict=True):
+        dx, dy = half * nx, half * ny
+        ax.plot([flight.x[i] - dx, flight.x[i] + dx], [flight.y[i] - dy, flight.y[i] + dy],
+                color="k", lw=1.2)  # fmt: skip
+        ax.plot(flight.x[i] + dx, flight.y[i] + dy, "o", color="k", ms=2.0)
+    if flight.scenario.targets:
+        draw_targets(ax, [flight])
+
+
+def _trajectory_3d_png(flight: Flight, path: str | Path) -> None:
+    """trajectory.png of a 3-D flight: the side view (X, Y) above the top view (X, Z), both to
+    scale over the same X, each panel as tall as its span needs (within 1 : 4 of the other)."""
+    w, h = FIGURE_PIXELS_3D["trajectory.png"]
+    z = R.world_z(flight)
+    ys = np.concatenate([flight.y, [t[1] for t in flight.scenario.targets]])
+    zs = np.concatenate([z, np.zeros(1)])
+    side_h, top_h = max(float(np.ptp(ys)), 1.0), max(float(np.ptp(zs)), 1.0)
+    ratio = float(np.clip(side_h / top_h, 0.25, 4.0))
+    fig, (side, top) = plt.subplots(
+        2, 1, figsize=(w / 120, h / 120), dpi=120, sharex=True, height_ratios=[ratio, 1.0]
+    )
+    _draw_side_view_3d(side, flight)
+    draw_ground(side, flight)
+    draw_top_view(top, flight)
+    top.plot(flight.x[0], z[0], "o", color="C0", mfc="white", ms=6, label="start")
+    for ax, what in ((side, "Y (m, up)"), (top, "Z (m, to the right of +X)")):
+        ax.set_ylabel(what)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    top.set_xlabel("X (m)")
+    model = flight.scenario.control.model
+    side.set_title(
+        f"{flight.scenario.name}: {model} model, {flight.duration:.1f} s in 3-D "
+        f"(body axis every 0.5 s, dot = head)\nside view"
+    )
+    top.set_title("top view (from above)")
+    if flight.scenario.targets or touchdown_of(flight.scenario, flight.rec, flight.end):
+        target_legend(side, loc="lower left", fontsize="small")
+    top.legend(loc="best", fontsize="small")
+    fig.tight_layout()
+    fig.savefig(path, format="png")
+    plt.close(fig)
+
+
 def trajectory_png(flight: Flight, path: str | Path) -> None:
-    """The paper's Fig. 11 style: path, attitude ticks (head = dot) and targets."""
+    """The paper's Fig. 11 style: path, attitude ticks (head = dot) and targets; a 3-D flight
+    adds its top view below (``_trajectory_3d_png``)."""
+    if R.is_3d(flight):
+        _trajectory_3d_png(flight, path)
+        return
     fig, ax = plt.subplots(figsize=(9, 5), dpi=120)
     draw_trajectory(ax, flight)
     ax.set_xlabel("X (m)")
@@ -161,7 +248,7 @@ def landing_png(flight: Flight, path: str | Path, seconds: float = 4.0) -> None:
     ax.set_title(f"{scn.name}: {td.why}", fontsize=9)
     b = axes[1]
     t = flight.t[last]
-    b.plot(t, flight.speed[last], color="C0", label="speed (m/s)")
+    b.plot(t, R.ground_speed(flight)[last], color="C0", label="speed (m/s)")
     b.plot(t, -flight.vy[last], color="C1", label="sink rate (m/s)")
     b.plot(t, np.degrees(th) / 10.0, color="C2", label="body angle (deg / 10)")
     land = scn.landing
@@ -222,13 +309,16 @@ FIGURE_PIXELS = {
     "forces.png": (1200, 900),
     "motion.png": (1200, 900),
 }
+#: The figures that differ for a flight in 3-D (``rig.is_3d``): trajectory.png stacks the top
+#: view under the side view, motion.png adds a row of roll, yaw and ground track.
+FIGURE_PIXELS_3D = {**FIGURE_PIXELS, "trajectory.png": (1080, 1080), "motion.png": (1200, 1150)}
 _DPI = 100
 _DOWN_COLOR, _UP_COLOR = "#cfe3f7", "#f9dcc4"
 _STROKE_LABELS = {1: ("downstroke", _DOWN_COLOR), 2: ("upstroke", _UP_COLOR)}
 
 
-def _figure(name: str, rows: int) -> tuple[plt.Figure, np.ndarray]:
-    w, h = FIGURE_PIXELS[name]
+def _figure(name: str, rows: int, three_d: bool = False) -> tuple[plt.Figure, np.ndarray]:
+    w, h = (FIGURE_PIXELS_3D if three_d else FIGURE_PIXELS)[name]
     fig, axes = plt.subplots(rows, 1, figsize=(w / _DPI, h / _DPI), dpi=_DPI, sharex=True)
     return fig, np.atleast_1d(axes)
 
@@ -404,13 +494,15 @@ def motion_png(flight: Flight, path: str | Path) -> None:
     body-angle keyframes (hand-crafted model) or the desired body angle (moment model) drawn
     with the body angle."""
     scn = flight.scenario
-    fig, axes = _figure("motion.png", 3)
-    axes[0].plot(flight.t, flight.speed, color="C0", label="ground speed")
+    three_d = R.is_3d(flight)
+    fig, axes = _figure("motion.png", 4 if three_d else 3, three_d)
+    speed = R.ground_speed(flight)
+    axes[0].plot(flight.t, speed, color="C0", label="ground speed")
     airspeed = flight.diag(K.D_AIRSPEED)
-    if np.max(np.abs(airspeed - flight.speed)) > 0.01:  # only when wind makes them differ
+    if np.max(np.abs(airspeed - speed)) > 0.01:  # only when wind makes them differ
         axes[0].plot(flight.t, airspeed, color="C1", ls="--", lw=1, label="airspeed")
     axes[0].set_ylabel("speed (m/s)")
-    axes[1].plot(flight.t, np.degrees(flight.climb_angle), color="C0")
+    axes[1].plot(flight.t, np.degrees(R.climb_angle(flight)), color="C0")
     axes[1].set_ylabel("climb angle ν (deg)")
     axes[2].plot(flight.t, np.degrees(flight.body_angle), color="C0", label="body angle")
     if scn.control.model == "handcrafted" and scn.control.body_angle:
@@ -421,12 +513,43 @@ def motion_png(flight: Flight, path: str | Path) -> None:
             flight.t, np.degrees(flight.setpoint), color="C3", ls="--", lw=1, label="desired ϑᴰ"
         )
     axes[2].set_ylabel("body angle ϑ (deg)")
+    if three_d:
+        _draw_lateral(axes[3], flight)
     for ax in axes:
         ax.axhline(0.0, color="k", lw=0.6)
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper right", fontsize=9)
     axes[2].legend(loc="best", fontsize=9)
     _finish_over_time(fig, axes, flight, "speed and attitude", path)
+
+
+def ground_track(flight: Flight) -> np.ndarray:
+    """Direction of the ground velocity in the horizontal plane at every step (rad), from +X
+    about the vertical, toward -Z positive (the sense of the yaw, ``columns``' yaw_deg), made
+    continuous (no jump at +-180 deg); NaN where the bird does not move over the ground."""
+    vz = R.world_vz(flight)
+    ang = np.arctan2(-vz, flight.vx)
+    moving = np.hypot(flight.vx, vz) > 1e-6
+    out = np.full(len(ang), np.nan)
+    if moving.any():
+        out[moving] = np.unwrap(ang[moving])
+    return out
+
+
+def _draw_lateral(ax: plt.Axes, flight: Flight) -> None:
+    """Roll φ, yaw ψ and the ground track χ (deg) of a 3-D flight; yaw and track continuous,
+    the first of each within (-180, 180]."""
+    from ..core.columns import SIXDOF_COLUMNS
+
+    cols = {c.name: c.compute(flight) for c in SIXDOF_COLUMNS}
+    ax.plot(flight.t, np.degrees(cols["roll_deg"]), color="C0", label="roll φ (right wing down +)")
+    ax.plot(
+        flight.t, np.degrees(np.unwrap(cols["yaw_deg"])), color="C1", label="yaw ψ (nose left +)"
+    )
+    ax.plot(flight.t, np.degrees(ground_track(flight)), color="C2", ls="--", lw=1,
+            label="ground track χ (left +)")  # fmt: skip
+    ax.set_ylabel("roll, yaw, track (deg)")
+    ax.legend(loc="best", fontsize=9)
 
 
 def write_all(flight: Flight, out: str | Path) -> list[Path]:

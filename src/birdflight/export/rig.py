@@ -438,7 +438,7 @@ def flight_drive(flight: Flight) -> Drive:
     land = mode_weight(scn, t, "land")
     fingers = finger_spread(flap, dbeta, scn) * (1 - dive)
     tail = np.maximum(tail_fan(scn, flight.diag(K.D_AIRSPEED)), land) * (1 - dive)
-    head = np.clip(flight.climb_angle - flight.body_angle, -HEAD_PITCH_LIMIT, HEAD_PITCH_LIMIT)
+    head = np.clip(climb_angle(flight) - flight.body_angle, -HEAD_PITCH_LIMIT, HEAD_PITCH_LIMIT)
     return Drive(angles, fingers, tail, land, head)
 
 
@@ -565,3 +565,20 @@ def body_to_world_3d(flight: Flight, times: np.ndarray) -> tuple[np.ndarray, np.
     cg_body = np.column_stack([f(flight.diag(K.D_XCG)), f(flight.diag(K.D_YCG)), np.zeros(n)])
     cg_world = np.column_stack([f(flight.x), f(flight.y), f(world_z(flight))])
     return rot, cg_world - np.einsum("nab,nb->na", rot, cg_body)
+
+
+def ground_speed(flight: Flight) -> np.ndarray:
+    """Ground speed at every step (m/s): ``Flight.speed`` (X, Y) of a planar flight, and of a
+    3-D flight the length of (vx, vy, vz)."""
+    if is_3d(flight):
+        return np.sqrt(flight.vx**2 + flight.vy**2 + world_vz(flight) ** 2)
+    return flight.speed
+
+
+def climb_angle(flight: Flight) -> np.ndarray:
+    """Climb angle of the ground path at every step (rad): ``Flight.climb_angle`` of a planar
+    flight (toward the heading), and of a 3-D flight the angle of the ground velocity above
+    the horizontal, atan2(vy, |(vx, vz)|)."""
+    if is_3d(flight):
+        return np.arctan2(flight.vy, np.hypot(flight.vx, world_vz(flight)))
+    return flight.climb_angle
