@@ -527,3 +527,93 @@ def test_smooth_edges_blends_stairs_and_leaves_flat_areas() -> None:
     np.testing.assert_array_equal(img[:, :6], before[:, :6])  # a ramp: no step above 20
     flat = (np.abs(r - c) > 2)[:40, 9:]
     np.testing.assert_array_equal(img[:40, 9:][flat], before[:40, 9:][flat])
+
+
+# --- a flight in three dimensions -------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def flight3d(handcrafted) -> Flight:  # type: ignore[no-untyped-def]
+    """The banked, yawed eagle in 3-D (tests/flight3d.py), 2 s: it drifts to its right and its
+    ground track swings from 20 deg right of +X toward 30 deg."""
+    from .flight3d import banked_flight
+
+    return banked_flight(handcrafted, 2.0, targets=[(20.0, 22.0)])
+
+
+def _course(f: Flight) -> tuple[np.ndarray, np.ndarray]:
+    """The smoothed ground track's forward and right unit vectors (n, 3), recomputed here from
+    the record: (vx, 0, vz) over the camera's window, and forward x up."""
+    from birdflight.export import rig as R
+
+    period = 1.0 / f.scenario.beat.frequency
+    window = max(1, round(video.CAMERA_SMOOTHING / period)) * period
+    w = int(round(window / f.scenario.simulation.dt))
+    v = np.stack([video.smooth(f.vx, w), 0 * f.vx, video.smooth(R.world_vz(f), w)], axis=1)
+    fwd = v / np.linalg.norm(v, axis=1, keepdims=True)
+    return fwd, np.cross(fwd, [0.0, 1.0, 0.0])
+
+
+@pytest.mark.parametrize("camera", ["follow", "side", "chase", "orbit"])
+def test_moving_cameras_follow_the_3d_course(camera: str, flight3d: Flight) -> None:
+    """In 3-D a moving camera aims at the bird's (x, smoothed y, z) and sits at its preset's
+    azimuth from the bird's ground track (chase behind along it, side square to its right),
+    not from world X; its distance and elevation are the planar ones."""
+    from birdflight.export import rig as R
+
+    preset = video.CAMERAS[camera]
+    track = video.camera_track(flight3d, camera)
+    np.testing.assert_array_equal(track.focus[:, 0], flight3d.x)
+    np.testing.assert_array_equal(track.focus[:, 2], R.world_z(flight3d))
+    assert R.world_z(flight3d)[-1] > 5.0
+    rel = track.eye - track.focus
+    dist = np.linalg.norm(rel, axis=1)
+    np.testing.assert_allclose(dist, preset.distance * video.wingspan(flight3d), rtol=1e-12)
+    np.testing.assert_allclose(rel[:, 1] / dist, np.sin(preset.elevation), atol=1e-12)
+    fwd, right = _course(flight3d)
+    az = preset.azimuth + 2 * np.pi * (flight3d.t - flight3d.t[0]) / (preset.turn_period or np.inf)
+    flat = rel / (dist * np.cos(preset.elevation))[:, None]
+    np.testing.assert_allclose(np.einsum("nk,nk->n", flat, fwd), np.sin(az), atol=1e-9)
+    np.testing.assert_allclose(np.einsum("nk,nk->n", flat, right), np.cos(az), atol=1e-9)
+    swing = np.degrees(np.arctan2(fwd[-1, 2], fwd[-1, 0]) - np.arctan2(fwd[0, 2], fwd[0, 0]))
+    assert swing > 3.0  # the course turned, and the camera with it
+
+
+def test_observer_of_a_3d_flight_stands_to_the_right_of_its_course(flight3d: Flight) -> None:
+    from birdflight.export import rig as R
+
+    track = video.camera_track(flight3d, "observer")
+    assert np.all(track.eye == track.eye[0])
+    assert track.eye[0, 1] == pytest.approx(
+        video.ground_level(flight3d) + video.OBSERVER_EYE_HEIGHT
+    )
+    z = R.world_z(flight3d)
+    mid = np.array([0.5 * (flight3d.x.min() + flight3d.x.max()), 0.5 * (z.min() + z.max())])
+    course = np.array([flight3d.x[-1] - flight3d.x[0], z[-1] - z[0]])
+    right = np.array([-course[1], course[0]]) / np.linalg.norm(course)  # forward x up
+    off = track.eye[0, [0, 2]] - mid
+    assert off @ right > 0.9 * np.linalg.norm(off) and np.linalg.norm(off) > 20.0
+    dist = np.linalg.norm(track.eye - track.focus, axis=1)
+    height = 2 * dist * np.tan(track.view_angle / 2)
+    np.testing.assert_allclose(height, video.OBSERVER_FRAME_HEIGHT * 2.38, rtol=1e-9)
+
+
+def test_chase_picture_of_the_banked_bird_has_its_right_wing_down(flight3d: Flight) -> None:
+    """Rendered by the chase camera (behind the bird): the bird is in the picture, its right
+    wingtip (farthest out along the body's +z, world_mesh) is on the right of its left one
+    and lower in the picture; the caption gives the bank."""
+    from birdflight.export import mesh as M
+
+    scene = video.FlightScene(flight3d, SMALL, "chase")
+    try:
+        for i in np.linspace(0, len(flight3d.t) - 1, 4).astype(int):
+            mask = _bird_mask(scene, int(i))
+            assert mask.mean() > 0.003
+            v = np.asarray(M.world_mesh(flight3d, int(i))[0])
+            rot, _ = M.body_to_world(flight3d, int(i))
+            out = v @ rot[:, 2]
+            (cr, rr), (cl, rl) = scene.to_pixels(v[[np.argmax(out), np.argmin(out)]])
+            assert cr > cl + 20 and rr > rl + 3, (i, cr, cl, rr, rl)
+            assert "bank +15.0 deg" in scene.info.GetInput()
+    finally:
+        scene.close()

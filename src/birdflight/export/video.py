@@ -45,6 +45,7 @@ import numpy as np
 
 from ..core import kernel as K
 from ..core.flight import Flight
+from . import rig as R
 
 #: Default video size in pixels (width, height), and the smallest and largest accepted.
 VIDEO_SIZE = (1280, 720)
@@ -123,6 +124,9 @@ SHADOW_LIGHT = 0.3
 #: Height of the shadow above the ground (m), against depth-buffer fighting.
 SHADOW_LIFT = 0.02
 
+#: Least ground speed (m/s) from which a 3-D flight's moving cameras follow its ground track;
+#: slower (hovering, a stall) they follow the nose (``track_directions``).
+TRACK_LEAST_SPEED = 0.5
 #: Least height of a moving camera above the drawn ground (wingspans): near the ground (a
 #: landing) the point it aims at rises so that its eye stays this high, and the camera never
 #: looks at the ground from below it.
@@ -382,14 +386,31 @@ def camera_track(flight: Flight, camera: str = "follow") -> CameraTrack:
     span = wingspan(flight)
     period = 1.0 / scn.beat.frequency
     window = max(1, round(CAMERA_SMOOTHING / period)) * period  # whole beats: cancels the beat
-    y = smooth(flight.y, int(round(window / dt)))
-    focus = np.stack([flight.x, y, np.zeros_like(y)], axis=1)
+    samples = int(round(window / dt))
+    y = smooth(flight.y, samples)
     n = len(y)
+    three_d = R.is_3d(flight)
+    z = R.world_z(flight)
+    focus = np.stack([flight.x, y, z if three_d else np.zeros_like(y)], axis=1)
+    # The bird's forward and right directions over the ground ((n, 3), unit, horizontal): the
+    # heading's +-X in the plane; in 3-D the ground track's (``track_directions``).
+    if three_d:
+        fwd = track_directions(flight, samples)
+    else:
+        fwd = np.tile([float(h), 0.0, 0.0], (n, 1))
+    right = np.stack([-fwd[:, 2], np.zeros(n), fwd[:, 0]], axis=1)  # fwd x Y
     if camera == "observer":
         ground = ground_level(flight)
         side = max(OBSERVER_OFFSET * span, float(np.mean(flight.y)) - ground)
         x_mid = 0.5 * (float(np.min(flight.x)) + float(np.max(flight.x)))
-        eye = np.tile([x_mid, ground + OBSERVER_EYE_HEIGHT, h * side], (n, 1))
+        if three_d:  # beside the middle of the ground track, to the right of its mean course
+            z_mid = 0.5 * (float(np.min(z)) + float(np.max(z)))
+            course = np.mean(right, axis=0)
+            course = course / max(float(np.linalg.norm(course)), 1e-12)
+            eye = np.tile([x_mid + side * course[0], ground + OBSERVER_EYE_HEIGHT,
+                           z_mid + side * course[2]], (n, 1))  # fmt: skip
+        else:
+            eye = np.tile([x_mid, ground + OBSERVER_EYE_HEIGHT, h * side], (n, 1))
         dist = np.linalg.norm(focus - eye, axis=1)
         lo, hi = OBSERVER_VIEW_ANGLE_RANGE
         angle = np.clip(2.0 * np.arctan(0.5 * OBSERVER_FRAME_HEIGHT * span / dist), lo, hi)
@@ -399,10 +420,22 @@ def camera_track(flight: Flight, camera: str = "follow") -> CameraTrack:
     if preset.turn_period > 0:
         az = az + 2.0 * math.pi * (np.asarray(flight.t) - float(flight.t[0])) / preset.turn_period
     el = preset.elevation
-    direction = np.stack(
-        [h * np.sin(az) * math.cos(el), np.full(n, math.sin(el)), h * np.cos(az) * math.cos(el)],
-        axis=1,
-    )
+    if three_d:
+        up = np.array([0.0, 1.0, 0.0])
+        direction = (
+            (np.sin(az) * math.cos(el))[:, None] * fwd
+            + math.sin(el) * up
+            + (np.cos(az) * math.cos(el))[:, None] * right
+        )
+    else:  # the same for fwd = (h, 0, 0), right = (0, 0, h), written as before (bit for bit)
+        direction = np.stack(
+            [
+                h * np.sin(az) * math.cos(el),
+                np.full(n, math.sin(el)),
+                h * np.cos(az) * math.cos(el),
+            ],
+            axis=1,
+        )
     lowest = (
         ground_level(flight)
         + CAMERA_GROUND_CLEARANCE * span
@@ -413,10 +446,51 @@ def camera_track(flight: Flight, camera: str = "follow") -> CameraTrack:
     return CameraTrack(focus, eye, np.full(n, CAMERA_VIEW_ANGLE))
 
 
+def track_directions(flight: Flight, window: int) -> np.ndarray:
+    """Unit horizontal directions (steps, 3) of a 3-D flight's ground track: its ground
+    velocity's (vx, 0, vz) smoothed over ``window`` samples (``smooth``: a beat's sway of
+    the track cancels), so the moving cameras swing round with the bird's course and not with
+    each beat.  Where the bird barely moves over the ground (under ``TRACK_LEAST_SPEED``) the
+    nose's horizontal direction stands in, and if the nose points straight up or down the
+    direction before it."""
+    vx = smooth(np.asarray(flight.vx, dtype=float), window)
+    vz = smooth(np.asarray(R.world_vz(flight), dtype=float), window)
+    nose = R.quaternion_matrices(R.attitudes(flight))[:, :, 0]
+    out = np.stack([vx, np.zeros_like(vx), vz], axis=1)
+    slow = np.hypot(vx, vz) < TRACK_LEAST_SPEED
+    out[slow] = nose[slow] * [1.0, 0.0, 1.0]
+    length = np.linalg.norm(out, axis=1)
+    last = np.array([float(flight.scenario.initial.heading), 0.0, 0.0])
+    for i in range(len(out)):  # a vertical nose while hovering: keep the last direction
+        if length[i] > 1e-9:
+            last = out[i] / length[i]
+        out[i] = last
+    return out
+
+
 def filmstrip_frames(n_frames: int, count: int = FILMSTRIP_FRAMES) -> np.ndarray:
     """Indices of ``count`` video frames evenly spread from the first to the last."""
     count = max(1, min(count, n_frames))
     return np.unique(np.rint(np.linspace(0, n_frames - 1, count)).astype(np.int64))
+
+
+def info_lines(flight: Flight, ground: float) -> list[str]:
+    """The line of figures under the picture at every step: speed, height above the drawn
+    ``ground``, climb and body angles; a 3-D flight's speed and climb count vz and its bank
+    (roll, right wing down positive) follows."""
+    speed, climb = R.ground_speed(flight), np.degrees(R.climb_angle(flight))
+    body = np.degrees(flight.body_angle)
+    lines = [
+        f"speed {speed[i]:5.1f} m/s   height {flight.y[i] - ground:5.1f} m   "
+        f"climb {climb[i]:+5.1f} deg   body {body[i]:+5.1f} deg"
+        for i in range(len(flight.t))
+    ]
+    if R.is_3d(flight):
+        from ..core.columns import SIXDOF_COLUMNS
+
+        roll = next(c for c in SIXDOF_COLUMNS if c.name == "roll_deg").values(flight)
+        lines = [f"{a}   bank {b:+5.1f} deg" for a, b in zip(lines, roll, strict=True)]
+    return lines
 
 
 def caption(flight: Flight, i: int) -> str:
@@ -535,9 +609,9 @@ def _texture(pv: Any) -> Any:
     return tex
 
 
-def _haze_ring(pv: Any, x_mid: float, ground: float) -> Any:
+def _haze_ring(pv: Any, x_mid: float, ground: float, z_mid: float = 0.0) -> Any:
     """The haze over the far ground: an annulus at ``ground`` + ``HAZE_LIFT`` around
-    (``x_mid``, 0) from ``HAZE_CLEAR`` to ``GROUND_EXTENT``, RGBA per vertex (the horizon's
+    (``x_mid``, ``z_mid``) from ``HAZE_CLEAR`` to ``GROUND_EXTENT``, RGBA per vertex (the horizon's
     colour, opacity rising as 1 - exp(-d / HAZE_DISTANCE) beyond ``HAZE_CLEAR``)."""
     from matplotlib.colors import to_rgb
 
@@ -547,7 +621,7 @@ def _haze_ring(pv: Any, x_mid: float, ground: float) -> Any:
     rr, aa = np.meshgrid(radii, ang, indexing="ij")
     pts = np.column_stack(
         [x_mid + (rr * np.cos(aa)).ravel(), np.full(rr.size, ground + HAZE_LIFT),
-         (rr * np.sin(aa)).ravel()]
+         z_mid + (rr * np.sin(aa)).ravel()]
     )  # fmt: skip
     quads = []
     for i in range(len(radii) - 1):
@@ -655,10 +729,13 @@ class FlightScene:
 
         # Ground: one large quad, texture coordinates in tiles of GROUND_TILE metres.
         x_mid = 0.5 * (float(np.min(flight.x)) + float(np.max(flight.x)))
+        z_all = R.world_z(flight)
+        z_mid = 0.5 * (float(np.min(z_all)) + float(np.max(z_all)))  # 0 for a planar flight
         e = GROUND_EXTENT
         corners = np.array(
-            [[x_mid - e, -e], [x_mid + e, -e], [x_mid + e, e], [x_mid - e, e]], dtype=float
-        )
+            [[x_mid - e, z_mid - e], [x_mid + e, z_mid - e], [x_mid + e, z_mid + e],
+             [x_mid - e, z_mid + e]], dtype=float
+        )  # fmt: skip
         plane = pv.PolyData(
             np.column_stack([corners[:, 0], np.full(4, self.ground), corners[:, 1]]),
             np.array([4, 0, 3, 2, 1]),  # counter-clockwise seen from above
@@ -679,7 +756,7 @@ class FlightScene:
         # Haze: a flat ring just above the ground, clear within HAZE_CLEAR of the middle of the
         # path and thickening outward to HAZE_OPACITY of the horizon's colour at the ground's
         # edge, so the far ground fades into the sky as it does through air.
-        self.haze = p.add_mesh(_haze_ring(pv, x_mid, self.ground), scalars="rgba", rgba=True,
+        self.haze = p.add_mesh(_haze_ring(pv, x_mid, self.ground, z_mid), scalars="rgba", rgba=True,
                                lighting=False)  # fmt: skip
 
         v, f, ids = world_mesh(flight, 0)
@@ -726,7 +803,7 @@ class FlightScene:
                 )
 
         # Trail: the whole path as one polyline; points not yet flown sit on the bird.
-        self.path = np.stack([flight.x, flight.y, np.zeros_like(flight.x)], axis=1)
+        self.path = np.stack([flight.x, flight.y, R.world_z(flight)], axis=1)
         self.trail: Any = None
         if trail:
             self.trail = pv.lines_from_points(self.path.copy())
@@ -752,6 +829,7 @@ class FlightScene:
             specular_power=12,
         )
 
+        self._info = info_lines(flight, self.ground)
         self.label = _text(p, "upper_left", max(10, size[1] // 40))
         self.info = _text(p, "lower_left", max(8, size[1] // 52))
         title = _text(p, "upper_right", max(8, size[1] // 52))
@@ -802,11 +880,7 @@ class FlightScene:
             self.trail.Modified()
 
         self.label.SetInput(caption(flight, i))
-        self.info.SetInput(
-            f"speed {flight.speed[i]:5.1f} m/s   height {flight.y[i] - self.ground:5.1f} m   "
-            f"climb {math.degrees(flight.climb_angle[i]):+5.1f} deg   "
-            f"body {math.degrees(flight.body_angle[i]):+5.1f} deg"
-        )
+        self.info.SetInput(self._info[i])
         cam = self.plotter.camera
         focus, eye = self.track.focus[i], self.track.eye[i]
         cam.focal_point = tuple(focus)
