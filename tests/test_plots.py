@@ -167,3 +167,19 @@ def test_3d_motion_uses_the_3d_speed_and_climb(flight3d: Flight) -> None:
     assert np.max(np.abs(flight3d.speed - air)) > 0.5
     vh = np.hypot(flight3d.vx, R.world_vz(flight3d))
     np.testing.assert_allclose(np.tan(R.climb_angle(flight3d)), flight3d.vy / vh, rtol=1e-9)
+
+
+def test_3d_side_view_draws_the_nose_projected(flight3d: Flight) -> None:
+    """The side view of the yawed bird draws its body axis projected on the X-Y plane: the
+    tick's slope is tan(pitch) / cos(yaw), steeper than the pitch itself."""
+    from birdflight.core.columns import SIXDOF_COLUMNS
+
+    cols = {c.name: c.compute(flight3d) for c in SIXDOF_COLUMNS}
+    fig, ax = plt.subplots()
+    plots.draw_trajectory(ax, flight3d)
+    np.testing.assert_array_equal(ax.lines[0].get_ydata(), flight3d.y)
+    (x0, x1), (y0, y1) = ax.lines[1].get_xdata(), ax.lines[1].get_ydata()
+    pitch, yaw = cols["pitch_deg"][0], cols["yaw_deg"][0]
+    assert (y1 - y0) / (x1 - x0) == pytest.approx(np.tan(pitch) / np.cos(yaw), rel=1e-9)
+    assert abs(np.tan(pitch) / np.cos(yaw) - np.tan(pitch)) > 0.01
+    plt.close(fig)

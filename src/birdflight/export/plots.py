@@ -69,7 +69,11 @@ def draw_trajectory(
     ticks: float = 0.5,
     targets: bool = True,
 ) -> None:
-    """Flight path, the bird's body axis drawn every ``ticks`` seconds, and the targets."""
+    """Flight path, the bird's body axis drawn every ``ticks`` seconds, and the targets; a 3-D
+    flight's (X, Y) side view (``_draw_side_view_3d``)."""
+    if R.is_3d(flight):
+        _draw_side_view_3d(ax, flight, label, color, ticks, targets)
+        return
     ax.plot(flight.x, flight.y, color=color, lw=1.6, label=label or flight.scenario.control.model)
     t = flight.t
     step = max(1, int(round(ticks / flight.scenario.simulation.dt)))
@@ -118,10 +122,17 @@ def draw_top_view(
         ax.invert_yaxis()
 
 
-def _draw_side_view_3d(ax: plt.Axes, flight: Flight, ticks: float = 0.5) -> None:
+def _draw_side_view_3d(
+    ax: plt.Axes,
+    flight: Flight,
+    label: str | None = None,
+    color: str = "C0",
+    ticks: float = 0.5,
+    targets: bool = True,
+) -> None:
     """``draw_trajectory`` of a 3-D flight: the body axis drawn is its projection on the
     X-Y plane (the attitude's body x), so a yawed body's tick shortens."""
-    ax.plot(flight.x, flight.y, color="C0", lw=1.6, label=flight.scenario.control.model)
+    ax.plot(flight.x, flight.y, color=color, lw=1.6, label=label or flight.scenario.control.model)
     step = max(1, int(round(ticks / flight.scenario.simulation.dt)))
     half = 0.012 * max(np.ptp(flight.x), np.ptp(flight.y), np.ptp(R.world_z(flight)), 1.0)
     idx = np.arange(0, len(flight.t), step)
@@ -131,7 +142,7 @@ def _draw_side_view_3d(ax: plt.Axes, flight: Flight, ticks: float = 0.5) -> None
         ax.plot([flight.x[i] - dx, flight.x[i] + dx], [flight.y[i] - dy, flight.y[i] + dy],
                 color="k", lw=1.2)  # fmt: skip
         ax.plot(flight.x[i] + dx, flight.y[i] + dy, "o", color="k", ms=2.0)
-    if flight.scenario.targets:
+    if targets and flight.scenario.targets:
         draw_targets(ax, [flight])
 
 
@@ -147,7 +158,7 @@ def _trajectory_3d_png(flight: Flight, path: str | Path) -> None:
     fig, (side, top) = plt.subplots(
         2, 1, figsize=(w / 120, h / 120), dpi=120, sharex=True, height_ratios=[ratio, 1.0]
     )
-    _draw_side_view_3d(side, flight)
+    draw_trajectory(side, flight)
     draw_ground(side, flight)
     draw_top_view(top, flight)
     top.plot(flight.x[0], z[0], "o", color="C0", mfc="white", ms=6, label="start")
