@@ -28,6 +28,10 @@ core's wing pose (``core.geometry.wing_pose`` through ``mesh.wing_pose``): shoul
 the secondaries' span line, wrist and hand on the primaries', each twisted by the core's linear
 twist at its place along the span.  The other joints are driven by a few drawing-only values
 (``Drive``): finger spread, tail fan, legs lowered, head pitch.
+
+The body in the world: a 3-D flight's (``simulation.dynamics = "6dof"``) root motion,
+``body_to_world_3d``, turns the body by the record's attitude quaternion and puts its cg at
+(x, y, z); ``mesh.body_to_world`` keeps the planar pitch-and-heading motion for the others.
 """
 
 from __future__ import annotations

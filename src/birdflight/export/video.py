@@ -25,7 +25,9 @@ The scene (choices of the picture, not of the physics; docs/export.md names the 
   (both can be left out).
 
 World frame (as everywhere in birdflight): X horizontal, Y up, z lateral toward the right wing
-when the heading is +1; metres.
+when the heading is +1; metres.  A flight in 3-D (``simulation.dynamics = "6dof"``) is drawn
+where it flies, turned by its attitude; the moving cameras follow its ground track
+(``camera_track``).
 """
 
 from __future__ import annotations
@@ -373,7 +375,9 @@ def camera_track(flight: Flight, camera: str = "follow") -> CameraTrack:
     number of wingbeats nearest ``CAMERA_SMOOTHING`` seconds (at least one), so the bird stays
     centred while its rise and fall within a beat shows.  A moving camera sits its preset's
     distance (in wingspans, ``wingspan``) from that point at its elevation and azimuth (the
-    bird's right side is +z for heading +1 and -z for heading -1); ``orbit`` turns its azimuth
+    bird's right side is +z for heading +1 and -z for heading -1; a 3-D flight's camera aims
+    at its Z too and measures the azimuth from its ground track, ``track_directions``, and
+    the observer stands to the right of the mean course); ``orbit`` turns its azimuth
     by a full turn every ``turn_period``.  Near the ground the aim point rises so that the eye
     stays ``CAMERA_GROUND_CLEARANCE`` wingspans above it.  The ``observer`` stands still on the ground beside
     the middle of the path, on the bird's right, and zooms so that the frame's height at the
