@@ -441,3 +441,32 @@ def test_3d_flight_turns_and_moves_in_3d(handcrafted, tmp_path: Path) -> None:  
         assert got[np.argmax(out_r), 1] < got[np.argmin(out_r), 1] - 0.2
     assert rig.world_z(fl)[-1] > 0.1  # drifted to its right under the banked lift
     assert abs(q[:, 2]).min() > 0.1  # yawed: turned about the vertical, out of the plane
+
+
+@pytest.mark.blender
+def test_blender_imports_the_banked_3d_bird(handcrafted, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """Blender's USD importer on the banked 3-D flight: its deformed bird is world_mesh at
+    three frames (the root's 3-D turn read as the file gives it), right wingtip the lower."""
+    from .blender import blender_report
+    from .flight3d import banked_flight
+
+    fl = banked_flight(handcrafted, 0.4)
+    stage_path = tmp_path / "bird3d.usda"
+    usd_export.write(stage_path, fl)
+    script = tmp_path / "import_usd.py"
+    script.write_text(_BLENDER_SCRIPT)
+    frames = [0, 9, len(fl.t) - 1]
+    out = tmp_path / "verts.npz"
+    report = blender_report(script, stage_path, out, ",".join(map(str, frames)))
+    assert report["armatures"] == 1
+    got = np.load(out)
+    for k in frames:
+        w = np.asarray(mesh.world_mesh(fl, k)[0])
+        want = np.column_stack([w[:, 0], -w[:, 2], w[:, 1]])
+        b = got[str(k)]
+        err = np.abs(b - want).max()
+        assert err < TOLERANCE * video.wingspan(fl), f"frame {k}: off by {err:.3g} m"
+        rot, _ = mesh.body_to_world(fl, k)
+        right = np.array([rot[0, 2], -rot[2, 2], rot[1, 2]])  # body +z in Blender's axes
+        out_r = b @ right
+        assert b[np.argmax(out_r), 2] < b[np.argmin(out_r), 2] - 0.2  # Blender's z is up
