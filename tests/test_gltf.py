@@ -884,3 +884,32 @@ def test_blender_poses_the_banked_bird(glb3d: Path, flight3d: Flight, tmp_path: 
         drop = 2 * z * math.sin(roll[frame]) * math.cos(pitch[frame])
         assert drop > 0.2
         assert tip_l[2] - tip_r[2] == pytest.approx(drop, rel=0.02)
+
+
+def test_planar_root_motion_is_the_planar_formula_bit_for_bit(flight: Flight) -> None:
+    """A planar flight's rig keys are exactly (float32 bit for bit) those of the planar
+    formula the exporter had before flights in 3-D, kept here as the reference: the body
+    pitched by the body angle about z, turned half a turn for heading -1, its cg on (x, y, 0),
+    linearly interpolated between the steps."""
+    fps = gltf.DEFAULT_FPS
+    n = gltf.animation_frames(flight, fps)["flight"]
+    times = np.arange(n + 1) / fps
+    t_rec = flight.t - flight.t[0]
+
+    def f(a: np.ndarray) -> np.ndarray:
+        return np.interp(times, t_rec, np.asarray(a, dtype=float))
+
+    h = float(flight.scenario.initial.heading)
+    th = f(flight.body_angle)
+    c, s = np.cos(th), np.sin(th)
+    rot = np.zeros((n + 1, 3, 3))
+    rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1], rot[:, 2, 2] = c, -s, s, c, 1.0
+    rot = np.diag([h, 1.0, h]) @ rot
+    cg_body = np.column_stack([f(flight.diag(K.D_XCG)), f(flight.diag(K.D_YCG)), np.zeros(n + 1)])
+    cg_world = np.column_stack([f(flight.x), f(flight.y), np.zeros(n + 1)])
+    trans = cg_world - np.einsum("nab,nb->na", rot, cg_body)
+    w = gltf.WORLD_TO_GLTF
+    q = gltf._continuous(gltf.rotation_to_quaternion(w @ rot @ w.T)).astype(np.float32)
+    tr = gltf.flight_tracks(flight)
+    np.testing.assert_array_equal(tr.translation, (trans @ w.T).astype(np.float32))
+    np.testing.assert_array_equal(tr.rotation, q)
