@@ -797,10 +797,10 @@ def test_3d_root_turns_by_the_records_quaternion_and_moves_in_3d(
     trans = _rig_keys(doc, blob, "translation")
     cg_body = np.column_stack([flight3d.diag(K.D_XCG), flight3d.diag(K.D_YCG), np.zeros(len(q))])
     cg = np.einsum("nab,nb->na", R.quaternion_matrices(q), cg_body) @ gltf.WORLD_TO_GLTF.T + trans
-    world = np.column_stack([flight3d.x, flight3d.y, R.world_z(flight3d)]) @ gltf.WORLD_TO_GLTF.T
+    world = np.column_stack([flight3d.x, flight3d.y, flight3d.z]) @ gltf.WORLD_TO_GLTF.T
     np.testing.assert_allclose(cg, world, atol=1e-4)
     h = flight3d.scenario.initial.heading
-    assert h * R.world_z(flight3d)[-1] > 0.05  # drifted to its right under the banked lift
+    assert h * flight3d.z[-1] > 0.05  # drifted to its right under the banked lift
 
 
 def test_3d_banked_bird_has_its_right_wing_down(glb3d: Path, flight3d: Flight) -> None:

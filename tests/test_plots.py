@@ -136,14 +136,13 @@ def test_top_view_draws_the_ground_track_seen_from_above(flight3d: Flight) -> No
     """The top view's path is (X, Z) of the record, Z growing down the page (seen from
     above, the right of a bird flying toward +X is down); the targets sit at Z = 0; the body
     axis ticks point along the nose's ground projection: yawed 20 deg to the right of +X."""
-    from birdflight.export import rig as R
 
     fig, ax = plt.subplots()
     plots.draw_top_view(ax, flight3d)
     path = ax.lines[0]
     np.testing.assert_array_equal(path.get_xdata(), flight3d.x)
-    np.testing.assert_array_equal(path.get_ydata(), R.world_z(flight3d))
-    assert R.world_z(flight3d)[-1] > 5.0  # it drifted well to its right
+    np.testing.assert_array_equal(path.get_ydata(), flight3d.z)
+    assert flight3d.z[-1] > 5.0  # it drifted well to its right
     assert ax.yaxis_inverted()
     tick = ax.lines[1]
     (x0, x1), (z0, z1) = tick.get_xdata(), tick.get_ydata()
@@ -160,13 +159,12 @@ def test_3d_motion_uses_the_3d_speed_and_climb(flight3d: Flight) -> None:
     """A 3-D flight's ground speed counts vz and its climb angle is above the horizontal: in
     still air the ground speed is the airspeed (the record's), which the planar (X, Y) speed
     is not once the bird drifts sideways."""
-    from birdflight.export import rig as R
 
     air = flight3d.diag(K.D_AIRSPEED)
-    np.testing.assert_allclose(R.ground_speed(flight3d), air, rtol=1e-9)
+    np.testing.assert_allclose(flight3d.speed, air, rtol=1e-9)
     assert np.max(np.abs(flight3d.speed - air)) > 0.5
-    vh = np.hypot(flight3d.vx, R.world_vz(flight3d))
-    np.testing.assert_allclose(np.tan(R.climb_angle(flight3d)), flight3d.vy / vh, rtol=1e-9)
+    vh = np.hypot(flight3d.vx, flight3d.vz)
+    np.testing.assert_allclose(np.tan(flight3d.climb_angle), flight3d.vy / vh, rtol=1e-9)
 
 
 def test_3d_side_view_draws_the_nose_projected(flight3d: Flight) -> None:

@@ -316,11 +316,26 @@ def test_outputs_carry_the_3d_columns_only_in_3d(tmp_path: Path) -> None:
     write_csv(flight, tmp_path / "t.csv")
     rows = list(csv.reader(open(tmp_path / "t.csv")))
     names = [c.name for c in COLUMNS]
-    assert rows[0] == [*names, "z", "vz", "roll_deg", "pitch_deg", "yaw_deg", "p", "q", "r"]
+    assert rows[0] == [
+        *names, "z", "vz", "roll_deg", "pitch_deg", "yaw_deg", "heading_deg", "p", "q", "r"
+    ]  # fmt: skip
     last = dict(zip(rows[0], rows[-1], strict=True))
     assert float(last["roll_deg"]) == pytest.approx(5.0, abs=1e-9)
     assert float(last["pitch_deg"]) == pytest.approx(float(last["body_deg"]), abs=1e-6)
     assert float(last["z"]) > 0.1
+    from birdflight.export.tables import summary
+
+    assert summary(flight)["final_z_m"] == pytest.approx(float(last["z"]), rel=1e-5)
+    assert "final_z_m" not in summary(flat)
+    # The ground track turns right (toward +Z, negative in the yaw's sense) as it drifts, and
+    # the speed and climb count the sideways velocity.
+    vx, vy, vz = (float(last[k]) for k in ("vx", "vy", "vz"))
+    assert float(last["heading_deg"]) == pytest.approx(math.degrees(math.atan2(-vz, vx)), abs=1e-4)
+    assert float(last["heading_deg"]) < -0.1
+    assert float(last["speed"]) == pytest.approx(math.sqrt(vx**2 + vy**2 + vz**2), rel=1e-5)
+    assert float(last["climb_deg"]) == pytest.approx(
+        math.degrees(math.atan2(vy, math.hypot(vx, vz))), abs=1e-4
+    )
 
 
 def _asym(**offsets: float) -> Scenario:

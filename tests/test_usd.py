@@ -434,12 +434,12 @@ def test_3d_flight_turns_and_moves_in_3d(handcrafted, tmp_path: Path) -> None:  
         rot = rig.quaternion_matrices(q[k])
         np.testing.assert_allclose(m[:3, :3], rot, atol=1e-12)
         cg = m[:3, :3] @ [fl.diag(K.D_XCG)[k], fl.diag(K.D_YCG)[k], 0.0] + m[:3, 3]
-        np.testing.assert_allclose(cg, [fl.x[k], fl.y[k], rig.world_z(fl)[k]], atol=1e-9)
+        np.testing.assert_allclose(cg, [fl.x[k], fl.y[k], fl.z[k]], atol=1e-9)
         got = _skinned_world(stage, k)
         assert np.abs(got - np.asarray(mesh.world_mesh(fl, k)[0])).max() < TOLERANCE * span
         out_r = got @ rot[:, 2]
         assert got[np.argmax(out_r), 1] < got[np.argmin(out_r), 1] - 0.2
-    assert rig.world_z(fl)[-1] > 0.1  # drifted to its right under the banked lift
+    assert fl.z[-1] > 0.1  # drifted to its right under the banked lift
     assert abs(q[:, 2]).min() > 0.1  # yawed: turned about the vertical, out of the plane
 
 

@@ -544,12 +544,11 @@ def flight3d(handcrafted) -> Flight:  # type: ignore[no-untyped-def]
 def _course(f: Flight) -> tuple[np.ndarray, np.ndarray]:
     """The smoothed ground track's forward and right unit vectors (n, 3), recomputed here from
     the record: (vx, 0, vz) over the camera's window, and forward x up."""
-    from birdflight.export import rig as R
 
     period = 1.0 / f.scenario.beat.frequency
     window = max(1, round(video.CAMERA_SMOOTHING / period)) * period
     w = int(round(window / f.scenario.simulation.dt))
-    v = np.stack([video.smooth(f.vx, w), 0 * f.vx, video.smooth(R.world_vz(f), w)], axis=1)
+    v = np.stack([video.smooth(f.vx, w), 0 * f.vx, video.smooth(f.vz, w)], axis=1)
     fwd = v / np.linalg.norm(v, axis=1, keepdims=True)
     return fwd, np.cross(fwd, [0.0, 1.0, 0.0])
 
@@ -559,13 +558,12 @@ def test_moving_cameras_follow_the_3d_course(camera: str, flight3d: Flight) -> N
     """In 3-D a moving camera aims at the bird's (x, smoothed y, z) and sits at its preset's
     azimuth from the bird's ground track (chase behind along it, side square to its right),
     not from world X; its distance and elevation are the planar ones."""
-    from birdflight.export import rig as R
 
     preset = video.CAMERAS[camera]
     track = video.camera_track(flight3d, camera)
     np.testing.assert_array_equal(track.focus[:, 0], flight3d.x)
-    np.testing.assert_array_equal(track.focus[:, 2], R.world_z(flight3d))
-    assert R.world_z(flight3d)[-1] > 5.0
+    np.testing.assert_array_equal(track.focus[:, 2], flight3d.z)
+    assert flight3d.z[-1] > 5.0
     rel = track.eye - track.focus
     dist = np.linalg.norm(rel, axis=1)
     np.testing.assert_allclose(dist, preset.distance * video.wingspan(flight3d), rtol=1e-12)
@@ -580,14 +578,13 @@ def test_moving_cameras_follow_the_3d_course(camera: str, flight3d: Flight) -> N
 
 
 def test_observer_of_a_3d_flight_stands_to_the_right_of_its_course(flight3d: Flight) -> None:
-    from birdflight.export import rig as R
 
     track = video.camera_track(flight3d, "observer")
     assert np.all(track.eye == track.eye[0])
     assert track.eye[0, 1] == pytest.approx(
         video.ground_level(flight3d) + video.OBSERVER_EYE_HEIGHT
     )
-    z = R.world_z(flight3d)
+    z = flight3d.z
     mid = np.array([0.5 * (flight3d.x.min() + flight3d.x.max()), 0.5 * (z.min() + z.max())])
     course = np.array([flight3d.x[-1] - flight3d.x[0], z[-1] - z[0]])
     right = np.array([-course[1], course[0]]) / np.linalg.norm(course)  # forward x up

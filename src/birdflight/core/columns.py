@@ -163,7 +163,7 @@ def _extra(slot: int) -> Callable[[Flight], np.ndarray]:
     """A ``layout.SIXDOF`` slot's column of the record (kept after the diagnostics)."""
 
     def get(flight: Flight) -> np.ndarray:
-        return flight.rec[:, K.N_REC + slot - K.N_STATE]
+        return flight.sixdof_slot(slot)
 
     return get
 
@@ -207,6 +207,15 @@ SIXDOF_COLUMNS: tuple[Column, ...] = (
         _euler(0),
         studio=False,
     ),
+    Column(
+        "heading_deg",
+        "deg",
+        "Ground track: direction of the ground velocity from world +X about the vertical, "
+        "toward -Z positive like the yaw, continuous through +-180 deg (nan where the bird is at rest over the ground)",
+        "angle",
+        lambda f: f.ground_track,
+        studio=False,
+    ),
     _slot("p", K.S3_P),
     Column(
         "q",
@@ -222,6 +231,6 @@ SIXDOF_COLUMNS: tuple[Column, ...] = (
 
 def columns_of(flight: Flight) -> tuple[Column, ...]:
     """The output columns of ``flight``: ``COLUMNS``, and in 3-D ``SIXDOF_COLUMNS`` after them."""
-    if flight.scenario.simulation.dynamics == "6dof":
+    if flight.sixdof:
         return COLUMNS + SIXDOF_COLUMNS
     return COLUMNS

@@ -61,8 +61,9 @@ def use_keyed_cache() -> Path:
         for old in own.glob("numba-*"):
             if old != path:
                 shutil.rmtree(old, ignore_errors=True)
-    numba.config.CACHE_DIR = str(path)
+    numba.config.CACHE_DIR = str(path)  # type: ignore[attr-defined]
     return path
+
 
 #: LLVM fast-math flags: reciprocals, contraction into FMA, approximate functions,
 #: reassociation.  Never "no NaN" or "no infinity" (see above), and not "no signed zeros"

@@ -229,14 +229,54 @@ class Flight:
         return self.rec[:, 1 + K.S_VY]
 
     @property
+    def sixdof(self) -> bool:
+        """Flown with six degrees of freedom (``simulation.dynamics = "6dof"``)."""
+        return self.scenario.simulation.dynamics == "6dof"
+
+    def sixdof_slot(self, slot: int) -> np.ndarray:
+        """The record's column of a ``layout.SIXDOF`` slot (kept after the diagnostics) of a
+        3-D flight."""
+        if not self.sixdof:
+            raise ValueError(f"{self.scenario.name}: a planar flight has no 3-D state")
+        return self.rec[:, K.N_REC + slot - K.N_STATE]
+
+    @property
+    def z(self) -> np.ndarray:
+        """World Z of the cg (m): zero for a planar flight."""
+        return self.sixdof_slot(K.S3_Z) if self.sixdof else np.zeros(len(self.t))
+
+    @property
+    def vz(self) -> np.ndarray:
+        """Ground velocity along world Z (m/s): zero for a planar flight."""
+        return self.sixdof_slot(K.S3_VZ) if self.sixdof else np.zeros(len(self.t))
+
+    @property
     def speed(self) -> np.ndarray:
+        """Ground speed (m/s), the length of (vx, vy, vz)."""
+        if self.sixdof:
+            return np.sqrt(self.vx**2 + self.vy**2 + self.vz**2)
         return np.hypot(self.vx, self.vy)
 
     @property
     def climb_angle(self) -> np.ndarray:
-        """Climb angle of the ground path, rad, measured toward the heading."""
+        """Climb angle of the ground path (rad): in the plane measured toward the heading, in
+        3-D above the horizontal, atan2(vy, |(vx, vz)|)."""
+        if self.sixdof:
+            return np.arctan2(self.vy, np.hypot(self.vx, self.vz))
         h = self.scenario.initial.heading
         return np.arctan2(self.vy, h * self.vx)
+
+    @property
+    def ground_track(self) -> np.ndarray:
+        """Direction of the ground velocity in the horizontal plane (rad), from +X about the
+        vertical, toward -Z positive (the sense of the yaw), made continuous (no jump at
+        +-180 deg); NaN where the bird does not move over the ground."""
+        ang = np.arctan2(-self.vz, self.vx)
+        moving = np.hypot(self.vx, self.vz) > 1e-6
+        out = np.full(len(ang), np.nan)
+        if moving.any():
+            out[moving] = np.unwrap(ang[moving])
+        return out
 
     @property
     def body_angle(self) -> np.ndarray:

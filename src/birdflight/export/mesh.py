@@ -976,7 +976,7 @@ def body_to_world(flight: Flight, i: int) -> tuple[np.ndarray, np.ndarray]:
     (x -> -x, z -> -z).  A 3-D flight's body is turned by its attitude quaternion and its cg
     is at (x, y, z) (``rig.body_to_world_3d``).
     """
-    if R.is_3d(flight):
+    if flight.sixdof:
         rot3, t3 = R.body_to_world_3d(flight, np.array([flight.t[i] - flight.t[0]]))
         return rot3[0], t3[0]
     h = float(flight.scenario.initial.heading)
@@ -992,7 +992,7 @@ def body_to_world_at(flight: Flight, times: np.ndarray) -> tuple[np.ndarray, np.
     """``body_to_world`` at ``times`` (s from the start), the flight's record linearly
     interpolated between steps: rotations (n, 3, 3), translations (n, 3).  The root motion the
     glTF rig node and the USD SkelRoot carry (in 3-D ``rig.body_to_world_3d``)."""
-    if R.is_3d(flight):
+    if flight.sixdof:
         return R.body_to_world_3d(flight, np.asarray(times, dtype=float))
     t_rec = flight.t - flight.t[0]
 

@@ -71,7 +71,7 @@ def draw_trajectory(
 ) -> None:
     """Flight path, the bird's body axis drawn every ``ticks`` seconds, and the targets; a 3-D
     flight's (X, Y) side view (``_draw_side_view_3d``)."""
-    if R.is_3d(flight):
+    if flight.sixdof:
         _draw_side_view_3d(ax, flight, label, color, ticks, targets)
         return
     ax.plot(flight.x, flight.y, color=color, lw=1.6, label=label or flight.scenario.control.model)
@@ -106,7 +106,7 @@ def draw_top_view(
     ground every ``ticks`` seconds (dot = head), the targets (at Z = 0).  Z grows down the
     page, so the view is from above (X to the right, Y toward the reader) and a bird flying
     toward +X has its right wing toward the bottom."""
-    z = R.world_z(flight)
+    z = flight.z
     ax.plot(flight.x, z, color=color, lw=1.6, label=label or flight.scenario.control.model)
     step = max(1, int(round(ticks / flight.scenario.simulation.dt)))
     half = 0.012 * max(np.ptp(flight.x), np.ptp(flight.y), np.ptp(z), 1.0)
@@ -134,7 +134,7 @@ def _draw_side_view_3d(
     X-Y plane (the attitude's body x), so a yawed body's tick shortens."""
     ax.plot(flight.x, flight.y, color=color, lw=1.6, label=label or flight.scenario.control.model)
     step = max(1, int(round(ticks / flight.scenario.simulation.dt)))
-    half = 0.012 * max(np.ptp(flight.x), np.ptp(flight.y), np.ptp(R.world_z(flight)), 1.0)
+    half = 0.012 * max(np.ptp(flight.x), np.ptp(flight.y), np.ptp(flight.z), 1.0)
     idx = np.arange(0, len(flight.t), step)
     nose = R.quaternion_matrices(R.attitudes(flight)[idx])[:, :, 0]
     for i, (nx, ny, _) in zip(idx, nose, strict=True):
@@ -150,7 +150,7 @@ def _trajectory_3d_png(flight: Flight, path: str | Path) -> None:
     """trajectory.png of a 3-D flight: the side view (X, Y) above the top view (X, Z), both to
     scale over the same X, each panel as tall as its span needs (within 1 : 4 of the other)."""
     w, h = FIGURE_PIXELS_3D["trajectory.png"]
-    z = R.world_z(flight)
+    z = flight.z
     ys = np.concatenate([flight.y, [t[1] for t in flight.scenario.targets]])
     zs = np.concatenate([z, np.zeros(1)])
     side_h, top_h = max(float(np.ptp(ys)), 1.0), max(float(np.ptp(zs)), 1.0)
@@ -184,7 +184,7 @@ def _trajectory_3d_png(flight: Flight, path: str | Path) -> None:
 def trajectory_png(flight: Flight, path: str | Path) -> None:
     """The paper's Fig. 11 style: path, attitude ticks (head = dot) and targets; a 3-D flight
     adds its top view below (``_trajectory_3d_png``)."""
-    if R.is_3d(flight):
+    if flight.sixdof:
         _trajectory_3d_png(flight, path)
         return
     fig, ax = plt.subplots(figsize=(9, 5), dpi=120)
@@ -259,7 +259,7 @@ def landing_png(flight: Flight, path: str | Path, seconds: float = 4.0) -> None:
     ax.set_title(f"{scn.name}: {td.why}", fontsize=9)
     b = axes[1]
     t = flight.t[last]
-    b.plot(t, R.ground_speed(flight)[last], color="C0", label="speed (m/s)")
+    b.plot(t, flight.speed[last], color="C0", label="speed (m/s)")
     b.plot(t, -flight.vy[last], color="C1", label="sink rate (m/s)")
     b.plot(t, np.degrees(th) / 10.0, color="C2", label="body angle (deg / 10)")
     land = scn.landing
@@ -505,15 +505,15 @@ def motion_png(flight: Flight, path: str | Path) -> None:
     body-angle keyframes (hand-crafted model) or the desired body angle (moment model) drawn
     with the body angle."""
     scn = flight.scenario
-    three_d = R.is_3d(flight)
+    three_d = flight.sixdof
     fig, axes = _figure("motion.png", 4 if three_d else 3, three_d)
-    speed = R.ground_speed(flight)
+    speed = flight.speed
     axes[0].plot(flight.t, speed, color="C0", label="ground speed")
     airspeed = flight.diag(K.D_AIRSPEED)
     if np.max(np.abs(airspeed - speed)) > 0.01:  # only when wind makes them differ
         axes[0].plot(flight.t, airspeed, color="C1", ls="--", lw=1, label="airspeed")
     axes[0].set_ylabel("speed (m/s)")
-    axes[1].plot(flight.t, np.degrees(R.climb_angle(flight)), color="C0")
+    axes[1].plot(flight.t, np.degrees(flight.climb_angle), color="C0")
     axes[1].set_ylabel("climb angle ν (deg)")
     axes[2].plot(flight.t, np.degrees(flight.body_angle), color="C0", label="body angle")
     if scn.control.model == "handcrafted" and scn.control.body_angle:
@@ -534,19 +534,6 @@ def motion_png(flight: Flight, path: str | Path) -> None:
     _finish_over_time(fig, axes, flight, "speed and attitude", path)
 
 
-def ground_track(flight: Flight) -> np.ndarray:
-    """Direction of the ground velocity in the horizontal plane at every step (rad), from +X
-    about the vertical, toward -Z positive (the sense of the yaw, ``columns``' yaw_deg), made
-    continuous (no jump at +-180 deg); NaN where the bird does not move over the ground."""
-    vz = R.world_vz(flight)
-    ang = np.arctan2(-vz, flight.vx)
-    moving = np.hypot(flight.vx, vz) > 1e-6
-    out = np.full(len(ang), np.nan)
-    if moving.any():
-        out[moving] = np.unwrap(ang[moving])
-    return out
-
-
 def _draw_lateral(ax: plt.Axes, flight: Flight) -> None:
     """Roll φ, yaw ψ and the ground track χ (deg) of a 3-D flight; yaw and track continuous,
     the first of each within (-180, 180]."""
@@ -557,7 +544,7 @@ def _draw_lateral(ax: plt.Axes, flight: Flight) -> None:
     ax.plot(
         flight.t, np.degrees(np.unwrap(cols["yaw_deg"])), color="C1", label="yaw ψ (nose left +)"
     )
-    ax.plot(flight.t, np.degrees(ground_track(flight)), color="C2", ls="--", lw=1,
+    ax.plot(flight.t, np.degrees(flight.ground_track), color="C2", ls="--", lw=1,
             label="ground track χ (left +)")  # fmt: skip
     ax.set_ylabel("roll, yaw, track (deg)")
     ax.legend(loc="best", fontsize=9)

@@ -442,7 +442,7 @@ def flight_drive(flight: Flight) -> Drive:
     land = mode_weight(scn, t, "land")
     fingers = finger_spread(flap, dbeta, scn) * (1 - dive)
     tail = np.maximum(tail_fan(scn, flight.diag(K.D_AIRSPEED)), land) * (1 - dive)
-    head = np.clip(climb_angle(flight) - flight.body_angle, -HEAD_PITCH_LIMIT, HEAD_PITCH_LIMIT)
+    head = np.clip(flight.climb_angle - flight.body_angle, -HEAD_PITCH_LIMIT, HEAD_PITCH_LIMIT)
     return Drive(angles, fingers, tail, land, head)
 
 
@@ -491,36 +491,10 @@ def glide_drive(scn: Scenario, frames: int) -> Drive:
 # --- the body in the world, in three dimensions ----------------------------------------------
 
 
-def is_3d(flight: Flight) -> bool:
-    """The flight was flown with six degrees of freedom (``simulation.dynamics = "6dof"``)."""
-    return flight.scenario.simulation.dynamics == "6dof"
-
-
-def _sixdof(flight: Flight, slot: int) -> np.ndarray:
-    """The record's column of a ``layout.SIXDOF`` slot (kept after the diagnostics)."""
-    return flight.rec[:, K.N_REC + slot - K.N_STATE]
-
-
-def world_z(flight: Flight) -> np.ndarray:
-    """World Z of the cg at every step (m): the record's in 3-D, zero for a planar flight."""
-    if is_3d(flight):
-        return _sixdof(flight, K.S3_Z)
-    return np.zeros(len(flight.t))
-
-
-def world_vz(flight: Flight) -> np.ndarray:
-    """World Z velocity at every step (m/s): the record's in 3-D, zero for a planar flight."""
-    if is_3d(flight):
-        return _sixdof(flight, K.S3_VZ)
-    return np.zeros(len(flight.t))
-
-
 def attitudes(flight: Flight) -> np.ndarray:
     """(steps, 4) the record's attitude quaternions (w, x, y, z), body to world, of a 3-D
     flight."""
-    if not is_3d(flight):
-        raise ValueError(f"{flight.scenario.name}: a planar flight has no attitude quaternion")
-    return np.column_stack([_sixdof(flight, s) for s in (K.S3_QW, K.S3_QX, K.S3_QY, K.S3_QZ)])
+    return np.column_stack([flight.sixdof_slot(s) for s in (K.S3_QW, K.S3_QX, K.S3_QY, K.S3_QZ)])
 
 
 def quaternion_matrices(q: np.ndarray) -> np.ndarray:
@@ -567,22 +541,5 @@ def body_to_world_3d(flight: Flight, times: np.ndarray) -> tuple[np.ndarray, np.
     rot = quaternion_matrices(attitudes_at(flight, times))
     n = len(times)
     cg_body = np.column_stack([f(flight.diag(K.D_XCG)), f(flight.diag(K.D_YCG)), np.zeros(n)])
-    cg_world = np.column_stack([f(flight.x), f(flight.y), f(world_z(flight))])
+    cg_world = np.column_stack([f(flight.x), f(flight.y), f(flight.z)])
     return rot, cg_world - np.einsum("nab,nb->na", rot, cg_body)
-
-
-def ground_speed(flight: Flight) -> np.ndarray:
-    """Ground speed at every step (m/s): ``Flight.speed`` (X, Y) of a planar flight, and of a
-    3-D flight the length of (vx, vy, vz)."""
-    if is_3d(flight):
-        return np.sqrt(flight.vx**2 + flight.vy**2 + world_vz(flight) ** 2)
-    return flight.speed
-
-
-def climb_angle(flight: Flight) -> np.ndarray:
-    """Climb angle of the ground path at every step (rad): ``Flight.climb_angle`` of a planar
-    flight (toward the heading), and of a 3-D flight the angle of the ground velocity above
-    the horizontal, atan2(vy, |(vx, vz)|)."""
-    if is_3d(flight):
-        return np.arctan2(flight.vy, np.hypot(flight.vx, world_vz(flight)))
-    return flight.climb_angle

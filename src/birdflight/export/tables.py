@@ -44,7 +44,7 @@ def summary(flight: Flight) -> dict[str, Any]:
     scn = flight.scenario
     d = flight.duration
     speed = flight.speed
-    return {
+    out = {
         "scenario": scn.name,
         "model": scn.control.model,
         "duration_s": round(d, 6),
@@ -65,6 +65,9 @@ def summary(flight: Flight) -> dict[str, Any]:
         else td.to_dict(),
         "failure": None if flight.failure is None else flight.failure.to_dict(),
     }
+    if flight.sixdof:  # the end's world Z (final_position_m keeps the plane's X, Y)
+        out["final_z_m"] = float(flight.z[-1])
+    return out
 
 
 def strict_json(data: Any) -> str:

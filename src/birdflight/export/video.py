@@ -393,8 +393,8 @@ def camera_track(flight: Flight, camera: str = "follow") -> CameraTrack:
     samples = int(round(window / dt))
     y = smooth(flight.y, samples)
     n = len(y)
-    three_d = R.is_3d(flight)
-    z = R.world_z(flight)
+    three_d = flight.sixdof
+    z = flight.z
     focus = np.stack([flight.x, y, z if three_d else np.zeros_like(y)], axis=1)
     # The bird's forward and right directions over the ground ((n, 3), unit, horizontal): the
     # heading's +-X in the plane; in 3-D the ground track's (``track_directions``).
@@ -458,7 +458,7 @@ def track_directions(flight: Flight, window: int) -> np.ndarray:
     nose's horizontal direction stands in, and if the nose points straight up or down the
     direction before it."""
     vx = smooth(np.asarray(flight.vx, dtype=float), window)
-    vz = smooth(np.asarray(R.world_vz(flight), dtype=float), window)
+    vz = smooth(np.asarray(flight.vz, dtype=float), window)
     nose = R.quaternion_matrices(R.attitudes(flight))[:, :, 0]
     out = np.stack([vx, np.zeros_like(vx), vz], axis=1)
     slow = np.hypot(vx, vz) < TRACK_LEAST_SPEED
@@ -482,14 +482,14 @@ def info_lines(flight: Flight, ground: float) -> list[str]:
     """The line of figures under the picture at every step: speed, height above the drawn
     ``ground``, climb and body angles; a 3-D flight's speed and climb count vz and its bank
     (roll, right wing down positive) follows."""
-    speed, climb = R.ground_speed(flight), np.degrees(R.climb_angle(flight))
+    speed, climb = flight.speed, np.degrees(flight.climb_angle)
     body = np.degrees(flight.body_angle)
     lines = [
         f"speed {speed[i]:5.1f} m/s   height {flight.y[i] - ground:5.1f} m   "
         f"climb {climb[i]:+5.1f} deg   body {body[i]:+5.1f} deg"
         for i in range(len(flight.t))
     ]
-    if R.is_3d(flight):
+    if flight.sixdof:
         from ..core.columns import SIXDOF_COLUMNS
 
         roll = next(c for c in SIXDOF_COLUMNS if c.name == "roll_deg").values(flight)
@@ -733,7 +733,7 @@ class FlightScene:
 
         # Ground: one large quad, texture coordinates in tiles of GROUND_TILE metres.
         x_mid = 0.5 * (float(np.min(flight.x)) + float(np.max(flight.x)))
-        z_all = R.world_z(flight)
+        z_all = flight.z
         z_mid = 0.5 * (float(np.min(z_all)) + float(np.max(z_all)))  # 0 for a planar flight
         e = GROUND_EXTENT
         corners = np.array(
@@ -807,7 +807,7 @@ class FlightScene:
                 )
 
         # Trail: the whole path as one polyline; points not yet flown sit on the bird.
-        self.path = np.stack([flight.x, flight.y, R.world_z(flight)], axis=1)
+        self.path = np.stack([flight.x, flight.y, flight.z], axis=1)
         self.trail: Any = None
         if trail:
             self.trail = pv.lines_from_points(self.path.copy())
