@@ -162,7 +162,7 @@ def test_3d_motion_uses_the_3d_speed_and_climb(flight3d: Flight) -> None:
 
     air = flight3d.diag(K.D_AIRSPEED)
     np.testing.assert_allclose(flight3d.speed, air, rtol=1e-9)
-    assert np.max(np.abs(flight3d.speed - air)) > 0.5
+    assert np.max(np.abs(np.hypot(flight3d.vx, flight3d.vy) - air)) > 0.5  # the (X, Y) speed
     vh = np.hypot(flight3d.vx, flight3d.vz)
     np.testing.assert_allclose(np.tan(flight3d.climb_angle), flight3d.vy / vh, rtol=1e-9)
 
