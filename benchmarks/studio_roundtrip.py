@@ -16,7 +16,9 @@ which in software GL includes the GPU process's work, such as a new bird's textu
 and, edits a moment apart, to the page having drawn
 the new flight's bird: by the page's own path (the bird held re-animated from animation.bin
 when its geometry key is unchanged) and, edit by edit in turn, by a new .glb every time; and
-after an edit of the bird's mass, which needs its new .glb.
+after edits of the bird itself: its mass (the same mesh: the bird held re-animated) and the
+span of its hand (a new mesh and skeleton: a new .glb, without its images when the page holds
+the textures of the flight's texture key). ``--bird-edits N`` sets how many of each.
 
 The envelope (/api/envelope, core.envelope: the reach region and each target's verdict, which
 the page asks for beside every simulation) is timed too: over HTTP alone, a target moved (the
@@ -191,7 +193,12 @@ def http_round_trip(url: str, repeats: int) -> dict[str, object]:
     }
 
 
-def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
+def _paths(loads: list[str]) -> dict[str, int]:
+    """How many of the birds came each way (``birdLoads``: path, textures, prefetched)."""
+    return {p: loads.count(p) for p in sorted(set(loads))}
+
+
+def browser_round_trip(url: str, repeats: int, bird_repeats: int = 0) -> dict[str, object]:
     from playwright.sync_api import sync_playwright
 
     chromium = chromium_flags.EXECUTABLE
@@ -264,28 +271,40 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
             }""",
             max(5, repeats // 4),
         )
-        # An edit of the bird itself (its mass: a new geometry key), which needs its new .glb.
-        bird_edit = page.evaluate(
-            """async (repeats) => {
-              const s = window.__studio;
-              const out = [];
-              for (let k = 0; k < repeats + 2; k++) {
-                const n = s.flights + s.errors;
-                const t0 = performance.now();
-                const box = document.querySelector('input[aria-label="bird.mass"]');
-                box.value = String(4.0 + 0.01 * (k % 2));
-                box.dispatchEvent(new Event('change', { bubbles: true }));
-                await s.answered(n);
-                const id = s.flight.flight_id;
-                while (s.glbLoaded !== id) await new Promise((r) => setTimeout(r, 2));
-                for (let f = 0; f < 2; f++) await new Promise((r) => requestAnimationFrame(() => r()));  // drawn, and that frame produced
-                if (k >= 2) out.push(performance.now() - t0);
-                await new Promise((r) => setTimeout(r, 300));
-              }
-              return out;
-            }""",
-            max(5, repeats // 6),
-        )
+        # Edits of the bird itself, a moment apart: its mass (the mesh, skeleton and textures
+        # stay: the flight's geometry key is unchanged, so the bird held is re-animated) and
+        # the span of its hand (another mesh and skeleton, the same textures: a new .glb).
+        bird_edits = {
+            key: page.evaluate(
+                """async ([key, values, repeats]) => {
+                  const s = window.__studio;
+                  const out = [], loads = [];
+                  for (let k = 0; k < repeats + 2; k++) {
+                    const n = s.flights + s.errors;
+                    const t0 = performance.now();
+                    const box = document.querySelector(`input[aria-label="${key}"]`);
+                    box.value = String(values[k % 2]);
+                    box.dispatchEvent(new Event('change', { bubbles: true }));
+                    await s.answered(n);
+                    const id = s.flight.flight_id;
+                    while (s.glbLoaded !== id) await new Promise((r) => setTimeout(r, 2));
+                    for (let f = 0; f < 2; f++) await new Promise((r) => requestAnimationFrame(() => r()));  // drawn, and that frame produced
+                    if (k >= 2) {
+                      out.push(performance.now() - t0);
+                      const b = s.birdLoads[s.birdLoads.length - 1];
+                      loads.push([b.path, b.textures || "", b.prefetched ? "prefetched" : ""].join(" ").trim());
+                    }
+                    await new Promise((r) => setTimeout(r, 300));
+                  }
+                  return [out, loads];
+                }""",
+                [key, values, bird_repeats or max(5, repeats // 6)],
+            )
+            for key, values in (
+                ("bird.mass", [4.0, 4.01]),
+                ("wing.semispan_primaries", [0.9, 0.91]),
+            )
+        }
         page.evaluate("window.__studio.setMode('side')")  # where the verdicts are drawn
         verdict = page.evaluate(
             """async (repeats) => {
@@ -320,7 +339,10 @@ def browser_round_trip(url: str, repeats: int) -> dict[str, object]:
         "change_to_bird": _stats(bird),
         "change_to_bird_by_glb": _stats(bird_glb),
         "bird_paths": {p: paths.count(p) for p in sorted(set(paths))},
-        "bird_edit_to_bird": _stats(bird_edit),
+        "bird_edit_to_bird": _stats(bird_edits["bird.mass"][0]),
+        "bird_edit_paths": _paths(bird_edits["bird.mass"][1]),
+        "span_edit_to_bird": _stats(bird_edits["wing.semispan_primaries"][0]),
+        "span_edit_paths": _paths(bird_edits["wing.semispan_primaries"][1]),
         "change_to_verdict": _stats(verdict),
     }
 
@@ -388,6 +410,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=300)
     ap.add_argument("--browser", action="store_true", help="also time the page in Chromium")
+    ap.add_argument(
+        "--bird-edits",
+        type=int,
+        default=0,
+        help="edits of the mass and of the span (0: repeats/18)",
+    )
     ap.add_argument("--clients", type=int, default=8, help="clients at once for the load (0: none)")
     ap.add_argument("--load-seconds", type=float, default=15.0, help="length of each load round")
     args = ap.parse_args()
@@ -401,7 +429,7 @@ def main() -> None:
             "http": http_round_trip(url, args.repeats),
         }
         if args.browser:
-            result["browser"] = browser_round_trip(url, max(20, args.repeats // 3))
+            result["browser"] = browser_round_trip(url, max(20, args.repeats // 3), args.bird_edits)
         if args.clients > 0:
             result["load"] = load(url, proc.pid, args.clients, args.load_seconds)
     finally:
@@ -435,13 +463,15 @@ def main() -> None:
             ("change_to_drawn_without_envelope", "  the same, no envelope requests"),
             ("change_to_bird", "in Chromium: change -> new bird"),
             ("change_to_bird_by_glb", "  the same, a .glb every time (old)"),
-            ("bird_edit_to_bird", "  bird's mass edited -> its new .glb"),
+            ("bird_edit_to_bird", "  bird's mass edited -> its bird"),
+            ("span_edit_to_bird", "  hand's span edited -> its new .glb"),
             ("change_to_verdict", "in Chromium: target -> verdict shown"),
         ):
             s = b[key]
             print(
                 f"  {label:36s} median {s['median_ms']:7.2f} ms  p95 {s['p95_ms']:7.2f} ms  max {s['max_ms']:7.2f} ms"
             )
+        print(f"  mass edits: {b['bird_edit_paths']}; span edits: {b['span_edit_paths']}")
     if "load" in result:
         ld = result["load"]
         assert isinstance(ld, dict)

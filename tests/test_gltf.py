@@ -747,3 +747,96 @@ def test_fly_glb_writes_flight_glb(handcrafted: Scenario, tmp_path: Path) -> Non
     doc, _ = _load(out / "flight.glb")
     assert [a.name for a in doc.animations] == ["flight", "flap_cycle", "glide"]
     assert [n.name for n in doc.nodes].count("target.P2") == 1
+
+
+def _perturbed(scn: Scenario, where: str, field: str) -> Scenario:
+    """``scn`` with one number of the bird or its appearance moved by 7 % (and 1e-3)."""
+    data = scn.model_dump()
+    node = data
+    for part in where.split("."):
+        node = node[part]
+    node[field] = node[field] * 1.07 + 1e-3
+    return Scenario.model_validate(data)
+
+
+def _drawn_arrays(scn: Scenario) -> list[np.ndarray]:
+    from birdflight.export import appearance as A
+
+    m = M.model(scn)
+    return [m.vertices, m.faces, m.uv, m.joints, m.weights, m.rest, *A.paint(scn)]
+
+
+@pytest.mark.parametrize(
+    ("where", "field"),
+    [(where, field) for where, fields in gltf.NOT_DRAWN.items() for field in fields],
+)
+def test_what_the_geometry_key_leaves_out_changes_nothing_drawn(
+    handcrafted: Scenario, where: str, field: str
+) -> None:
+    """Every field ``geometry_key`` leaves out (``NOT_DRAWN``) leaves the mesh, its skin, the
+    rest pose and the painted textures bit for bit as they were, and the key with them; the
+    flight changes (the mass moves the bird)."""
+    other = _perturbed(handcrafted, where, field)
+    assert gltf.geometry_key(other) == gltf.geometry_key(handcrafted)
+    skel = R.skeleton(handcrafted)
+    assert R.skeleton(other) == skel
+    for a, b in zip(_drawn_arrays(handcrafted), _drawn_arrays(other), strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize(
+    ("where", "field", "textures"),
+    [
+        ("wing", "semispan_primaries", False),
+        ("bird.body", "rear", False),
+        ("bird.head", "length", True),
+        ("appearance", "tail_base_length", True),
+    ],
+)
+def test_a_drawn_field_changes_the_geometry_key(
+    handcrafted: Scenario, where: str, field: str, textures: bool
+) -> None:
+    """The span, the body, the head and a colour band are drawn: each is another key; the
+    texture key changes exactly when the painted images do (not for the span or the body)."""
+    from birdflight.export import appearance as A
+
+    other = _perturbed(handcrafted, where, field)
+    assert gltf.geometry_key(other) != gltf.geometry_key(handcrafted)
+    same_images = all(
+        np.array_equal(a, b) for a, b in zip(A.paint(handcrafted), A.paint(other), strict=True)
+    )
+    assert same_images is not textures
+    assert (A.texture_key(other) != A.texture_key(handcrafted)) is textures
+
+
+def test_glb_without_textures_is_the_same_file_with_one_pixel_images(
+    handcrafted: Scenario, tmp_path: Path
+) -> None:
+    """``build(textures=False)``: the same document but the two images, one pixel each, and the
+    scene names the texture key of the images left out; the Khronos validator passes it."""
+    from birdflight.export import appearance as A
+
+    f = fly(with_(handcrafted, simulation={"duration": 0.5}))
+    full, bare = gltf.build(f), gltf.build(f, textures=False)
+    assert full.scenes[0].extras["textures"] == "painted"
+    assert bare.scenes[0].extras["textures"] == "placeholders"
+    assert bare.scenes[0].extras["texture_key"] == A.texture_key(f.scenario)
+    assert full.scenes[0].extras["texture_key"] == A.texture_key(f.scenario)
+    blob_full, blob_bare = full.binary_blob(), bare.binary_blob()
+    pngs = [
+        blob_bare[v.byteOffset : v.byteOffset + v.byteLength]
+        for v in (bare.bufferViews[i.bufferView] for i in bare.images)
+    ]
+    assert pngs == list(gltf.PLACEHOLDER_PNGS)
+    assert len(blob_bare) < len(blob_full) - 200_000  # two 512 px images left out
+    # Everything but the images is the same: every accessor's bytes.
+    for a, b in zip(full.accessors, bare.accessors, strict=True):
+        va, vb = full.bufferViews[a.bufferView], bare.bufferViews[b.bufferView]
+        assert (a.count, a.type, a.componentType) == (b.count, b.type, b.componentType)
+        assert (
+            blob_full[va.byteOffset : va.byteOffset + va.byteLength]
+            == blob_bare[vb.byteOffset : vb.byteOffset + vb.byteLength]
+        )
+    path = tmp_path / "bare.glb"
+    path.write_bytes(b"".join(bare.save_to_bytes()))
+    _validate(path)

@@ -266,6 +266,54 @@ def test_animation_payload_is_the_glb_flight_animation(client: httpx.Client, mom
     assert client.get("/api/flights/feedbeef/animation.bin").status_code == 404
 
 
+def test_a_mass_edit_keeps_the_bird_and_a_span_edit_keeps_its_textures(
+    client: httpx.Client, moment: dict
+):
+    """The mass moves the flight, not the mesh: the geometry key stays (the page re-animates
+    the bird it holds). The hand's span is another mesh with the same images: a new geometry
+    key, the same texture key, and bird.glb is the flight's .glb with one-pixel images. The
+    answer's headers carry the flight's id and keys (the page fetches the bird on them)."""
+    import pygltflib
+
+    from birdflight.studio.server import FLIGHT_HEADERS
+
+    f = client.post("/api/simulate", json={"scenario": moment})
+    assert {h: f.headers[h] for h in FLIGHT_HEADERS.values()} == {
+        h: f.json()[k] for k, h in FLIGHT_HEADERS.items()
+    }
+    f = f.json()
+    mass = moment.get("bird", {}).get("mass", 4.0)
+    heavier = client.post(
+        "/api/simulate", json={"scenario": _changed(moment, "bird", "mass", mass * 1.05)}
+    ).json()
+    assert heavier["ok"] and heavier["geometry_key"] == f["geometry_key"]
+    assert heavier["texture_key"] == f["texture_key"]
+    assert heavier["summary"] != f["summary"]  # another flight
+    span = moment.get("wing", {}).get("semispan_primaries", 0.7)
+    longer = client.post(
+        "/api/simulate",
+        json={"scenario": _changed(moment, "wing", "semispan_primaries", span + 0.05)},
+    ).json()
+    assert longer["geometry_key"] != f["geometry_key"]
+    assert longer["texture_key"] == f["texture_key"]
+    paler = client.post(
+        "/api/simulate", json={"scenario": _changed(moment, "appearance", "plumage", "#806040")}
+    ).json()
+    assert paler["texture_key"] != f["texture_key"]
+    full = client.get(longer["downloads"]["glb"])
+    bare = client.get(longer["downloads"]["glb_untextured"])
+    assert bare.status_code == 200 and bare.headers["content-type"] == "model/gltf-binary"
+    a, b = (
+        pygltflib.GLTF2.load_from_bytes(full.content),
+        pygltflib.GLTF2.load_from_bytes(bare.content),
+    )
+    assert b.scenes[0].extras["texture_key"] == longer["texture_key"]
+    assert b.scenes[0].extras["textures"] == "placeholders"
+    assert len(bare.content) < len(full.content) - 200_000
+    assert [n.name for n in a.nodes] == [n.name for n in b.nodes]
+    assert client.get("/api/flights/feedbeef/bird.glb").status_code == 404
+
+
 def test_handcrafted_flight_has_no_search(client: httpx.Client, root: Path):
     scn = client.post("/api/open", json={"path": "scenarios/eagle_handcrafted.toml"}).json()
     r = client.post("/api/simulate", json={"scenario": scn["scenario"]})

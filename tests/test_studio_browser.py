@@ -764,9 +764,83 @@ def test_an_edit_that_keeps_the_bird_animates_it_without_a_glb(tab: Page):
     tab.shot("21_same_flight_from_its_glb.png", "#view")
 
 
-def test_an_edit_of_the_bird_loads_its_new_glb(tab: Page):
-    """A longer hand (wing.semispan_primaries) is another mesh and skeleton: a new .glb."""
+def _direct(flight: dict) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The bird of a flight's scenario as ``export.gltf.build`` makes it here, away from the
+    studio: its mesh's POSITION accessor and its two images sampled as ``birdInfo`` samples."""
+    import pygltflib
+
+    from birdflight.core.flight import fly
+    from birdflight.export import gltf
+    from birdflight.scenario import from_dict
+
+    scn = from_dict(flight["scenario"], "test")
+    short = scn.model_copy(
+        update={"simulation": scn.simulation.model_copy(update={"duration": 0.2})}
+    )
+    doc = pygltflib.GLTF2.load_from_bytes(b"".join(gltf.build(fly(short)).save_to_bytes()))
+    blob = doc.binary_blob()
+    acc = doc.accessors[doc.meshes[0].primitives[0].attributes.POSITION]
+    view = doc.bufferViews[acc.bufferView]
+    positions = np.frombuffer(blob, "<f4", acc.count * 3, view.byteOffset or 0)
+    images = {}
+    for slot, image in zip(("map", "normalMap"), doc.images, strict=True):
+        v = doc.bufferViews[image.bufferView]
+        png = blob[v.byteOffset : v.byteOffset + v.byteLength]
+        pixels = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+        images[slot] = pixels[::BIRD_STEP, ::BIRD_STEP].reshape(-1)
+    return positions, images
+
+
+BIRD_STEP = 8  # birdInfo's sampling of the textures (every 8th pixel of 512)
+
+
+def _assert_bird_is(tab: Page, flight: dict) -> dict:
+    """The bird the page draws is the flight's own: its mesh's rest positions are the .glb's
+    built directly (bit for bit, float32) and its textures are that .glb's images (within one
+    level of 255: the browser's PNG decoder)."""
+    info = tab.hooks(f"birdInfo({BIRD_STEP})")
+    positions, images = _direct(flight)
+    np.testing.assert_array_equal(np.asarray(info["positions"], dtype=np.float32), positions)
+    assert info["textureKey"] == flight["texture_key"]
+    for slot, want in images.items():
+        got = np.asarray(info["pixels"][slot], dtype=int)
+        assert got.shape == want.shape, slot
+        assert np.abs(got - want.astype(int)).max() <= 1, slot
+    return info
+
+
+def test_a_mass_edit_flies_the_bird_held_with_the_new_flight(tab: Page):
+    """The mass is not drawn: a heavier bird keeps the geometry key, so the page fetches the new
+    flight's animation.bin only; the bird it draws is the one a .glb of the new scenario holds."""
+    tab.page.evaluate("performance.setResourceTimingBufferSize(10000)")
     before = tab.flight()
+    glbs, birds = _fetched(tab, "flight.glb"), _fetched(tab, "bird.glb")
+    tab.open_group("bird")
+    box = tab.field("bird.mass").locator("input.num")
+    box.scroll_into_view_if_needed()
+    mass = float(box.input_value())
+    n = tab.count()
+    box.fill(f"{mass * 1.1:g}")
+    box.press("Enter")
+    tab.wait_idle(n)
+    after = tab.flight()
+    assert after["scenario"]["bird"]["mass"] == pytest.approx(mass * 1.1)
+    assert after["summary"] != before["summary"]
+    assert after["geometry_key"] == before["geometry_key"]
+    load = tab.hooks("birdLoads")[-1]
+    assert load["flight"] == after["flight_id"] and load["path"] == "animation"
+    assert _fetched(tab, "flight.glb") == glbs and _fetched(tab, "bird.glb") == birds
+    _assert_bird_is(tab, after)
+
+
+def test_an_edit_of_the_bird_loads_its_new_glb(tab: Page):
+    """A longer hand (wing.semispan_primaries) is another mesh and skeleton: a new .glb, without
+    its images (the page keeps the textures of the same texture key, decoded and on the GPU);
+    the bird drawn is the new scenario's, its textures its own. A new colour is new images."""
+    tab.page.evaluate("performance.setResourceTimingBufferSize(10000)")
+    before = tab.flight()
+    old = tab.hooks(f"birdInfo({BIRD_STEP})")
+    birds = _fetched(tab, "bird.glb")
     glbs, anims = _fetched(tab, "flight.glb"), _fetched(tab, "animation.bin")
     tab.open_group("wing")
     box = tab.field("wing.semispan_primaries").locator("input.num")
@@ -780,4 +854,64 @@ def test_an_edit_of_the_bird_loads_its_new_glb(tab: Page):
     assert after["scenario"]["wing"]["semispan_primaries"] == pytest.approx(value + 0.03)
     assert after["geometry_key"] != before["geometry_key"]
     assert tab.hooks("birdLoads")[-1]["path"] == "glb"
-    assert _fetched(tab, "flight.glb") == glbs + 1 and _fetched(tab, "animation.bin") == anims
+    assert tab.hooks("birdLoads")[-1]["textures"] == "held"
+    assert after["texture_key"] == before["texture_key"]
+    assert _fetched(tab, "bird.glb") == birds + 1  # the new .glb, once, without its images
+    assert _fetched(tab, "flight.glb") == glbs and _fetched(tab, "animation.bin") == anims
+    info = _assert_bird_is(tab, after)
+    assert len(info["positions"]) != len(old["positions"]) or info["positions"] != old["positions"]
+    tab.shot("22_bird_after_a_span_edit.png", "#view")
+    # Another plumage colour: other images, fetched with the .glb (none kept from before).
+    tab.open_group("appearance")
+    colour = tab.field("appearance.plumage").locator("input").first
+    colour.scroll_into_view_if_needed()
+    n = tab.count()
+    colour.fill("#8a6a3a")
+    colour.press("Enter")
+    tab.wait_idle(n)
+    paler = tab.flight()
+    assert paler["scenario"]["appearance"]["plumage"] == "#8a6a3a"
+    assert paler["texture_key"] != after["texture_key"]
+    assert tab.hooks("birdLoads")[-1]["textures"] == "fetched"
+    assert _fetched(tab, "flight.glb") == glbs + 1
+    new = _assert_bird_is(tab, paler)
+    assert new["pixels"]["map"] != info["pixels"]["map"]
+
+
+def test_the_ground_is_the_meadow_and_the_bird_casts_its_shadow(tab: Page):
+    """The ground wears the video's meadow (/api/ground.png) and the bird, flown low and seen
+    from above, casts the sun's shadow on it: ground pixels that keep their hue at 0.3 of their
+    light (SHADE) where the bird, hidden, leaves them lit."""
+    tab.page.wait_for_function("window.__studio.groundLoaded()", timeout=20_000)
+    n = tab.count()
+    tab.page.evaluate(
+        """() => { const b = document.querySelector('input[aria-label="initial.position[1]"]');
+                   b.value = '2.5'; b.dispatchEvent(new Event('change', { bubbles: true })); }"""
+    )
+    tab.wait_idle(n)
+    assert tab.flight()["series"]["y"][0] == pytest.approx(2.5)
+    tab.hooks("setMode('orbit')")
+    tab.hooks("setTime(0.3)")
+    box = tab.page.locator("#view").bounding_box()
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    tab.page.mouse.move(cx, cy)  # turn the orbit camera to look down on the bird
+    tab.page.mouse.down()
+    tab.page.mouse.move(cx + 60, cy + 160, steps=8)
+    tab.page.mouse.up()
+    frames = "new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)))"
+    tab.page.evaluate(frames)
+    tab.shot("23_meadow_and_the_birds_shadow.png", "#view")
+    lit_and_shade = tab.view_pixels().astype(float)
+    tab.hooks("setBirdVisible(false)")
+    tab.page.evaluate(frames)
+    lit = tab.view_pixels().astype(float)
+    tab.hooks("setBirdVisible(true)")
+    assert lit.mean(axis=(0, 1))[1] > lit.mean(axis=(0, 1))[0]  # green grass
+    ratio = lit_and_shade / np.maximum(lit, 1.0)
+    shaded = (
+        (np.abs(ratio.mean(axis=2) - 0.3) < 0.08)
+        & (np.ptp(ratio, axis=2) < 0.12)  # the same hue: ground, not the brown bird
+        & (lit.min(axis=2) > 30)
+    )
+    print("shaded pixels:", int(shaded.sum()), "of", shaded.size)
+    assert shaded.sum() > 1500

@@ -21,12 +21,15 @@ converted.  The noise is seeded, so the same scenario paints the same bytes.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import struct
 import zlib
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.params import Scenario
+from ..core.params import Appearance, Scenario
 
 SIZE = 512  # atlas width and height (px)
 REGIONS: dict[str, tuple[float, float, float, float]] = {  # (u0, v0, u1, v1)
@@ -100,11 +103,57 @@ def _scales(s: np.ndarray, t: np.ndarray, n_s: float, n_t: float) -> np.ndarray:
     return np.clip(1 - ((ft - 0.5) * 2) ** 2, 0, 1) ** 0.5 * (0.35 + 0.65 * fs)
 
 
-def paint(scn: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """The colour atlas (SIZE, SIZE, 3) sRGB 0..1 and the relief's height (SIZE, SIZE) 0..1."""
-    from . import rig as R
+@dataclass(frozen=True)
+class PaintInputs:
+    """All that ``paint`` reads of a scenario: the appearance, the head's length, the length
+    from the neck's base to the tip of the head (along the body axis, m) and, with two wing
+    bars, the arm's share of the coverts' span.  The textures' cache and ``texture_key`` are
+    keyed on these, so an edit of the mass or of the span leaves the textures as they are."""
 
-    ap = scn.appearance
+    appearance: Appearance
+    head_length: float
+    head_span: float
+    arm_share: float | None
+
+    @classmethod
+    def of(cls, scn: Scenario) -> PaintInputs:
+        from . import rig as R
+
+        lay = R.layout(scn)
+        hd = scn.bird.head
+        return cls(
+            appearance=scn.appearance,
+            head_length=hd.length,
+            head_span=float(lay.head[0] + hd.length - lay.neck_base[0]),
+            arm_share=(
+                scn.wing.semispan_secondaries / lay.coverts_end
+                if scn.appearance.wing_bars >= 2
+                else None
+            ),
+        )
+
+    def key(self) -> str:
+        text = json.dumps(
+            [
+                self.appearance.model_dump(mode="json"),
+                self.head_length,
+                self.head_span,
+                self.arm_share,
+            ]
+        )
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def texture_key(scn: Scenario) -> str:
+    """What the textures of ``scn``'s bird are painted from (``PaintInputs``), hashed: equal
+    keys, the same PNG bytes."""
+    return PaintInputs.of(scn).key()
+
+
+def paint(scn: Scenario | PaintInputs) -> tuple[np.ndarray, np.ndarray]:
+    """The colour atlas (SIZE, SIZE, 3) sRGB 0..1 and the relief's height (SIZE, SIZE) 0..1."""
+    inp = scn if isinstance(scn, PaintInputs) else PaintInputs.of(scn)
+    ap = inp.appearance
     rng = np.random.default_rng(12)
     img = np.zeros((SIZE, SIZE, 3))
     height = np.zeros((SIZE, SIZE))
@@ -122,19 +171,16 @@ def paint(scn: Scenario) -> tuple[np.ndarray, np.ndarray]:
     # Head and neck: crown and face, golden nape and hind neck, neck sides (iridescent if the
     # neck has a sheen colour), the eye.
     rr, cc, s, t = _grid(REGIONS["head"])
-    lay = R.layout(scn)
-    hd = scn.bird.head
-    x_front = lay.head[0] + hd.length
-    span = x_front - lay.neck_base[0]
+    length, span = inp.head_length, inp.head_span
     col = np.broadcast_to(rgb(ap.head), s.shape + (3,)).copy()
-    neck_part = _step(s, (hd.length * 1.2) / span, 0.15)
+    neck_part = _step(s, (length * 1.2) / span, 0.15)
     sheen = 0.5 + 0.5 * np.sin(2 * np.pi * (2.5 * s + 1.5 * t))
     neck_col = _mix(np.broadcast_to(rgb(ap.neck), col.shape), rgb(ap.neck_sheen), sheen)
     col = _mix(col, neck_col, neck_part)
-    nape = _step(s, (hd.length * 1.5) / span, 0.12) * (1 - _step(t, 0.45, 0.15))
+    nape = _step(s, (length * 1.5) / span, 0.12) * (1 - _step(t, 0.45, 0.15))
     col = _mix(col, rgb(ap.nape), nape)
-    s_eye = (hd.length * 0.45) / span
-    d_eye = np.hypot((s - s_eye) * span / (0.16 * hd.length), (t - 0.47) / 0.07)
+    s_eye = (length * 0.45) / span
+    d_eye = np.hypot((s - s_eye) * span / (0.16 * length), (t - 0.47) / 0.07)
     col = _mix(col, rgb(ap.eye), 1 - _step(d_eye, 1.0, 0.25))
     col = _mix(col, np.zeros(3), 1 - _step(d_eye, 0.45, 0.2))
     img[rr, cc], height[rr, cc] = col, SOFT * _scales(s, t, 22, 14) * (1 - (d_eye < 1.2))
@@ -161,8 +207,8 @@ def paint(scn: Scenario) -> tuple[np.ndarray, np.ndarray]:
     chord = np.where(t < 0.5, 1 - 2 * t, 2 * t - 1)  # 0 at the leading edge, 1 at the cut
     col = _mix(np.broadcast_to(plumage, s.shape + (3,)), under, _step(t, 0.5, 0.01))
     col = col * (1 - 0.18 * (1 - _step(chord, 0.12, 0.1)))[..., None]  # dark leading edge
-    if ap.wing_bars >= 2:
-        arm = scn.wing.semispan_secondaries / lay.coverts_end
+    if ap.wing_bars >= 2 and inp.arm_share is not None:
+        arm = inp.arm_share
         bar = (1 - _step(np.abs(chord - 0.85), 0.08, 0.03)) * (1 - _step(s, 0.85 * arm, 0.05))
         bar *= (t < 0.5) * _step(s, 0.12, 0.05)
         col = _mix(col, rgb(ap.wing_bar_colour), bar)
@@ -235,15 +281,17 @@ def png(image: np.ndarray) -> bytes:
 def textures(scn: Scenario) -> tuple[bytes, bytes]:
     """PNG bytes of the colour atlas and of the normal map of ``scn``'s bird.
 
-    They depend only on the bird, its wing and its appearance (``paint``, ``rig.layout``), so
-    they are painted and encoded once for each (the last 16 kept): an edit of the beat, the
-    course or the control in the studio rebuilds the .glb without them (painting and encoding
-    were 100 of the 240 ms of building the moment flight's .glb)."""
-    key = "|".join(m.model_dump_json() for m in (scn.bird, scn.wing, scn.appearance))
+    They depend only on what ``paint`` reads (``PaintInputs``: the appearance and two lengths
+    of the head), so they are painted and encoded once for each (the last 16 kept): an edit of
+    the beat, the course, the control, the mass or the wing's planform in the studio rebuilds
+    the .glb without them (painting and encoding were 100 of the 240 ms of building the moment
+    flight's .glb)."""
+    inp = PaintInputs.of(scn)
+    key = inp.key()
     if key not in _TEXTURES:
         if len(_TEXTURES) >= 16:
             _TEXTURES.pop(next(iter(_TEXTURES)))
-        colour, height = paint(scn)
+        colour, height = paint(inp)
         _TEXTURES[key] = (png(colour), png(normal_map(height)))
     return _TEXTURES[key]
 

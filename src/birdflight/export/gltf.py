@@ -38,9 +38,11 @@ carrying a small sphere.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pygltflib as g
@@ -280,12 +282,39 @@ def flight_tracks(flight: Flight, fps: int = DEFAULT_FPS) -> Tracks:
     return _tracks(skel.parents, rest_local, *_flight_clip(flight, fps), "flight")
 
 
+#: Fields of the bird and its appearance that nothing drawn reads: the masses, the tail's
+#: aerodynamics and the speeds at which the tail spreads (they move the flight and its
+#: animation, which ``flight_tracks`` carries, not the mesh, skeleton, rest pose, skin or
+#: textures; tests/test_gltf.py perturbs each and compares the model and textures bit for bit).
+NOT_DRAWN: dict[str, tuple[str, ...]] = {
+    "bird": ("mass", "wing_mass_fraction", "head_mass_fraction"),
+    "bird.tail": ("incidence", "profile_drag", "max_angle", "downwash_gradient"),
+    "appearance": ("tail_spread_speed", "tail_closed_speed"),
+}
+
+
+def drawn(scn: Scenario) -> dict[str, Any]:
+    """The bird, its wing and its appearance (the models' fields, SI) without ``NOT_DRAWN``:
+    what a .glb's mesh, skeleton, rest pose, skin and textures are built from."""
+    data: dict[str, Any] = {
+        name: getattr(scn, name).model_dump(mode="json") for name in ("bird", "wing", "appearance")
+    }
+    for where, fields in NOT_DRAWN.items():
+        node = data
+        for part in where.split("."):
+            node = node[part]
+        for f in fields:
+            node.pop(f)
+    return data
+
+
 def geometry_key(scn: Scenario) -> str:
-    """What a .glb's mesh, skeleton, rest pose, skin and textures depend on (the bird, its wing
-    and its appearance; ``mesh.model``, ``rig.skeleton``, ``rig.rest_pose``,
-    ``appearance.textures``), hashed: two flights with one key differ only in their
-    animations and target markers."""
-    text = "|".join(m.model_dump_json() for m in (scn.bird, scn.wing, scn.appearance))
+    """What a .glb's mesh, skeleton, rest pose, skin and textures depend on (``drawn``: the
+    bird, its wing and its appearance but the masses and the tail's aerodynamics;
+    ``mesh.model``, ``rig.skeleton``, ``rig.rest_pose``, ``appearance.textures``), hashed: two
+    flights with one key differ only in their animations and target markers.  A mass edit
+    keeps the key: the studio re-animates the bird it holds."""
+    text = json.dumps(drawn(scn), sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -299,9 +328,22 @@ def _gltf_local(parents: tuple[int, ...], body: np.ndarray) -> np.ndarray:
     return local
 
 
-def build(flight: Flight, fps: int = DEFAULT_FPS) -> g.GLTF2:
+#: The two images of a .glb built without its textures (``build(textures=False)``): one pixel
+#: each, a mid grey and the flat normal (0, 0, 1).
+PLACEHOLDER_PNGS = (
+    A.png(np.full((1, 1, 3), 0.5)),
+    A.png(np.array([[[0.5, 0.5, 1.0]]])),
+)
+
+
+def build(flight: Flight, fps: int = DEFAULT_FPS, textures: bool = True) -> g.GLTF2:
     """The glTF document of ``flight`` (binary blob attached), keys at whole frames of ``fps``
-    (one of ``FRAME_RATES``); ``write`` saves it."""
+    (one of ``FRAME_RATES``); ``write`` saves it.
+
+    ``textures=False``: the same document with one-pixel images (``PLACEHOLDER_PNGS``) in place
+    of the colour atlas and the normal map, for a viewer that holds the textures of the same
+    ``appearance.texture_key`` (the studio, after an edit of the bird's shape alone); the
+    scene's extras name the key (``texture_key``) either way."""
     if fps not in FRAME_RATES:
         raise ValueError(f"frame rate {fps!r} fps: allowed {', '.join(map(str, FRAME_RATES))} fps")
     scn = flight.scenario
@@ -311,7 +353,7 @@ def build(flight: Flight, fps: int = DEFAULT_FPS) -> g.GLTF2:
     w = _Writer()
 
     # Textures: colour atlas (sRGB) and normal map.
-    colour_png, normal_png = A.textures(scn)
+    colour_png, normal_png = A.textures(scn) if textures else PLACEHOLDER_PNGS
     images = [
         g.Image(name="plumage", mimeType="image/png", bufferView=_add_bytes(w, colour_png)),
         g.Image(name="plumage.normal", mimeType="image/png", bufferView=_add_bytes(w, normal_png)),
@@ -319,7 +361,7 @@ def build(flight: Flight, fps: int = DEFAULT_FPS) -> g.GLTF2:
     samplers_tex = [
         g.Sampler(magFilter=_LINEAR, minFilter=_LINEAR_MIPMAP_LINEAR, wrapS=_CLAMP, wrapT=_CLAMP)
     ]
-    textures = [g.Texture(sampler=0, source=0), g.Texture(sampler=0, source=1)]
+    texture_list = [g.Texture(sampler=0, source=0), g.Texture(sampler=0, source=1)]
     plumage = g.Material(
         name="plumage",
         pbrMetallicRoughness=g.PbrMetallicRoughness(
@@ -437,6 +479,8 @@ def build(flight: Flight, fps: int = DEFAULT_FPS) -> g.GLTF2:
                         "glide": {"frames": frames["glide"], "loop": True},
                     },
                     "axes": "x_gltf = -z_world, y_gltf = Y_world (up), z_gltf = X_world; metres",
+                    "texture_key": A.texture_key(scn),
+                    "textures": "painted" if textures else "placeholders",
                 },
             )
         ],
@@ -452,7 +496,7 @@ def build(flight: Flight, fps: int = DEFAULT_FPS) -> g.GLTF2:
         ],
         animations=animations,
         materials=materials,
-        textures=textures,
+        textures=texture_list,
         images=images,
         samplers=samplers_tex,
         accessors=w.accessors,

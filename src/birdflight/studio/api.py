@@ -33,11 +33,16 @@ is wrong (malformed, too big, a path outside the roots, an unknown flight) or th
     POST /api/save      SaveRequest    SavedOut        write that TOML inside a root (409 if
                                                         the file exists and not overwrite)
     GET  /api/flights/{id}/flight.glb                  skinned, animated bird (``export.gltf``)
+    GET  /api/flights/{id}/bird.glb                    the same with one-pixel textures: the
+                                                        page keeps the textures it holds when
+                                                        the flight's ``texture_key`` is unchanged
     GET  /api/flights/{id}/animation.bin               the .glb's ``flight`` animation alone
                                                         (``ANIMATION_FORMAT``): the page
                                                         re-animates the bird it holds when the
                                                         flight's ``geometry_key`` is unchanged
     GET  /api/flights/{id}/trajectory.csv              ``export.tables.write_csv``
+    GET  /api/ground.png                               the meadow of the studio's ground (one
+                                                        tile of ``export.video.ground_texture``)
     POST /api/flights/{id}/video  VideoRequest JobOut  start an MP4 render (``export.video``)
     GET  /api/jobs/{id}                JobOut          its progress
     POST /api/jobs/{id}/cancel         JobOut
@@ -240,6 +245,10 @@ class TimingOut(Message):
 
 class DownloadsOut(Message):
     glb: str
+    glb_untextured: str = Field(
+        description="The same .glb with one-pixel images for its textures, for a page that "
+        "holds the textures of the flight's texture_key"
+    )
     animation: str
     csv: str
     video: str
@@ -265,6 +274,10 @@ class FlightOut(Message):
     geometry_key: str = Field(
         description="What the .glb's mesh, skeleton and textures depend on "
         "(export.gltf.geometry_key): equal keys, the same bird but its animation"
+    )
+    texture_key: str = Field(
+        description="What the .glb's textures are painted from (export.appearance.texture_key): "
+        "equal keys, the same images"
     )
     timing: TimingOut
     downloads: DownloadsOut

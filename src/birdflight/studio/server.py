@@ -95,6 +95,18 @@ def _json(model: BaseModel, status: int = 200, headers: dict[str, str] | None = 
     return Response(model.model_dump_json(), status, headers, media_type="application/json")
 
 
+#: Headers of a flight's answer (/api/simulate): its id and its bird's keys, as in the body.
+FLIGHT_HEADERS = {
+    "flight_id": "X-Birdflight-Flight",
+    "geometry_key": "X-Birdflight-Geometry-Key",
+    "texture_key": "X-Birdflight-Texture-Key",
+}
+
+
+def bird_headers(out: api.FlightOut) -> dict[str, str]:
+    return {header: str(getattr(out, field)) for field, header in FLIGHT_HEADERS.items()}
+
+
 def _error(err: StudioError) -> Response:
     return _json(api.ErrorResponse(error=err.error), err.status)
 
@@ -475,7 +487,9 @@ class Studio:
                 await anyio.sleep(0.001)
         out: api.FlightOut = await self.in_worker(self._simulate, raw)
         out.timing.server_ms = round((time.perf_counter() - t0) * 1e3, 3)
-        return _json(out)
+        # The flight and its bird's keys in the headers too: the page asks for the bird (its
+        # .glb or animation) as they arrive, while it still reads and checks the JSON.
+        return _json(out, headers=bird_headers(out))
 
     async def envelope(self, request: Request) -> Response:
         """The envelope in a worker of its own (one at a time, the newest request of a tab
@@ -522,6 +536,14 @@ class Studio:
 
     async def glb(self, request: Request) -> Response:
         return await self._download(request, self.service.glb, "model/gltf-binary", "glb")
+
+    async def ground(self, request: Request) -> Response:
+        data = await self.in_worker(self.service.ground_png)
+        return Response(data, media_type="image/png", headers={"Cache-Control": "max-age=3600"})
+
+    async def glb_untextured(self, request: Request) -> Response:
+        data = await self.in_worker(self.service.glb_untextured, request.path_params["fid"])
+        return Response(data, media_type="model/gltf-binary")
 
     async def animation(self, request: Request) -> Response:
         data = await self.in_worker(self.service.animation, request.path_params["fid"])
@@ -603,6 +625,8 @@ class Studio:
             Route("/api/toml", self.toml, methods=["POST"]),
             Route("/api/save", self.save, methods=["POST"]),
             Route("/api/flights/{fid:str}/flight.glb", self.glb),
+            Route("/api/flights/{fid:str}/bird.glb", self.glb_untextured),
+            Route("/api/ground.png", self.ground),
             Route("/api/flights/{fid:str}/animation.bin", self.animation),
             Route("/api/flights/{fid:str}/trajectory.csv", self.csv),
             Route("/api/flights/{fid:str}/video", self.video_start, methods=["POST"]),

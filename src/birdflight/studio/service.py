@@ -68,6 +68,9 @@ LIMITS = Limits(
     video_timeout_s=900.0,
     video_max_bytes=200_000_000,
 )
+#: Pixels a side of the studio's meadow tile (the video's has 2048 over the same 128 m: the
+#: studio's views are nearer the bird and its page decodes the image at start; 12.5 cm a pixel).
+GROUND_PIXELS = 1024
 #: Flights kept for the downloads (the newest first out of the cache is the oldest used).
 KEEP_FLIGHTS = 16
 KEEP_GLB = 4
@@ -373,11 +376,14 @@ class Service:
         self.limits = limits
         self.flights = _Cache(KEEP_FLIGHTS)
         self._glb = _Cache(KEEP_GLB)
+        self._glb_untextured = _Cache(KEEP_GLB)
         self._animations = _Cache(KEEP_GLB)
         self._regions = _Cache(KEEP_REGIONS)
         self._legs = _Cache(KEEP_REGIONS)  # legs already judged, per scenario but its targets
         self._legs_lock = threading.Lock()
         self._build_locks: dict[str, threading.Lock] = {}
+        self._ground: bytes | None = None
+        self._ground_lock = threading.Lock()
         self._lock = threading.Lock()
 
     def warm_up(self, scn: Scenario | None = None) -> float:
@@ -400,6 +406,7 @@ class Service:
 
         with contextlib.suppress(Exception):
             E.envelope(scn if scn is not None else Scenario())
+        self.ground_png()  # the page asks for it once, at its start
 
     def simulate(self, data: Any) -> FlightOut:
         """Validate and fly a file-form scenario; raises ``StudioError``."""
@@ -538,6 +545,7 @@ class Service:
         self, fid: str, flight: Flight, scn: Scenario, t0: float, t1: float, t2: float
     ) -> FlightOut:
         from ..export import tables
+        from ..export.appearance import texture_key
         from ..export.gltf import geometry_key
         from ..export.video import ground_level
 
@@ -560,9 +568,11 @@ class Service:
             heading=scn.initial.heading,
             ground_y_m=ground_level(flight),
             geometry_key=geometry_key(scn),
+            texture_key=texture_key(scn),
             timing=TimingOut(validate_ms=0.0, simulate_ms=0.0, server_ms=0.0),
             downloads=DownloadsOut(
                 glb=f"/api/flights/{fid}/flight.glb",
+                glb_untextured=f"/api/flights/{fid}/bird.glb",
                 animation=f"/api/flights/{fid}/animation.bin",
                 csv=f"/api/flights/{fid}/trajectory.csv",
                 video=f"/api/flights/{fid}/video",
@@ -612,10 +622,35 @@ class Service:
 
         return self._once(self._glb, "glTF", fid, lambda f: b"".join(gltf.build(f).save_to_bytes()))
 
+    def glb_untextured(self, fid: str) -> bytes:
+        """The flight's .glb with one-pixel images for its textures (``gltf.build(textures=
+        False)``): for a page that holds the textures of the flight's ``texture_key``, which
+        then neither downloads nor decodes nor uploads them again."""
+        from ..export import gltf
+
+        return self._once(
+            self._glb_untextured,
+            "glTF (untextured)",
+            fid,
+            lambda f: b"".join(gltf.build(f, textures=False).save_to_bytes()),
+        )
+
     def animation(self, fid: str) -> bytes:
         """The .glb's ``flight`` animation alone (``api.ANIMATION_FORMAT``): the same keys,
         without the mesh, skeleton and textures the page already holds."""
         return self._once(self._animations, "animation", fid, lambda f: _animation_bin(f, fid))
+
+    def ground_png(self) -> bytes:
+        """The meadow the studio's ground wears: one tile of the video's ground texture
+        (``export.video.ground_texture``, ``GROUND_TILE`` metres a side) at ``GROUND_PIXELS``
+        pixels, as PNG; made once."""
+        with self._ground_lock:
+            if self._ground is None:
+                from ..export import appearance
+                from ..export.video import ground_texture
+
+                self._ground = appearance.png(ground_texture(GROUND_PIXELS) / 255.0)
+            return self._ground
 
     def csv(self, fid: str) -> bytes:
         """``export.tables.write_csv`` of the flight."""

@@ -87,7 +87,7 @@ async function get<T>(url: string, name: string): Promise<T> {
   return answer<T>(res, name);
 }
 
-async function post<Req, T>(url: string, reqName: string, body: Req, name: string): Promise<T> {
+async function post<Req, T>(url: string, reqName: string, body: Req, name: string, onHeaders?: (h: Headers) => void): Promise<T> {
   check<Req>(reqName, body);
   let res: Response;
   try {
@@ -95,7 +95,17 @@ async function post<Req, T>(url: string, reqName: string, body: Req, name: strin
   } catch (e) {
     throw new ApiFailure({ kind: "request", message: `the studio server does not answer (${String(e)})`, problems: [] });
   }
+  if (res.ok && onHeaders) onHeaders(res.headers);
   return answer<T>(res, name);
+}
+
+/** A flight's id and its bird's keys from the headers of its answer (server.FLIGHT_HEADERS),
+ * before its JSON is read; null when the answer carries none (an error). */
+export function flightHeaders(h: Headers): { flight_id: string; geometry_key: string; texture_key: string } | null {
+  const flight_id = h.get("X-Birdflight-Flight");
+  const geometry_key = h.get("X-Birdflight-Geometry-Key");
+  const texture_key = h.get("X-Birdflight-Texture-Key");
+  return flight_id && geometry_key && texture_key ? { flight_id, geometry_key, texture_key } : null;
 }
 
 export const api = {
@@ -104,7 +114,8 @@ export const api = {
   files: () => get<FilesOut>("/api/files", "FilesOut"),
   open: (req: OpenRequest) => post<OpenRequest, ScenarioOut>("/api/open", "OpenRequest", req, "ScenarioOut"),
   parse: (req: ParseRequest) => post<ParseRequest, ScenarioOut>("/api/parse", "ParseRequest", req, "ScenarioOut"),
-  simulate: (req: SimulateRequest) => post<SimulateRequest, FlightOut>("/api/simulate", "SimulateRequest", req, "FlightOut"),
+  simulate: (req: SimulateRequest, onHeaders?: (h: Headers) => void) =>
+    post<SimulateRequest, FlightOut>("/api/simulate", "SimulateRequest", req, "FlightOut", onHeaders),
   envelope: (req: EnvelopeRequest) => post<EnvelopeRequest, EnvelopeOut>("/api/envelope", "EnvelopeRequest", req, "EnvelopeOut"),
   toml: (req: TomlRequest) => post<TomlRequest, TomlOut>("/api/toml", "TomlRequest", req, "TomlOut"),
   save: (req: SaveRequest) => post<SaveRequest, SavedOut>("/api/save", "SaveRequest", req, "SavedOut"),

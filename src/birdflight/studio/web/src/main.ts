@@ -1,5 +1,5 @@
 // The studio page: controls -> scenario -> /api/simulate -> view, timeline, plots, report.
-import { api, ApiFailure, type FileScenario } from "./client";
+import { api, ApiFailure, flightHeaders, type FileScenario } from "./client";
 import { ControlPanel } from "./controls";
 import type { ControlsOut, EnvelopeOut, FlightOut, JobOut } from "./generated/api";
 import { nearest, Plot, type Band, type Marker } from "./plot";
@@ -7,9 +7,17 @@ import { clone, fmt, ScenarioStore } from "./state";
 import { TargetsPanel } from "./targets";
 import { parseAnimation, VERDICT_COLORS, View3D, type CameraMode } from "./view3d";
 
+/** A flight's id and its bird's keys (FlightOut's, or its answer's headers). */
+type BirdKeys = Pick<FlightOut, "flight_id" | "geometry_key" | "texture_key">;
+/** The address of one of a flight's files (as FlightOut.downloads names them). */
+const flightUrl = (fid: string, file: "flight.glb" | "bird.glb" | "animation.bin") => `/api/flights/${fid}/${file}`;
+
 const $ = <T extends HTMLElement = HTMLElement>(id: string) => document.getElementById(id) as T;
 const STROKES = ["none", "downstroke", "upstroke"];
 const GLB_DELAY_MS = 50; // after the last edit (benchmarks/studio_roundtrip.py --browser times an edit to its bird)
+/** A change this soon after the one before is a step of a drag (a slider, a target): its new
+ * bird waits for the drag to pause instead of being fetched with its flight. */
+const BURST_MS = 250;
 
 interface StudioHooks {
   ready: boolean;
@@ -19,10 +27,22 @@ interface StudioHooks {
   glbLoaded: string | null;
   /** How each new bird came: its .glb fetched and parsed, or only its animation (the loaded
    * bird kept: its geometry key did not change), and the ms from asking to applied. */
-  birdLoads: Array<{ flight: string; path: "glb" | "animation"; ms: number }>;
+  birdLoads: Array<{
+    flight: string;
+    path: "glb" | "animation";
+    ms: number;
+    textures: "fetched" | "held" | "none";
+    prefetched: boolean;
+    /** performance.now() when the load began, its bytes were at hand, and it was parsed. */
+    at: { start: number; fetched: number; parsed: number };
+  }>;
   /** "auto": a new .glb only when the geometry key changes; "glb": every flight (the old
    * way; benchmarks/studio_roundtrip.py times both in one session). */
   setBirdUpdate(mode: "auto" | "glb"): void;
+  /** The loaded bird's rest positions, texture key and sampled textures (``View3D.birdInfo``). */
+  birdInfo(step?: number): ReturnType<View3D["birdInfo"]>;
+  /** The meadow's image is on the ground. */
+  groundLoaded(): boolean;
   /** Load the shown flight's bird again (by the current mode); resolves once drawn. */
   reloadBird(): Promise<void>;
   /** World position (glTF axes, m) of a node of the bird (glTF name) at time t. */
@@ -82,6 +102,11 @@ class Studio {
   private glbBusy = false;
   private glbWanted: FlightOut | null = null;
   private changedAt = 0;
+  /** Milliseconds between the last change and the one before it (a drag: a few tens). */
+  private changeGap = Infinity;
+  /** The new bird's .glb, asked for as soon as its flight answered (a bird edit, not a drag):
+   * the server builds it while the page draws the flight. */
+  private prefetch: { flight: string; url: string; data: Promise<ArrayBuffer> } | null = null;
   private glbTimer = 0;
   private birdUpdate: "auto" | "glb" = "auto";
   private lastPhases: Record<string, number> = {};
@@ -124,7 +149,9 @@ class Studio {
         this.view.refit();
       }
       if (reason === "name" || reason === "undo") this.showName();
-      this.changedAt = performance.now();
+      const now = performance.now();
+      this.changeGap = this.changedAt ? now - this.changedAt : Infinity;
+      this.changedAt = now;
       if (reason === "control.model") this.switchedModel = String(this.store.get("control.model") ?? "");
       // The envelope first (the server answers it before the simulation: the verdict beside a
       // dragged target comes at once, the flight ~25 ms later), one pair at a time: while
@@ -161,6 +188,8 @@ class Studio {
         await new Promise((r) => requestAnimationFrame(() => r(undefined)));
       },
       nodeWorld: (name, t) => this.view.nodeWorld(name, t),
+      birdInfo: (step) => this.view.birdInfo(step),
+      groundLoaded: () => this.view.groundLoaded,
       flight: null,
       lastError: null,
       roundTripMs: [],
@@ -218,7 +247,11 @@ class Studio {
     this.status("simulating...");
     try {
       const t0 = performance.now();
-      const f = await api.simulate({ scenario: clone(this.store.data) });
+      const gap = this.changeGap;
+      const f = await api.simulate({ scenario: clone(this.store.data) }, (h) => {
+        const k = flightHeaders(h);
+        if (k && !this.dirty && gap > BURST_MS) this.prefetchBird(k);
+      });
       const t1 = performance.now();
       this.onFlight(f);
       this.lastPhases.answer = t1 - t0;
@@ -244,7 +277,11 @@ class Studio {
     const sim = this.dirty;
     if (env) void this.requestEnvelope();
     if (sim) void this.simulate();
-    if (!env && !sim) this.scheduleGlb();
+    if (!env && !sim) {
+      // The new bird's .glb already on its way: no pause to wait for.
+      if (this.prefetch && this.prefetch.flight === this.glbWanted?.flight_id) void this.loadGlb();
+      else this.scheduleGlb();
+    }
   }
 
   // --- the envelope: the region in the side view, each target's verdict at once ------------
@@ -390,21 +427,56 @@ class Studio {
     this.glbWanted = null;
     this.glbBusy = true;
     const t0 = performance.now();
+    const pre = this.prefetch;
+    this.prefetch = null;
     try {
       let path: "glb" | "animation" = "glb";
+      let textures: "fetched" | "held" | "none" = "none";
+      let prefetched = false;
+      let fetched = 0;
       if (this.birdUpdate === "auto" && this.view.birdGeometryKey === f.geometry_key) {
-        const a = parseAnimation(await api.binary(f.downloads.animation));
-        if (this.view.animateBird(a)) path = "animation";
+        const url = f.downloads.animation;
+        prefetched = pre !== null && pre.flight === f.flight_id && pre.url === url;
+        const data = await (prefetched ? pre!.data : api.binary(url));
+        fetched = performance.now();
+        if (this.view.animateBird(parseAnimation(data))) path = "animation";
       }
-      if (path === "glb") await this.view.loadBird(await api.binary(f.downloads.glb), f.flight_id, f.geometry_key);
+      if (path === "glb") {
+        const url = this.birdUrl(f);
+        prefetched = pre !== null && pre.flight === f.flight_id && pre.url === url;
+        const data = prefetched ? await pre!.data : await api.binary(url);
+        fetched = performance.now();
+        const held = url === f.downloads.glb_untextured;
+        await this.view.loadBird(data, f.flight_id, f.geometry_key, f.texture_key, held);
+        textures = held ? "held" : "fetched";
+      }
       this.hooks.glbLoaded = f.flight_id;
-      this.hooks.birdLoads.push({ flight: f.flight_id, path, ms: performance.now() - t0 });
+      const parsed = performance.now();
+      this.hooks.birdLoads.push({ flight: f.flight_id, path, ms: parsed - t0, textures, prefetched, at: { start: t0, fetched, parsed } });
     } catch (e) {
       this.banner(`The bird could not be loaded: ${e instanceof Error ? e.message : String(e)}`);
     } finally {
       this.glbBusy = false;
       if (this.glbWanted && !this.inflight) this.scheduleGlb();
     }
+  }
+
+  /** The .glb of flight ``f``'s bird: without its images when the page holds the textures of
+   * its texture key (an edit of the bird's shape, not of its colours), else the whole file. */
+  private birdUrl(f: BirdKeys): string {
+    const keep = this.birdUpdate === "auto" && this.view.birdTextureKey === f.texture_key;
+    return flightUrl(f.flight_id, keep ? "bird.glb" : "flight.glb");
+  }
+
+  /** Ask for a flight's bird as soon as the flight has answered, so the server builds it while
+   * the page draws the flight: its animation.bin when the bird held has its geometry key, else
+   * its .glb (a single edit; a drag's steps wait for their pause, ``BURST_MS``). */
+  private prefetchBird(f: BirdKeys): void {
+    if (this.birdUpdate !== "auto") return;
+    const url = f.geometry_key === this.view.birdGeometryKey ? flightUrl(f.flight_id, "animation.bin") : this.birdUrl(f);
+    const data = api.binary(url);
+    data.catch(() => undefined); // a failure is shown once loadGlb awaits it
+    this.prefetch = { flight: f.flight_id, url, data };
   }
 
   /** Enable undo, redo and reset as the history allows. */

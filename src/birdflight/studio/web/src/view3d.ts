@@ -119,22 +119,32 @@ function isSoftwareGL(): boolean {
   }
 }
 
-function groundTexture(anisotropy: number): THREE.CanvasTexture {
-  const c = document.createElement("canvas");
-  c.width = c.height = 128;
-  const g = c.getContext("2d")!;
-  g.fillStyle = "#7d9a55";
-  g.fillRect(0, 0, 128, 128);
-  g.fillStyle = "#6f8c4a";
-  g.fillRect(0, 0, 64, 64);
-  g.fillRect(64, 64, 64, 64);
-  g.strokeStyle = "rgba(255,255,255,0.18)";
-  g.lineWidth = 2;
-  g.strokeRect(1, 1, 126, 126);
-  const tex = new THREE.CanvasTexture(c);
+/** One tile of the meadow (/api/ground.png: export.video.ground_texture, the video's ground)
+ * covers this many metres (export.video.GROUND_TILE). */
+export const GROUND_TILE_M = 128;
+/** Side of the drawn ground (m), and its colour until the meadow has loaded (its mean). */
+const GROUND_SIZE_M = 4000;
+const GROUND_MEAN = 0x5a6c43;
+/** Light left in the bird's shadow on the ground: the video's (export.video, 0.3: the skylight's
+ * share of the light on a horizontal surface under a clear sky, Erbs, Klein & Duffie 1982). */
+const SHADE = 0.3;
+/** Half the side of the shadow map's square around the bird (m): wider than any wingspan
+ * the studio takes, 1024 texels over it (about 1 cm each for the eagle). */
+const SHADOW_HALF_M = 4;
+/** Where the sun stands, seen from what it lights (three/glTF axes; its height 58 deg). */
+const SUN_DIRECTION = new THREE.Vector3(-40, 80, 30).normalize();
+
+/** The meadow: mip-mapped (trilinear), so the far ground settles to its mean colour instead of
+ * the moire a checkerboard drew, and anisotropic where a GPU makes it cheap. */
+function meadowTexture(anisotropy: number, loaded: () => void): THREE.Texture {
+  const tex = new THREE.TextureLoader().load("/api/ground.png", loaded);
   tex.wrapS = tex.wrapT = THREE.RepeatWrapping;
   tex.colorSpace = THREE.SRGBColorSpace;
+  tex.minFilter = THREE.LinearMipmapLinearFilter;
+  tex.magFilter = THREE.LinearFilter;
+  tex.generateMipmaps = true;
   tex.anisotropy = anisotropy;
+  tex.repeat.set(GROUND_SIZE_M / GROUND_TILE_M, GROUND_SIZE_M / GROUND_TILE_M);
   return tex;
 }
 
@@ -174,7 +184,10 @@ export class View3D {
   private t = 0;
   private readonly sky: THREE.Mesh;
   private readonly ground: THREE.Mesh;
+  /** The bird's shadow: a patch of ground around it that draws only the shade (a shadow map
+   * of the sun's light, cast by the bird alone). */
   private readonly shadow: THREE.Mesh;
+  private readonly sun: THREE.DirectionalLight;
   private readonly sideGround: THREE.Mesh;
   private readonly trailAll: Line2;
   private readonly trailDone: Line2;
@@ -196,6 +209,12 @@ export class View3D {
   birdFlightId: string | null = null;
   /** FlightOut.geometry_key of the loaded .glb: its mesh, skeleton and textures. */
   birdGeometryKey: string | null = null;
+  /** The meadow's image has loaded (until then the ground is its mean colour). */
+  groundLoaded = false;
+  /** The loaded bird's textures (its material's colour atlas and normal map) and their
+   * FlightOut.texture_key: a bird of another shape but the same key takes them as they are
+   * (decoded and on the GPU already) from a .glb without images. */
+  private held: { key: string; maps: Map<string, THREE.Texture> } | null = null;
   private sideZoom = 1;
   private sidePan = new THREE.Vector2(0, 0);
   private lastBird = new THREE.Vector3();
@@ -243,23 +262,44 @@ export class View3D {
 
     this.scene.add(new THREE.HemisphereLight(0xe4f0ff, 0x6b7b4a, 2.4));
     const sun = new THREE.DirectionalLight(0xfff6e8, 2.4);
-    sun.position.set(-40, 80, 30);
+    sun.position.copy(SUN_DIRECTION).multiplyScalar(50);
     const fill = new THREE.DirectionalLight(0xdde8ff, 0.9);
     fill.position.set(40, -10, -30);
-    this.scene.add(sun, fill);
+    this.scene.add(sun, fill, sun.target);
+    this.sun = sun;
+    // The sun's shadow map covers a small square around the bird (moved with it in setTime):
+    // only the bird casts (castShadow on its meshes), only the shadow patch receives.
+    this.renderer.shadowMap.enabled = true;
+    this.renderer.shadowMap.type = THREE.PCFShadowMap;
+    sun.castShadow = true;
+    sun.shadow.mapSize.set(1024, 1024);
+    const cam = sun.shadow.camera;
+    cam.left = cam.bottom = -SHADOW_HALF_M;
+    cam.right = cam.top = SHADOW_HALF_M;
+    cam.near = 1;
+    cam.far = 1000;
+    cam.updateProjectionMatrix();
 
-    const tex = groundTexture(this.software ? 1 : 8);
-    tex.repeat.set(4000 / 8, 4000 / 8);
-    // A flat plane under fixed lights has one shade: an unlit material draws the same picture
-    // for a fraction of the per-pixel cost.
-    this.ground = new THREE.Mesh(new THREE.PlaneGeometry(4000, 4000), new THREE.MeshBasicMaterial({ map: tex, color: 0xe8ecd8 }));
+    // The video's meadow. A flat plane under fixed lights has one shade: an unlit material
+    // draws the texture's sunlit grass for a fraction of the per-pixel cost of a lit one; until
+    // the image has come the ground is its mean colour.
+    const groundMaterial = new THREE.MeshBasicMaterial({ color: GROUND_MEAN, toneMapped: false });
+    const meadow = meadowTexture(this.software ? 1 : Math.min(8, this.renderer.capabilities.getMaxAnisotropy()), () => {
+      groundMaterial.map = meadow;
+      groundMaterial.color.set(0xffffff);
+      groundMaterial.needsUpdate = true;
+      this.groundLoaded = true;
+      this.render();
+    });
+    this.ground = new THREE.Mesh(new THREE.PlaneGeometry(GROUND_SIZE_M, GROUND_SIZE_M), groundMaterial);
     this.ground.rotation.x = -Math.PI / 2;
     this.scene.add(this.ground);
     this.shadow = new THREE.Mesh(
-      new THREE.CircleGeometry(1.3, 32),
-      new THREE.MeshBasicMaterial({ color: 0x000000, transparent: true, opacity: 0.25, depthWrite: false }),
+      new THREE.PlaneGeometry(4 * SHADOW_HALF_M, 4 * SHADOW_HALF_M),
+      new THREE.ShadowMaterial({ color: 0x000000, opacity: 1 - SHADE, depthWrite: false, toneMapped: false }),
     );
     this.shadow.rotation.x = -Math.PI / 2;
+    this.shadow.receiveShadow = true;
     this.scene.add(this.shadow);
 
     // In the side view the ground plane is seen edge-on: a vertical band stands in for it.
@@ -451,20 +491,45 @@ export class View3D {
     this.render();
   }
 
-  /** Load the bird of a flight's .glb (export.gltf) and play its animation at the time. */
-  async loadBird(buf: ArrayBuffer, flightId: string, geometryKey: string): Promise<void> {
+  get birdTextureKey(): string | null {
+    return this.held?.key ?? null;
+  }
+
+  /** Load the bird of a flight's .glb (export.gltf) and play its animation at the time.
+   * ``heldTextures``: the .glb's images are placeholders (/bird.glb) and its material takes the
+   * textures held, which must be those of ``textureKey``. */
+  async loadBird(buf: ArrayBuffer, flightId: string, geometryKey: string, textureKey: string, heldTextures = false): Promise<void> {
+    if (heldTextures && this.held?.key !== textureKey) throw new Error(`no textures held for ${textureKey}`);
     const gltf = await new GLTFLoader().parseAsync(buf, "");
     const root = gltf.scene;
     const nodes = new Map<string, THREE.Object3D>();
+    const maps = new Map<string, THREE.Texture>();
+    const placeholders: THREE.Texture[] = [];
     root.traverse((o) => {
       if (o.name.startsWith("target.")) o.visible = false; // drawn by the studio, with the report
       if ((o as THREE.SkinnedMesh).isSkinnedMesh || (o as THREE.Mesh).isMesh) {
         o.frustumCulled = false; // the skeleton moves the mesh far from its bind-pose bounds
+        o.castShadow = !o.name.startsWith("target");
+        const mesh = o as THREE.Mesh;
+        for (const m of (Array.isArray(mesh.material) ? mesh.material : [mesh.material]) as THREE.Material[]) {
+          const slots = m as unknown as Record<string, unknown>;
+          for (const slot of ["map", "normalMap"]) {
+            const tex = slots[slot];
+            if (!(tex instanceof THREE.Texture)) continue;
+            if (heldTextures) {
+              placeholders.push(tex);
+              slots[slot] = this.held!.maps.get(slot) ?? null;
+            } else maps.set(slot, tex);
+          }
+        }
       }
       if (typeof o.userData.name === "string") nodes.set(o.userData.name as string, o);
     });
+    for (const tex of placeholders) tex.dispose(); // one pixel, never drawn
     const clip = gltf.animations.find((a) => a.name === "flight") ?? gltf.animations[0] ?? null;
-    this.disposeBird();
+    const keep = new Set(heldTextures ? this.held!.maps.values() : maps.values());
+    this.disposeBird(keep);
+    if (!heldTextures) this.held = { key: textureKey, maps };
     this.birdHolder.add(root);
     this.birdRoot = root;
     this.birdNodes = nodes;
@@ -503,6 +568,39 @@ export class View3D {
     return true;
   }
 
+  /** What the loaded bird is made of, for tests: its mesh's rest positions (glTF axes, m, as
+   * the .glb stores them), the key of its textures, and its colour atlas and normal map
+   * sampled every ``step`` pixels (RGB 0..255, row by row from the top). */
+  birdInfo(step = 8): { positions: number[]; textureKey: string | null; pixels: Record<string, number[]> } | null {
+    if (!this.birdRoot) return null;
+    let positions: number[] = [];
+    const pixels: Record<string, number[]> = {};
+    this.birdRoot.traverse((o) => {
+      if (!(o as THREE.SkinnedMesh).isSkinnedMesh) return;
+      const mesh = o as THREE.SkinnedMesh;
+      positions = Array.from(mesh.geometry.getAttribute("position").array as Float32Array);
+      const m = mesh.material as THREE.MeshStandardMaterial;
+      for (const [slot, tex] of [["map", m.map], ["normalMap", m.normalMap]] as const) {
+        const img = tex?.image as ImageBitmap | undefined;
+        if (!img) continue;
+        const c = document.createElement("canvas");
+        c.width = img.width;
+        c.height = img.height;
+        const g = c.getContext("2d")!;
+        g.drawImage(img, 0, 0);
+        const data = g.getImageData(0, 0, img.width, img.height).data;
+        const out: number[] = [];
+        for (let y = 0; y < img.height; y += step)
+          for (let x = 0; x < img.width; x += step) {
+            const i = 4 * (y * img.width + x);
+            out.push(data[i], data[i + 1], data[i + 2]);
+          }
+        pixels[slot] = out;
+      }
+    });
+    return { positions, textureKey: this.held?.key ?? null, pixels };
+  }
+
   /** World position (three/glTF axes, m) of the bird's node ``name`` (its glTF name) at time
    * t, as drawn (tests compare the .glb's clip with the one built from animation.bin). */
   nodeWorld(name: string, t: number): [number, number, number] | null {
@@ -520,7 +618,7 @@ export class View3D {
    * program, which freeing the old material first would have destroyed (the new bird's first
    * frame then compiled it again, 130 ms of the page's thread here). Textures are freed too
    * (a material's dispose leaves them). */
-  private disposeBird(): void {
+  private disposeBird(keep: Set<THREE.Texture> = new Set()): void {
     for (const child of [...this.birdHolder.children]) {
       child.traverse((o) => {
         if (o instanceof THREE.Mesh) {
@@ -529,7 +627,7 @@ export class View3D {
           this.stale.push(() => {
             geometry.dispose();
             for (const m of mats) {
-              for (const v of Object.values(m)) if (v instanceof THREE.Texture) v.dispose();
+              for (const v of Object.values(m)) if (v instanceof THREE.Texture && !keep.has(v)) v.dispose();
               m.dispose();
             }
           });
@@ -568,8 +666,13 @@ export class View3D {
       (this.trailDone.geometry as LineGeometry).instanceCount = Math.max(0, i);
       const [x, y] = this.birdAt(t);
       const bird = w2t(x, y);
-      this.shadow.position.x = bird.x;
-      this.shadow.position.z = bird.z;
+      // The shadow's patch and the sun's shadow map follow the bird (where its shadow falls:
+      // from the bird along the sun's rays down to the ground).
+      const drop = Math.max(0, bird.y - this.ground.position.y) / SUN_DIRECTION.y;
+      this.shadow.position.x = bird.x - SUN_DIRECTION.x * drop;
+      this.shadow.position.z = bird.z - SUN_DIRECTION.z * drop;
+      this.sun.target.position.copy(bird);
+      this.sun.position.copy(bird).addScaledVector(SUN_DIRECTION, 50);
       this.birdMarker.position.copy(bird);
       this.updateCamera(bird);
     }

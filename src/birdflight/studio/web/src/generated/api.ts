@@ -63,6 +63,8 @@ export interface ControlsOut {
 
 export interface DownloadsOut {
   glb: string;
+  /** The same .glb with one-pixel images for its textures, for a page that holds the textures of the flight's texture_key */
+  glb_untextured: string;
   animation: string;
   csv: string;
   video: string;
@@ -141,6 +143,8 @@ export interface FlightOut {
   ground_y_m: number;
   /** What the .glb's mesh, skeleton and textures depend on (export.gltf.geometry_key): equal keys, the same bird but its animation */
   geometry_key: string;
+  /** What the .glb's textures are painted from (export.appearance.texture_key): equal keys, the same images */
+  texture_key: string;
   timing: TimingOut;
   downloads: DownloadsOut;
 }
