@@ -744,3 +744,19 @@ def test_controls_say_each_models_default_search(client: httpx.Client):
     got = client.get("/api/controls").json()["default_search"]
     assert got == {"handcrafted": "line", "moment": "energy", "sweep": "energy"}
     assert Scenario.model_validate({"control": {"model": "moment"}}).control.search == got["moment"]
+
+
+def test_the_ground_is_the_videos_meadow(client: httpx.Client):
+    """/api/ground.png is one tile of the video's meadow (export.video.ground_texture), pixel
+    for pixel, at the studio's size."""
+    import io
+
+    from PIL import Image
+
+    from birdflight.export.video import ground_texture
+
+    r = client.get("/api/ground.png")
+    assert r.status_code == 200 and r.headers["content-type"] == "image/png"
+    img = np.asarray(Image.open(io.BytesIO(r.content)).convert("RGB"))
+    assert img.shape == (service.GROUND_PIXELS, service.GROUND_PIXELS, 3)
+    np.testing.assert_array_equal(img, ground_texture(service.GROUND_PIXELS))

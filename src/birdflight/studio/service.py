@@ -68,8 +68,9 @@ LIMITS = Limits(
     video_timeout_s=900.0,
     video_max_bytes=200_000_000,
 )
-#: Pixels a side of the studio's meadow tile (the video's has 2048 over the same 128 m: the
-#: studio's views are nearer the bird and its page decodes the image at start; 12.5 cm a pixel).
+#: Pixels a side of the studio's meadow tile (the video's has 2048 over the same 128 m):
+#: 12.5 cm a pixel.  In software GL a frame with it costs what one with the old 128 px
+#: checkerboard did (60.5 and 59.1 ms, drawn in turn in one page; 256 px: 59.1 ms).
 GROUND_PIXELS = 1024
 #: Flights kept for the downloads (the newest first out of the cache is the oldest used).
 KEEP_FLIGHTS = 16
@@ -401,12 +402,13 @@ class Service:
 
     def warm_envelope(self, scn: Scenario | None) -> None:
         """Build the start scenario's trim table and envelope (``core.envelope``) ahead of the
-        page's first /api/envelope; a bird without an envelope is left to that request."""
+        page's first /api/envelope (a bird without an envelope is left to that request), then
+        the ground's meadow (``ground_png``), which the page asks for once, at its start."""
         from ..core import envelope as E
 
         with contextlib.suppress(Exception):
             E.envelope(scn if scn is not None else Scenario())
-        self.ground_png()  # the page asks for it once, at its start
+        self.ground_png()
 
     def simulate(self, data: Any) -> FlightOut:
         """Validate and fly a file-form scenario; raises ``StudioError``."""

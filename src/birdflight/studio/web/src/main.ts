@@ -10,7 +10,7 @@ import { parseAnimation, VERDICT_COLORS, View3D, type CameraMode } from "./view3
 /** A flight's id and its bird's keys (FlightOut's, or its answer's headers). */
 type BirdKeys = Pick<FlightOut, "flight_id" | "geometry_key" | "texture_key">;
 /** The address of one of a flight's files (as FlightOut.downloads names them). */
-const flightUrl = (fid: string, file: "flight.glb" | "bird.glb" | "animation.bin") => `/api/flights/${fid}/${file}`;
+const flightUrl = (fid: string, file: "flight.glb" | "bird.glb") => `/api/flights/${fid}/${file}`;
 
 const $ = <T extends HTMLElement = HTMLElement>(id: string) => document.getElementById(id) as T;
 const STROKES = ["none", "downstroke", "upstroke"];
@@ -435,9 +435,7 @@ class Studio {
       let prefetched = false;
       let fetched = 0;
       if (this.birdUpdate === "auto" && this.view.birdGeometryKey === f.geometry_key) {
-        const url = f.downloads.animation;
-        prefetched = pre !== null && pre.flight === f.flight_id && pre.url === url;
-        const data = await (prefetched ? pre!.data : api.binary(url));
+        const data = await api.binary(f.downloads.animation);
         fetched = performance.now();
         if (this.view.animateBird(parseAnimation(data))) path = "animation";
       }
@@ -468,12 +466,16 @@ class Studio {
     return flightUrl(f.flight_id, keep ? "bird.glb" : "flight.glb");
   }
 
-  /** Ask for a flight's bird as soon as the flight has answered, so the server builds it while
-   * the page draws the flight: its animation.bin when the bird held has its geometry key, else
-   * its .glb (a single edit; a drag's steps wait for their pause, ``BURST_MS``). */
+  /** Ask for the .glb of a flight whose bird is not the one held as soon as the flight has
+   * answered (its headers), so the server builds it while the page reads and draws the flight
+   * (an edit of the bird's shape or colours; a drag's steps wait for their pause, BURST_MS).
+   * A bird held is re-animated after the usual pause (GLB_DELAY_MS): fetching every flight's
+   * animation at once made the next edits of a series wait for it (tried: the change to the
+   * drawn trail took 548 and 585 ms median against main's 253 and 284, whole runs in turn at a
+   * load of 6; docs/export.md). */
   private prefetchBird(f: BirdKeys): void {
-    if (this.birdUpdate !== "auto") return;
-    const url = f.geometry_key === this.view.birdGeometryKey ? flightUrl(f.flight_id, "animation.bin") : this.birdUrl(f);
+    if (this.birdUpdate !== "auto" || f.geometry_key === this.view.birdGeometryKey) return;
+    const url = this.birdUrl(f);
     const data = api.binary(url);
     data.catch(() => undefined); // a failure is shown once loadGlb awaits it
     this.prefetch = { flight: f.flight_id, url, data };

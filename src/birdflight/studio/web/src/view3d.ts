@@ -128,8 +128,9 @@ const GROUND_MEAN = 0x5a6c43;
 /** Light left in the bird's shadow on the ground: the video's (export.video, 0.3: the skylight's
  * share of the light on a horizontal surface under a clear sky, Erbs, Klein & Duffie 1982). */
 const SHADE = 0.3;
-/** Half the side of the shadow map's square around the bird (m): wider than any wingspan
- * the studio takes, 1024 texels over it (about 1 cm each for the eagle). */
+/** Half the side of the shadow map's square around the bird (m), 1024 texels over it (8 mm
+ * each): the shipped birds' spans (2.34 m at most) with room to spare; a bird wider than 8 m
+ * has its shadow cut at the square's edge. */
 const SHADOW_HALF_M = 4;
 /** Where the sun stands, seen from what it lights (three/glTF axes; its height 58 deg). */
 const SUN_DIRECTION = new THREE.Vector3(-40, 80, 30).normalize();
