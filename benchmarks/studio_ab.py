@@ -29,6 +29,9 @@ from studio_roundtrip import CHROMIUM_ARGS, ROOT, SCENARIO, TOKEN, _free_port, _
 from birdflight.studio import chromium as chromium_flags
 
 OUT = ROOT / "out/benchmarks/studio_ab.json"
+#: Seconds a studio may take to answer after its start (a tree whose kernel changed compiles
+#: it into Numba's cache first).
+START_S = 300
 
 #: One edit, awaited to its drawing: ``kind`` (the edit), ``k`` (its number).
 EDIT = """async ([kind, k]) => {
@@ -73,7 +76,7 @@ def _server(src: Path, port: int) -> subprocess.Popen[bytes]:
         [*cmd, "--no-browser"], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env
     )
     url = f"http://127.0.0.1:{port}"
-    deadline = time.time() + 60
+    deadline = time.time() + START_S
     while time.time() < deadline:
         try:
             if (
@@ -84,7 +87,8 @@ def _server(src: Path, port: int) -> subprocess.Popen[bytes]:
         except httpx.HTTPError:
             time.sleep(0.1)
     proc.kill()
-    raise RuntimeError(f"the studio of {src} did not start within 60 s")
+    proc.wait(timeout=10)
+    raise RuntimeError(f"the studio of {src} did not start within {START_S} s")
 
 
 def main() -> None:
@@ -96,9 +100,11 @@ def main() -> None:
 
     trees = {"this": ROOT / "src", "against": args.against.resolve() / "src"}
     ports = {name: _free_port() for name in trees}
-    procs = {name: _server(src, ports[name]) for name, src in trees.items()}
+    procs: dict[str, subprocess.Popen[bytes]] = {}
     out: dict[str, dict[str, object]] = {}
     try:
+        for name, src in trees.items():
+            procs[name] = _server(src, ports[name])
         with sync_playwright() as p:
             browser = p.chromium.launch(
                 executable_path=chromium_flags.EXECUTABLE, args=CHROMIUM_ARGS

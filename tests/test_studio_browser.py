@@ -881,8 +881,13 @@ def test_an_edit_of_the_bird_loads_its_new_glb(tab: Page):
 def test_the_ground_is_the_meadow_and_the_bird_casts_its_shadow(tab: Page):
     """The ground wears the video's meadow (/api/ground.png) and the bird, flown low and seen
     from above, casts the sun's shadow on it: ground pixels that keep their hue at 0.3 of their
-    light (SHADE) where the bird, hidden, leaves them lit."""
+    light (SHADE) where the bird, hidden, leaves them lit. The shadow map is drawn only while
+    its patch of ground is in view (not for the eagle 23 m up seen from follow)."""
     tab.page.wait_for_function("window.__studio.groundLoaded()", timeout=20_000)
+    frames = "new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)))"
+    tab.hooks("setTime(0.3)")
+    tab.page.evaluate(frames)
+    assert not tab.hooks("shadowDrawn()")  # 23 m up, from follow: its shadow is out of view
     n = tab.count()
     tab.page.evaluate(
         """() => { const b = document.querySelector('input[aria-label="initial.position[1]"]');
@@ -898,8 +903,8 @@ def test_the_ground_is_the_meadow_and_the_bird_casts_its_shadow(tab: Page):
     tab.page.mouse.down()
     tab.page.mouse.move(cx + 60, cy + 160, steps=8)
     tab.page.mouse.up()
-    frames = "new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)))"
     tab.page.evaluate(frames)
+    assert tab.hooks("shadowDrawn()")
     tab.shot("23_meadow_and_the_birds_shadow.png", "#view")
     lit_and_shade = tab.view_pixels().astype(float)
     tab.hooks("setBirdVisible(false)")

@@ -43,6 +43,8 @@ interface StudioHooks {
   birdInfo(step?: number): ReturnType<View3D["birdInfo"]>;
   /** The meadow's image is on the ground. */
   groundLoaded(): boolean;
+  /** The last frame drew the bird's shadow map (its patch of ground in view). */
+  shadowDrawn(): boolean;
   /** Load the shown flight's bird again (by the current mode); resolves once drawn. */
   reloadBird(): Promise<void>;
   /** World position (glTF axes, m) of a node of the bird (glTF name) at time t. */
@@ -190,6 +192,7 @@ class Studio {
       nodeWorld: (name, t) => this.view.nodeWorld(name, t),
       birdInfo: (step) => this.view.birdInfo(step),
       groundLoaded: () => this.view.groundLoaded,
+      shadowDrawn: () => this.view.shadowDrawn,
       flight: null,
       lastError: null,
       roundTripMs: [],

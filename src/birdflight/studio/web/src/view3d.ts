@@ -212,6 +212,11 @@ export class View3D {
   birdGeometryKey: string | null = null;
   /** The meadow's image has loaded (until then the ground is its mean colour). */
   groundLoaded = false;
+  /** The shadow map was drawn in the last frame (its patch in view). */
+  shadowDrawn = false;
+  private readonly frustum = new THREE.Frustum();
+  private readonly viewProjection = new THREE.Matrix4();
+  private readonly shadowSphere = new THREE.Sphere();
   /** The loaded bird's textures (its material's colour atlas and normal map) and their
    * FlightOut.texture_key: a bird of another shape but the same key takes them as they are
    * (decoded and on the GPU already) from a .glb without images. */
@@ -272,6 +277,9 @@ export class View3D {
     // only the bird casts (castShadow on its meshes), only the shadow patch receives.
     this.renderer.shadowMap.enabled = true;
     this.renderer.shadowMap.type = THREE.PCFShadowMap;
+    // Drawn only while its patch is in view (draw): a bird 20 m up seen from `follow` casts it
+    // below the frame, and its pass cost 4 ms of a 46 ms frame in software GL.
+    this.renderer.shadowMap.autoUpdate = false;
     sun.castShadow = true;
     sun.shadow.mapSize.set(1024, 1024);
     const cam = sun.shadow.camera;
@@ -817,7 +825,14 @@ export class View3D {
     } else if (!this.scene.fog) {
       this.scene.fog = new THREE.Fog(SKY_HORIZON, 250, 1800);
     }
-    this.renderer.render(this.scene, this.camera);
+    const cam = this.camera;
+    cam.updateMatrixWorld();
+    this.frustum.setFromProjectionMatrix(this.viewProjection.multiplyMatrices(cam.projectionMatrix, cam.matrixWorldInverse));
+    this.shadowSphere.set(this.shadow.position, 2 * SHADOW_HALF_M * Math.SQRT2); // the patch
+    this.shadow.visible = this.mode !== "side" && this.birdHolder.visible; // no bird, no shadow
+    this.shadowDrawn = this.shadow.visible && this.frustum.intersectsSphere(this.shadowSphere);
+    this.renderer.shadowMap.needsUpdate = this.shadowDrawn;
+    this.renderer.render(this.scene, cam);
     for (const free of this.stale.splice(0)) free(); // the last bird's, once the new one drew
     this.drawMs = performance.now() - t0;
     this.onDrawn?.();
