@@ -19,12 +19,16 @@ import argparse
 import json
 import os
 import subprocess
-import sys
-import time
 from pathlib import Path
 
-import httpx
-from studio_roundtrip import CHROMIUM_ARGS, ROOT, SCENARIO, TOKEN, _free_port, _headers, _stats
+from studio_roundtrip import (
+    CHROMIUM_ARGS,
+    ROOT,
+    TOKEN,
+    _free_port,
+    _start_server,
+    _stats,
+)
 
 from birdflight.studio import chromium as chromium_flags
 
@@ -69,28 +73,6 @@ EDIT = """async ([kind, k]) => {
 }"""
 
 
-def _server(src: Path, port: int) -> subprocess.Popen[bytes]:
-    cmd = [sys.executable, "-m", "birdflight.cli", "studio", str(SCENARIO), "--port", str(port)]
-    env = {**os.environ, "BIRDFLIGHT_STUDIO_TOKEN": TOKEN, "PYTHONPATH": str(src)}
-    proc = subprocess.Popen(
-        [*cmd, "--no-browser"], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env
-    )
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.time() + START_S
-    while time.time() < deadline:
-        try:
-            if (
-                httpx.get(f"{url}/api/controls", timeout=1, headers=_headers(url)).status_code
-                == 200
-            ):
-                return proc
-        except httpx.HTTPError:
-            time.sleep(0.1)
-    proc.kill()
-    proc.wait(timeout=10)
-    raise RuntimeError(f"the studio of {src} did not start within {START_S} s")
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--against", type=Path, required=True, help="the other checkout (its src/)")
@@ -104,7 +86,7 @@ def main() -> None:
     out: dict[str, dict[str, object]] = {}
     try:
         for name, src in trees.items():
-            procs[name] = _server(src, ports[name])
+            procs[name] = _start_server(ports[name], src, START_S)
         with sync_playwright() as p:
             browser = p.chromium.launch(
                 executable_path=chromium_flags.EXECUTABLE, args=CHROMIUM_ARGS

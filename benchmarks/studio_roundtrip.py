@@ -84,13 +84,19 @@ def _stats(ms: list[float]) -> dict[str, float]:
     }
 
 
-def _start_server(port: int) -> subprocess.Popen[bytes]:
+def _start_server(
+    port: int, src: Path | None = None, start_s: float = 60.0
+) -> subprocess.Popen[bytes]:
+    """The studio of the default scenario on ``port``, once it answers; ``src``: the source
+    tree it runs (PYTHONPATH), else the installed one; ``start_s``: how long it may take."""
     cmd = [sys.executable, "-m", "birdflight.cli", "studio", str(SCENARIO), "--port", str(port)]
     env = {**os.environ, "BIRDFLIGHT_STUDIO_TOKEN": TOKEN}
+    if src is not None:
+        env["PYTHONPATH"] = str(src)
     proc = subprocess.Popen(
         [*cmd, "--no-browser"], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env
     )
-    deadline = time.time() + 60
+    deadline = time.time() + start_s
     url = f"http://127.0.0.1:{port}"
     while time.time() < deadline:
         try:
@@ -106,7 +112,8 @@ def _start_server(port: int) -> subprocess.Popen[bytes]:
                 f"the studio did not start: {proc.stderr.read().decode() if proc.stderr else ''}"
             )
     proc.kill()
-    raise RuntimeError("the studio did not start within 60 s")
+    proc.wait(timeout=10)
+    raise RuntimeError(f"the studio of {src or 'this install'} did not start within {start_s} s")
 
 
 def http_round_trip(url: str, repeats: int) -> dict[str, object]:
