@@ -66,6 +66,7 @@ from .layout import (
     P_ALPHA0,
     P_AREV,
     P_ASYM,
+    P_BANK,
     P_BMEAN,
     P_BMEANP,
     P_BRAKE_DCD,
@@ -76,8 +77,10 @@ from .layout import (
     P_DB_L,
     P_DB_R,
     P_DT_L,
+    P_DT_MAX,
     P_DT_R,
     P_DZ_L,
+    P_DZ_MAX,
     P_DZ_R,
     P_E,
     P_EFFORT,
@@ -90,6 +93,11 @@ from .layout import (
     P_IXX,
     P_IXY,
     P_IYY,
+    P_K_BETA,
+    P_K_PHI,
+    P_K_ROLLRATE,
+    P_K_ROLLYAW,
+    P_K_YAWRATE,
     P_KDM,
     P_KDS,
     P_KIND,
@@ -104,6 +112,7 @@ from .layout import (
     P_RGAS,
     P_RHO0,
     P_ROLL0,
+    P_ROLL_LOOP,
     P_SATT,
     P_SIGMA,
     P_STALL,
@@ -120,6 +129,7 @@ from .layout import (
     P_TAIL_Y,
     P_XBH,
     P_YAW0,
+    P_YAW_SCHED,
     P_YBH,
     P_ZCLO,
     P_ZFF,
@@ -314,7 +324,25 @@ def wing_loads(
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def asym_wings(km_p, stations, shoulder, ang, flap, pose_r, pose_l, ang_s):
+def bank_servo(roll, p_rate, bank, k_phi, k_p, dt_max):
+    """The bank servo's differential twist (rad, added to the left wing's twist and taken
+    from the right's: positive rolls right wing down): proportional to the roll error, less
+    the roll rate's share, held within the twist authority (docs/model.md, "Roll control")."""
+    err = (bank - roll + math.pi) % (2.0 * math.pi) - math.pi
+    return min(max(k_phi * err - k_p * p_rate, -dt_max), dt_max)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def yaw_damper(beta, r_rate, p_rate, k_beta, k_r, k_pr, dz_max):
+    """The yaw damper's differential sweep (rad, added to the left wing's sweep and taken
+    from the right's: positive yaws the nose left): the sideslip beta and the yaw rate r taken
+    off, the roll rate's adverse yaw cancelled (k_pr = N_p / N_s), held within the sweep
+    authority (docs/model.md, "Roll control")."""
+    return min(max(-k_beta * beta - k_r * r_rate - k_pr * p_rate, -dz_max), dz_max)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def asym_wings(km_p, stations, shoulder, ang, flap, pose_r, pose_l, ang_s, dtw_c, dac):
     """Left and right wings that differ (``P_ASYM``): each side's pose from the shared angles
     ``ang`` with its own offsets of dihedral, sweep (both segments) and twist (every section)
     and its beat amplitude (the dihedral's excursion about the beat's mean P_BMEAN scaled by
@@ -332,8 +360,8 @@ def asym_wings(km_p, stations, shoulder, ang, flap, pose_r, pose_l, ang_s):
         sd = 1.0 - 2.0 * k
         pose = pose_r if k == 0 else pose_l
         db = p[P_DB_R] if k == 0 else p[P_DB_L]
-        dz = p[P_DZ_R] if k == 0 else p[P_DZ_L]
-        dtw = p[P_DT_R] if k == 0 else p[P_DT_L]
+        dz = p[P_DZ_R] - dac if k == 0 else p[P_DZ_L] + dac  # dac: the yaw damper's
+        dtw = p[P_DT_R] - dtw_c if k == 0 else p[P_DT_L] + dtw_c  # dtw_c: the bank servo's
         da = flap * (p[P_DA_R] if k == 0 else p[P_DA_L])
         for q in range(12):
             ang_s[q] = ang[q]
@@ -407,12 +435,27 @@ def rates6(
         cg_, sg_ = -ubx / u_pl, uby / u_pl
     else:
         geo, cg_, sg_ = 0.0, 1.0, 0.0
-    asym = p[P_ASYM] > 0.5
+    roll_loop = p[P_ROLL_LOOP] > 0.5
+    asym = p[P_ASYM] > 0.5 or roll_loop
     pose_l = pose
+    dtw_c = 0.0
+    dac = 0.0
+    if roll_loop:  # the bank servo twists the wings apart (its roll: euler_angles's)
+        roll = math.atan2(-r12, r11)
+        dtw_c = bank_servo(roll, wx, p[P_BANK], p[P_K_PHI], p[P_K_ROLLRATE], p[P_DT_MAX])
+        # The yaw damper sweeps one wing back and the other forward: the sideslip (air from
+        # the right positive, atan2(-u_z, |u_plane|)) and the yaw rate taken off.
+        beta = math.atan2(-ubz, u_pl)
+        # Its gains hold for the held wing; a beating wing's sweep yaws it more, so they
+        # are scheduled down by the beat weight (docs/model.md, "Roll control").
+        sc = 1.0 / (1.0 + wv[W_FLAP] * p[P_YAW_SCHED])
+        dac = yaw_damper(
+            beta, wy, wx, sc * p[P_K_BETA], sc * p[P_K_YAWRATE], sc * p[P_K_ROLLYAW], p[P_DZ_MAX]
+        )
     if asym:  # the wings differ: each its own pose, the cg off the mid-plane
         pose_r, pose_l = np.empty_like(pose), np.empty_like(pose)
         xcg, ycg, zcg, ixx, iyy, izz, ixy, ixz, iyz = asym_wings(
-            km_p, stations, shoulder, ang, wv[W_FLAP], pose_r, pose_l, np.empty(12)
+            km_p, stations, shoulder, ang, wv[W_FLAP], pose_r, pose_l, np.empty(12), dtw_c, dac
         )
         pose = pose_r
     else:
@@ -784,6 +827,7 @@ __all__ = [
     "N_F3",
     "N_STATE6",
     "attitude_of",
+    "bank_servo",
     "euler_angles",
     "evaluate6",
     "inertia_tensor",
@@ -795,4 +839,5 @@ __all__ = [
     "simulate6_parallel",
     "simulate6_serial",
     "simulate_bird6",
+    "yaw_damper",
 ]

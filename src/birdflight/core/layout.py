@@ -203,6 +203,45 @@ PARAMS: tuple[Slot, ...] = (
         "rad",
         "Tail turned about the body axis, right side down positive (3-D only)",
     ),
+    Slot("P_ROLL_LOOP", "roll loop", "1", "Flag: 1 the bank servo holds P_BANK (3-D only)"),
+    Slot(
+        "P_BANK",
+        "bank command",
+        "rad",
+        "Roll angle the bank servo holds, right wing down positive (set each control cycle)",
+    ),
+    Slot(
+        "P_K_PHI",
+        "bank gain",
+        "1",
+        "Differential twist (left wing up, right down) per radian of roll error",
+    ),
+    Slot("P_K_ROLLRATE", "roll rate gain", "s", "Differential twist per rad/s of roll rate"),
+    Slot("P_DT_MAX", "twist authority", "rad", "Greatest differential twist the servo commands"),
+    Slot(
+        "P_K_BETA",
+        "sideslip gain",
+        "1",
+        "Yaw damper: differential sweep (left wing back) per radian of sideslip, taken off",
+    ),
+    Slot(
+        "P_K_YAWRATE", "yaw rate gain", "s", "Yaw damper: differential sweep per rad/s of yaw rate"
+    ),
+    Slot(
+        "P_K_ROLLYAW",
+        "roll-yaw interconnect",
+        "s",
+        "Yaw damper: differential sweep per rad/s of roll rate (cancels the roll rate's adverse yaw)",
+    ),
+    Slot(
+        "P_YAW_SCHED",
+        "sweep effect of the beat",
+        "1",
+        "The beating wing's yaw per differential sweep over the held wing's, less 1: the yaw damper's gains are divided by 1 + w times it (w the beat weight)",
+    ),
+    Slot(
+        "P_DZ_MAX", "sweep authority", "rad", "Greatest differential sweep the yaw damper commands"
+    ),
 )
 
 #: The rigid body's further state in 3-D (``P_SIXDOF``), kept after the planar ``N_STATE``
@@ -369,6 +408,16 @@ P_DA_L = 73
 P_BMEAN = 74
 P_BMEANP = 75
 P_TAIL_TWIST = 76
+P_ROLL_LOOP = 77
+P_BANK = 78
+P_K_PHI = 79
+P_K_ROLLRATE = 80
+P_DT_MAX = 81
+P_K_BETA = 82
+P_K_YAWRATE = 83
+P_K_ROLLYAW = 84
+P_YAW_SCHED = 85
+P_DZ_MAX = 86
 
 S3_Z = 10
 S3_VZ = 11

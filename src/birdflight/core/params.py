@@ -797,6 +797,16 @@ class Control(Frozen):
         "line",
         description="How each cycle's desired value is chosen: bisection so the cycle ends on the line to the target (line, the paper's), the trial value whose path over the horizon passes closest to the target (closest), or energy control of speed and path together, with the flapping effort as a second control (energy; docs/model.md, Energy control).  Default: energy for the moment and sweep models, line (unused) for the hand-crafted one",
     )
+    lateral: Literal["off", "bank"] = Field(
+        "off",
+        description='3-D flights (simulation.dynamics = "6dof"), moment or sweep model: bank: a roll servo on the differential twist of the wings holds bank_angle, its gains derived from the bird (docs/model.md, "Roll control"); off: no lateral control',
+    )
+    bank_angle: Finite = _a(
+        0.0,
+        "Roll angle the bank servo holds (lateral = bank), right wing down positive",
+        ge=-60,
+        le=60,
+    )
     cruise_speed: Finite | None = _f(
         None,
         "m/s",
@@ -1443,6 +1453,18 @@ class Scenario(Frozen):
                     "a planar flight's tail is level: a twisted tail's lift leaves the plane",
                     '0, or simulation.dynamics = "6dof"',
                     self.bird.tail.twist,
+                )
+            )
+        if self.control.lateral == "bank" and (
+            sim.dynamics == "planar" or self.control.model == "handcrafted"
+        ):
+            rules.append(
+                Rule(
+                    ("control", "lateral"),
+                    "the bank servo rolls a free rigid body in 3-D: a planar flight has no roll "
+                    "and the hand-crafted model's attitude is given",
+                    '"off", or simulation.dynamics = "6dof" with the moment or sweep model',
+                    self.control.lateral,
                 )
             )
         if sim.dynamics == "planar" and self.asymmetry.any:

@@ -8,6 +8,7 @@ unsteady model's lag states start steady and run ``warmup`` wingbeats before the
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -143,6 +144,56 @@ class LateralRow:
     pitch: float  # N m, less the symmetric bird's
 
 
+def _held3(scn: Scenario, asym: dict[str, float]) -> Scenario:
+    """``scn`` held in the 3-D tunnel: the first phase for the whole run, the moment model,
+    calm air, six degrees of freedom, the quasi-steady loads, the given wing offsets."""
+    return Scenario.model_validate(
+        {
+            **scn.model_dump(),
+            "phases": [Phase(start=0.0, mode=scn.phases[0].mode, pose=scn.phases[0].pose)],
+            "control": {
+                **scn.control.model_dump(),
+                "model": "moment",
+                "search": "line",
+                "lateral": "off",
+            },
+            "wind": {**scn.wind.model_dump(), "velocity": (0.0, 0.0), "turbulence_intensity": 0.0},
+            "simulation": {**scn.simulation.model_dump(), "dynamics": "6dof"},
+            "aero": {**scn.aero.model_dump(), "model": "quasi_steady"},
+            "asymmetry": asym,
+            "targets": [],
+            "landing": None,
+        }
+    )
+
+
+def _mean_loads(
+    scn: Scenario,
+    variant: Scenario,
+    speed: float,
+    body_angle: float,
+    samples_per_cycle: int,
+    sideslip: float = 0.0,
+    p: float = 0.0,
+    r: float = 0.0,
+) -> np.ndarray:
+    """The body-frame loads (``kernel.N_F3``) of ``variant`` held at ``speed``, ``body_angle``
+    and ``sideslip`` with the body rates p and r, averaged over one wingbeat."""
+    from .kernel_sixdof import initial_state6
+
+    period = 1.0 / scn.beat.frequency
+    times = np.arange(samples_per_cycle) * period / samples_per_cycle
+    km = K.pack_given(variant)
+    s = initial_state6(
+        1, (scn.initial.position[0], scn.initial.position[1], 0.0), speed, 0.0, body_angle,
+        0.0, 0.0, sideslip, scn.beat.sweep_secondaries_init, samples_per_cycle,
+    )  # fmt: skip
+    s[:, K.S3_P], s[:, K.S3_R] = p, r
+    out = np.zeros((samples_per_cycle, K.N_F3))
+    K.evaluate6(*km, s, times, np.full(samples_per_cycle, body_angle), out)
+    return out.mean(axis=0)
+
+
 def lateral_tunnel(
     scn: Scenario, speed: float, body_angle: float, samples_per_cycle: int = 100
 ) -> list[LateralRow]:
@@ -151,41 +202,11 @@ def lateral_tunnel(
     and yaw moments averaged over one wingbeat (``kernel.evaluate6``, the flight's loads)."""
     if speed <= 0 or not math.isfinite(speed):
         raise ValueError(f"tunnel speed must be a positive number of m/s, got {speed}")
-    from .kernel_sixdof import initial_state6
-
-    def held(asym: dict[str, float]) -> Scenario:
-        return Scenario.model_validate(
-            {
-                **scn.model_dump(),
-                "phases": [Phase(start=0.0, mode=scn.phases[0].mode, pose=scn.phases[0].pose)],
-                "control": {**scn.control.model_dump(), "model": "moment", "search": "line"},
-                "wind": {
-                    **scn.wind.model_dump(),
-                    "velocity": (0.0, 0.0),
-                    "turbulence_intensity": 0.0,
-                },
-                "simulation": {**scn.simulation.model_dump(), "dynamics": "6dof"},
-                "aero": {**scn.aero.model_dump(), "model": "quasi_steady"},
-                "asymmetry": asym,
-                "targets": [],
-                "landing": None,
-            }
-        )
-
-    period = 1.0 / scn.beat.frequency
-    times = np.arange(samples_per_cycle) * period / samples_per_cycle
 
     def mean_loads(variant: Scenario, sideslip: float, p: float, r: float) -> np.ndarray:
-        km = K.pack_given(variant)
-        s = initial_state6(
-            1, (scn.initial.position[0], scn.initial.position[1], 0.0), speed, 0.0, body_angle,
-            0.0, 0.0, sideslip, scn.beat.sweep_secondaries_init, samples_per_cycle,
-        )  # fmt: skip
-        s[:, K.S3_P], s[:, K.S3_R] = p, r
-        out = np.zeros((samples_per_cycle, K.N_F3))
-        K.evaluate6(*km, s, times, np.full(samples_per_cycle, body_angle), out)
-        return out.mean(axis=0)
+        return _mean_loads(scn, variant, speed, body_angle, samples_per_cycle, sideslip, p, r)
 
+    held = functools.partial(_held3, scn)
     base = mean_loads(held({}), 0.0, 0.0, 0.0)
     rows = []
     for name, unit, value in LATERAL_INPUTS:
@@ -217,3 +238,80 @@ def lateral_tunnel(
             )  # fmt: skip
         )
     return rows
+
+
+@dataclass(frozen=True)
+class LateralDerivatives:
+    """The beat-mean lateral derivatives of a bird held in the 3-D tunnel (central differences
+    about the symmetric bird, roll right wing down and yaw nose left positive), and its
+    beat-mean roll and yaw inertias."""
+
+    l_twist: float  # N m of roll per rad of differential twist (left wing up, right down)
+    n_twist: float  # N m of yaw per rad of differential twist
+    l_p: float  # N m per rad/s of roll rate (negative: damping)
+    n_p: float  # N m of yaw per rad/s of roll rate
+    l_beat: float  # N m of roll per unit of differential beat factor (right larger)
+    n_beat: float  # N m of yaw per unit of differential beat factor
+    l_sweep: float  # N m of roll per rad of differential sweep (left wing back, right forward)
+    n_sweep: float  # N m of yaw per rad of differential sweep
+    n_beta: float  # N m of yaw per rad of sideslip (air from the right)
+    l_beta: float  # N m of roll per rad of sideslip (the dihedral effect)
+    n_r: float  # N m of yaw per rad/s of yaw rate
+    i_xx: float  # kg m^2, the whole bird's roll inertia about its cg, beat mean
+    i_yy: float  # kg m^2, its yaw inertia
+
+
+def lateral_derivatives(
+    scn: Scenario,
+    speed: float,
+    body_angle: float,
+    twist: float = 1.0 * math.pi / 180.0,
+    rate: float = 0.2,
+    beat: float = 0.05,
+    sideslip: float = 2.0 * math.pi / 180.0,
+    samples_per_cycle: int = 100,
+) -> LateralDerivatives:
+    """The lateral control and damping derivatives of ``scn``'s bird at ``speed`` and
+    ``body_angle`` (level freestream, its first phase held): the beat-mean loads of a
+    differential twist +-``twist``, roll and yaw rates +-``rate``, a differential beat factor
+    +-``beat``, a differential sweep +-``twist`` and a sideslip +-``sideslip``, by central
+    differences."""
+    if speed <= 0 or not math.isfinite(speed):
+        raise ValueError(f"tunnel speed must be a positive number of m/s, got {speed}")
+
+    def loads(
+        asym: dict[str, float], slip: float = 0.0, p: float = 0.0, r: float = 0.0
+    ) -> np.ndarray:
+        variant = _held3(scn, asym)
+        return _mean_loads(scn, variant, speed, body_angle, samples_per_cycle, slip, p, r)
+
+    def twisted(d: float) -> dict[str, float]:
+        return {"twist_left": d, "twist_right": -d}
+
+    def swept(d: float) -> dict[str, float]:
+        return {"sweep_left": d, "sweep_right": -d}
+
+    def beaten(d: float) -> dict[str, float]:
+        return {"beat_amplitude_right": 1.0 + d, "beat_amplitude_left": 1.0 - d}
+
+    d_t = (loads(twisted(twist)) - loads(twisted(-twist))) / (2.0 * twist)
+    d_p = (loads({}, p=rate) - loads({}, p=-rate)) / (2.0 * rate)
+    d_r = (loads({}, r=rate) - loads({}, r=-rate)) / (2.0 * rate)
+    d_a = (loads(beaten(beat)) - loads(beaten(-beat))) / (2.0 * beat)
+    d_s = (loads(swept(twist)) - loads(swept(-twist))) / (2.0 * twist)
+    d_b = (loads({}, slip=sideslip) - loads({}, slip=-sideslip)) / (2.0 * sideslip)
+    km = K.pack_given(_held3(scn, {}))
+    period = 1.0 / scn.beat.frequency
+    _, pose, wv = K.wing_table(
+        km.p, km.beat, km.stations, km.phases, km.shoulder, 0, period / samples_per_cycle,
+        samples_per_cycle - 1,
+    )  # fmt: skip
+    tensors = np.array(
+        [K.inertia_tensor(km.p, km.stations, pose[i], wv[i]) for i in range(pose.shape[0])]
+    )
+    mx, my = K.F3_MX, K.F3_MY
+    return LateralDerivatives(
+        float(d_t[mx]), float(d_t[my]), float(d_p[mx]), float(d_p[my]), float(d_a[mx]),
+        float(d_a[my]), float(d_s[mx]), float(d_s[my]), float(d_b[my]), float(d_b[mx]), float(d_r[my]),
+        float(tensors[:, 0].mean()), float(tensors[:, 1].mean()),
+    )  # fmt: skip

@@ -1,0 +1,169 @@
+"""The bank servo of a 3-D flight (``control.lateral = "bank"``; docs/model.md, "Roll control").
+
+The servo holds a commanded roll angle with the differential twist of the wings, the cleanest
+roll input of the 3-D tunnel (the most roll for the least yaw and side force, flapping and
+gliding alike).  Its gains are derived from the bird, not tuned: the roll inertia I_xx (the
+whole bird's, beat mean), the roll-control derivative L_delta and the roll damping L_p, both
+measured in the 3-D tunnel at the scenario's initial speed and body angle
+(``tunnel.roll_derivatives``).  Roll is then the second-order loop
+
+    I_xx phi'' = L_delta delta + L_p p,   delta = k_phi (phi_c - phi) - k_p p,
+
+so omega_n^2 = L_delta k_phi / I_xx and 2 zeta omega_n = (L_delta k_p - L_p) / I_xx.  k_phi puts
+the twist authority at a reference roll error (a larger error saturates it); k_p brings the
+damping up to ``DAMPING`` (none when the wing's own damping already gives more).
+
+The finless bird has no weathercock stability (the tunnel's N_beta > 0: it yaws away from a
+sideslip) and no yaw-rate damping of its own (N_r > 0), so a roll servo alone lets the nose
+wander: the roll rate's adverse yaw starts a yaw rate nothing stops, and the sideslip's
+dihedral roll then outgrows the servo (a spiral).  The yaw damper turns the sideslip beta and
+the yaw rate r toward zero with the differential sweep s (one wing back, the other forward:
+the yaw input that acts gliding and flapping at any effort, its roll left to the servo): with
+beta' = r (the path's own turn left out),
+
+    I_yy beta'' = N_beta beta + N_r beta' + N_s s,   s = -k_beta beta - k_r r,
+
+so omega_y^2 = (N_s k_beta - N_beta) / I_yy and 2 zeta omega_y = (N_s k_r - N_r) / I_yy, k_beta
+putting the sweep authority at a reference sideslip.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from . import kernel as K
+from .params import DEG, Phase, Scenario
+
+#: Greatest differential twist the servo commands, per wing (rad).  The 3-D tunnel finds the
+#: roll moment linear in the twist within it (L_delta the same to 0.6 % from 0.5 to 4 deg,
+#: flapping eagle at 20 m/s), and it keeps each section's angle of attack well clear of the
+#: stall at cruise body angles.  A design choice, stated in docs/model.md.
+TWIST_AUTHORITY = 4.0 * DEG
+#: The roll error at which the twist reaches its authority (rad): the steepest bank the turn
+#: loop commands is 30 deg from level, so a roll from wings level to it just saturates.
+REFERENCE_ROLL = 30.0 * DEG
+#: Greatest differential sweep the yaw damper commands, per wing (rad).  A design choice,
+#: stated in docs/model.md: the wing's own beat sweeps its secondaries by more than this.
+SWEEP_AUTHORITY = 20.0 * DEG
+#: The sideslip at which the sweep reaches its authority (rad).
+REFERENCE_SIDESLIP = 5.0 * DEG
+#: Damping ratio of the closed roll loop: 0.7, the classical second-order design figure
+#: (4.6 % overshoot; Franklin, Powell & Emami-Naeini, Feedback Control, Sect. 3.4).
+DAMPING = 0.7
+
+
+@dataclass(frozen=True)
+class RollDesign:
+    """The bank servo's derived values and its design figures."""
+
+    speed: float  # m/s, the airspeed of the design
+    i_xx: float  # kg m^2
+    l_twist: float  # N m / rad
+    l_p: float  # N m / (rad/s)
+    n_twist: float  # N m / rad, the twist's yaw (adverse: the design ignores it)
+    k_phi: float  # 1
+    k_p: float  # s
+    twist_max: float  # rad
+    omega: float  # rad/s, natural frequency of the closed loop
+    damping: float  # 1, its damping ratio
+    i_yy: float  # kg m^2
+    n_sweep: float  # N m per rad of differential sweep (left wing back)
+    n_beta: float  # N m / rad
+    n_r: float  # N m / (rad/s)
+    n_p: float  # N m of yaw per rad/s of roll rate
+    k_beta: float  # 1/rad
+    k_r: float  # s
+    k_pr: float  # s, the roll-yaw interconnect
+    sweep_max: float  # rad
+    omega_yaw: float  # rad/s, the yaw damper's closed loop
+    damping_yaw: float  # 1
+    beat_ratio: float  # 1, the beating wing's N_s over the held wing's, less 1
+
+    def step(self, n: int = 4001, t_end: float = 4.0) -> tuple[float, float]:
+        """Rise time (10 % to 90 %, s) and overshoot (fraction) of the designed linear loop's
+        response to a small bank step (the unsaturated second-order system, exact solution)."""
+        w, z = self.omega, self.damping
+        times = [t_end * i / (n - 1) for i in range(n)]
+        if z < 1.0:
+            wd = w * math.sqrt(1.0 - z * z)
+            ys = [
+                1.0 - math.exp(-z * w * t) * (math.cos(wd * t) + z * w / wd * math.sin(wd * t))
+                for t in times
+            ]
+        else:  # two real poles (or a double one, nudged apart)
+            d = max(math.sqrt(z * z - 1.0), 1e-9)
+            s1, s2 = -w * (z - d), -w * (z + d)
+            ys = [1.0 + (s2 * math.exp(s1 * t) - s1 * math.exp(s2 * t)) / (s1 - s2) for t in times]
+        t10 = next(t for t, y in zip(times, ys, strict=True) if y >= 0.1)
+        t90 = next(t for t, y in zip(times, ys, strict=True) if y >= 0.9)
+        return t90 - t10, max(0.0, max(ys) - 1.0)
+
+
+_DESIGNS: dict[str, RollDesign] = {}
+
+
+def _key(scn: Scenario) -> str:
+    parts = (scn.bird, scn.wing, scn.aero, scn.beat, scn.atmosphere, scn.phases[0])
+    ini = scn.initial
+    return "|".join(p.model_dump_json() for p in parts) + f"|{ini.speed}|{ini.body_angle}"
+
+
+def design(scn: Scenario) -> RollDesign:
+    """The bank servo's gains for this bird (cached per bird, beat, air and initial state)."""
+    key = _key(scn)
+    if key not in _DESIGNS:
+        if len(_DESIGNS) >= 32:
+            _DESIGNS.pop(next(iter(_DESIGNS)))
+        _DESIGNS[key] = _design(scn)
+    return _DESIGNS[key]
+
+
+def _design(scn: Scenario) -> RollDesign:
+    from .tunnel import lateral_derivatives
+
+    v = scn.initial.speed
+    d = lateral_derivatives(scn, v, scn.initial.body_angle)
+    # Energy control can hold the wing still (effort 0) in any phase: the yaw damper is
+    # designed on the weaker of the beating and the held wing's sweep derivatives.
+    ph = scn.phases[0]
+    held = scn.model_copy(update={"phases": [Phase(start=0.0, mode="glide", pose=ph.pose)]})
+    dh = d if ph.mode == "glide" else lateral_derivatives(held, v, scn.initial.body_angle)
+    dy = dh if dh.n_sweep < d.n_sweep else d
+    beat_ratio = d.n_sweep / dh.n_sweep - 1.0 if dy is dh and ph.mode != "glide" else 0.0
+    if d.l_twist <= 0.0:
+        raise ValueError(
+            f"the bank servo needs differential twist to roll the bird: the tunnel measured "
+            f"{d.l_twist:.3g} N m per rad at {v:g} m/s"
+        )
+    k_phi = TWIST_AUTHORITY / REFERENCE_ROLL
+    omega = math.sqrt(d.l_twist * k_phi / d.i_xx)  # omega_n^2 = L_delta k_phi / I_xx
+    k_p = max(0.0, (2.0 * DAMPING * omega * d.i_xx + d.l_p) / d.l_twist)
+    zeta = (d.l_twist * k_p - d.l_p) / (2.0 * omega * d.i_xx)
+    k_beta = SWEEP_AUTHORITY / REFERENCE_SIDESLIP
+    wy2 = (dy.n_sweep * k_beta - dy.n_beta) / dy.i_yy  # omega_y^2
+    if wy2 <= 0.0:
+        raise ValueError(
+            f"the yaw damper's sweep cannot hold this bird's sideslip: the tunnel measured "
+            f"N_s = {dy.n_sweep:.3g} N m per rad against N_beta = {dy.n_beta:.3g} at {v:g} m/s"
+        )
+    omega_y = math.sqrt(wy2)
+    k_r = max(0.0, (2.0 * DAMPING * omega_y * dy.i_yy + dy.n_r) / dy.n_sweep)
+    zeta_y = (dy.n_sweep * k_r - dy.n_r) / (2.0 * omega_y * dy.i_yy)
+    k_pr = dy.n_p / dy.n_sweep  # the roll rate's adverse yaw, cancelled
+    return RollDesign(
+        v, d.i_xx, d.l_twist, d.l_p, d.n_twist, k_phi, k_p, TWIST_AUTHORITY, omega, zeta,
+        dy.i_yy, dy.n_sweep, dy.n_beta, dy.n_r, dy.n_p, k_beta, k_r, k_pr, SWEEP_AUTHORITY,
+        omega_y, zeta_y, beat_ratio,
+    )  # fmt: skip
+
+
+def complete(scn: Scenario, km: K.KernelModel) -> None:
+    """Switch on the bank servo in a ``km`` packed by ``kernel.pack_given`` with its derived
+    gains and the scenario's bank command; ``packing.pack`` calls it."""
+    d = design(scn)
+    km.p[K.P_ROLL_LOOP] = 1.0
+    km.p[K.P_BANK] = scn.control.bank_angle
+    km.p[K.P_K_PHI], km.p[K.P_K_ROLLRATE], km.p[K.P_DT_MAX] = d.k_phi, d.k_p, d.twist_max
+    km.p[K.P_K_BETA], km.p[K.P_K_YAWRATE], km.p[K.P_DZ_MAX] = d.k_beta, d.k_r, d.sweep_max
+    km.p[K.P_K_ROLLYAW], km.p[K.P_YAW_SCHED] = d.k_pr, d.beat_ratio
