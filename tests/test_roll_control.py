@@ -99,3 +99,20 @@ def test_bank_step_response_meets_the_design() -> None:
     assert rise_d < rise < 2.0 * rise_d
     assert over < over_d + 0.1
     assert abs(phi[t >= 1.0] - 1.0).max() < 0.2  # held within 2 deg of the command
+
+
+def test_a_shipped_course_flown_in_3d_with_a_roll_upset_still_passes_its_targets() -> None:
+    """harris_hawk (sweep model, energy control) in 3-D, started rolled 2 deg: with the bank
+    servo it levels and passes its three targets (in X, Y) close to its plane; without it the
+    roll grows and the last target is missed (measured: 29 m)."""
+    d = load(SCENARIOS / "harris_hawk.toml").model_dump()
+    d["simulation"] = {**d["simulation"], "dynamics": "6dof"}
+    d["initial"] = {**d["initial"], "roll_angle": 2 * DEG}
+    d["control"] = {**d["control"], "lateral": "bank"}
+    flight = fly(Scenario.model_validate(d))
+    rec = flight.rec
+    assert all(r.reached for r in flight.targets)
+    assert np.max(np.abs(extra(rec, K.S3_Z))) < PLANE_DRIFT
+    assert np.max(np.abs(rolls(rec)[rec[:, 0] >= 2.0])) < 1.0 * DEG
+    d["control"] = {**d["control"], "lateral": "off"}
+    assert not all(r.reached for r in fly(Scenario.model_validate(d)).targets)

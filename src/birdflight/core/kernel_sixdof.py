@@ -436,7 +436,6 @@ def rates6(
     else:
         geo, cg_, sg_ = 0.0, 1.0, 0.0
     roll_loop = p[P_ROLL_LOOP] > 0.5
-    asym = p[P_ASYM] > 0.5 or roll_loop
     pose_l = pose
     dtw_c = 0.0
     dac = 0.0
@@ -452,6 +451,10 @@ def rates6(
         dac = yaw_damper(
             beta, wy, wx, sc * p[P_K_BETA], sc * p[P_K_YAWRATE], sc * p[P_K_ROLLYAW], p[P_DZ_MAX]
         )
+    # The loops leave mirror wings mirror when they command nothing (a state in the plane of
+    # symmetry, exactly): so a planar flight flown with them keeps the mirror shortcut below
+    # and stays in its plane exactly, as without them.
+    asym = p[P_ASYM] > 0.5 or dtw_c != 0.0 or dac != 0.0
     if asym:  # the wings differ: each its own pose, the cg off the mid-plane
         pose_r, pose_l = np.empty_like(pose), np.empty_like(pose)
         xcg, ycg, zcg, ixx, iyy, izz, ixy, ixz, iyz = asym_wings(
