@@ -39,6 +39,9 @@ def test_round_trip_through_toml(handcrafted) -> None:
     ("text", "patterns"),
     [
         ("[bird]\nmas = 8.5\n", [":2:1 bird.mas = 8.5", "unknown key", "did you mean mass?"]),
+        # Equally close keys are all named: the fuzzer renamed [wind] to [win], and only wing
+        # was suggested.
+        ("[win]\nvelocity = [1.0, 0.0]\n", [":1:1 win", "did you mean wind or wing?"]),
         ("[bird]\nmass = 'heavy'\n", ["bird.mass = 'heavy':", "not a number", "to 100 kg"]),
         (
             "[bird]\nmass = -2.0\n",

@@ -585,6 +585,14 @@ _RANGE_MESSAGES = {
 }
 
 
+def _closest(name: str, known: list[str]) -> list[str]:
+    """The known keys most like ``name`` (difflib's ratio, at least 0.6), all of them when
+    several are equally close: "win" is as near "wind" as "wing"."""
+    scores = [(difflib.SequenceMatcher(None, name, k).ratio(), k) for k in known]
+    best = max((r for r, _ in scores), default=0.0)
+    return sorted(k for r, k in scores if r >= 0.6 and r == best)
+
+
 def _problem(
     loc: tuple[int | str, ...],
     kind: str,
@@ -655,10 +663,8 @@ def _problem(
     elif kind == "extra_forbidden":
         name = str(parts[-1])
         known = [] if w.parent is None else _file_keys(w.parent)
-        close = difflib.get_close_matches(name.removesuffix("_deg"), known, n=1, cutoff=0.6)
-        if not close:
-            close = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
-        message = "unknown key" + (f" (did you mean {close[0]}?)" if close else "")
+        close = _closest(name.removesuffix("_deg"), known) or _closest(name, known)
+        message = "unknown key" + (f" (did you mean {' or '.join(close)}?)" if close else "")
         allowed = allowed or "the keys listed in docs/scenario.md"
     elif kind == "missing":
         if isinstance(loc[-1], int) and w.arity is None and len(parts) < len(w.parts):
