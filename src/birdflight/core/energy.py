@@ -36,6 +36,7 @@ import numpy as np
 from numba import njit
 
 from . import kernel as K
+from .memo import Recent
 from .params import Phase, Scenario
 
 #: Proportional-navigation constant: 3 to 5 is the usual range; 3 needs the least manoeuvre
@@ -299,7 +300,7 @@ def _trim_table(scn: Scenario, phase: Phase | None = None) -> TrimTable:
     )
 
 
-_TABLES: dict[str, TrimTable] = {}
+_TABLES: Recent[TrimTable] = Recent(32)
 
 
 def trim_table(scn: Scenario, phase: Phase | None = None) -> TrimTable:
@@ -308,12 +309,7 @@ def trim_table(scn: Scenario, phase: Phase | None = None) -> TrimTable:
     about that phase's pose with its profile drag (the landing's table of the ``land`` pose;
     effort 0 is then the pose held with its drag, and the brake adds to that drag as it does
     in flight)."""
-    key = _table_key(scn, phase)
-    if key not in _TABLES:
-        if len(_TABLES) >= 32:
-            _TABLES.pop(next(iter(_TABLES)))
-        _TABLES[key] = _trim_table(scn, phase)
-    return _TABLES[key]
+    return _TABLES.get_or_make(_table_key(scn, phase), lambda: _trim_table(scn, phase))
 
 
 @dataclass(frozen=True)

@@ -48,6 +48,7 @@ from .energy import (
     speed_priority,
     trim_table,
 )
+from .memo import Recent
 from .params import Scenario
 
 #: Largest step of the path integration along a leg, m (a tenth of the eagle's tightest turn
@@ -186,7 +187,7 @@ def _best(speeds: np.ndarray, angles: np.ndarray, sign: float) -> tuple[float, f
     return float(angles[i]), float(speeds[i])
 
 
-_ENVELOPES: dict[int, Envelope] = {}
+_ENVELOPES: Recent[Envelope] = Recent(32)
 
 
 def envelope(scn: Scenario) -> Envelope:
@@ -199,8 +200,9 @@ def envelope(scn: Scenario) -> Envelope:
     # constant.
     delay = 0.5 * ctrl.tau_path
     key = hash((id(tab), floor, cruise, top, delay))
-    if key in _ENVELOPES and _ENVELOPES[key].table is tab:
-        return _ENVELOPES[key]
+    kept = _ENVELOPES.get(key)
+    if kept is not None and kept.table is tab:
+        return kept
     sp = tab.speeds
     climb = np.array([steady_angle(tab, float(v), "max") for v in sp])
     glide = np.array([steady_angle(tab, float(v), "glide") for v in sp])
@@ -243,9 +245,7 @@ def envelope(scn: Scenario) -> Envelope:
         table=tab,
         control=ctrl,
     )
-    if len(_ENVELOPES) >= 32:
-        _ENVELOPES.pop(next(iter(_ENVELOPES)))
-    _ENVELOPES[key] = env
+    _ENVELOPES.put(key, env)
     return env
 
 

@@ -33,6 +33,7 @@ import math
 from dataclasses import dataclass
 
 from . import kernel as K
+from .memo import Recent
 from .params import DEG, Phase, Scenario
 
 #: Greatest differential twist the servo commands, per wing (rad).  The 3-D tunnel finds the
@@ -100,7 +101,7 @@ class RollDesign:
         return t90 - t10, max(0.0, max(ys) - 1.0)
 
 
-_DESIGNS: dict[str, RollDesign] = {}
+_DESIGNS: Recent[RollDesign] = Recent(32)
 
 
 def _key(scn: Scenario) -> str:
@@ -111,12 +112,7 @@ def _key(scn: Scenario) -> str:
 
 def design(scn: Scenario) -> RollDesign:
     """The bank servo's gains for this bird (cached per bird, beat, air and initial state)."""
-    key = _key(scn)
-    if key not in _DESIGNS:
-        if len(_DESIGNS) >= 32:
-            _DESIGNS.pop(next(iter(_DESIGNS)))
-        _DESIGNS[key] = _design(scn)
-    return _DESIGNS[key]
+    return _DESIGNS.get_or_make(_key(scn), lambda: _design(scn))
 
 
 def _design(scn: Scenario) -> RollDesign:

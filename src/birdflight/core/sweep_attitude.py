@@ -35,6 +35,7 @@ import numpy as np
 
 from . import kernel as K
 from .energy import UnflyableError
+from .memo import Recent
 from .params import Scenario
 
 #: Samples of one wingbeat for each beat mean (as the trim table).
@@ -137,7 +138,7 @@ def pitch_derivatives(
     return float(m_z), float(m_a), float(m_q), float(r[6, 2])
 
 
-_DESIGNS: dict[str, SweepDesign] = {}
+_DESIGNS: Recent[SweepDesign] = Recent(32)
 
 
 def _key(scn: Scenario) -> str:
@@ -148,12 +149,7 @@ def _key(scn: Scenario) -> str:
 
 def design(scn: Scenario) -> SweepDesign:
     """The sweep model's derived values for this bird (cached per bird, beat, air and control)."""
-    key = _key(scn)
-    if key not in _DESIGNS:
-        if len(_DESIGNS) >= 32:
-            _DESIGNS.pop(next(iter(_DESIGNS)))
-        _DESIGNS[key] = _design(scn)
-    return _DESIGNS[key]
+    return _DESIGNS.get_or_make(_key(scn), lambda: _design(scn))
 
 
 def _design(scn: Scenario) -> SweepDesign:

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.memo import Recent
 from ..core.params import Appearance, Scenario
 
 SIZE = 512  # atlas width and height (px)
@@ -287,13 +288,12 @@ def textures(scn: Scenario) -> tuple[bytes, bytes]:
     the .glb without them (painting and encoding were 100 of the 240 ms of building the moment
     flight's .glb)."""
     inp = PaintInputs.of(scn)
-    key = inp.key()
-    if key not in _TEXTURES:
-        if len(_TEXTURES) >= 16:
-            _TEXTURES.pop(next(iter(_TEXTURES)))
+
+    def make() -> tuple[bytes, bytes]:
         colour, height = paint(inp)
-        _TEXTURES[key] = (png(colour), png(normal_map(height)))
-    return _TEXTURES[key]
+        return png(colour), png(normal_map(height))
+
+    return _TEXTURES.get_or_make(inp.key(), make)
 
 
-_TEXTURES: dict[str, tuple[bytes, bytes]] = {}
+_TEXTURES: Recent[tuple[bytes, bytes]] = Recent(16)

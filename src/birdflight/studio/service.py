@@ -25,7 +25,6 @@ import struct
 import threading
 import time
 import uuid
-from collections import OrderedDict
 from collections.abc import Callable
 from typing import Any
 
@@ -34,6 +33,7 @@ import numpy as np
 from ..core.columns import COLUMNS
 from ..core.energy import UnflyableError
 from ..core.flight import Flight, FlightError, fly
+from ..core.memo import Recent
 from ..core.params import Scenario
 from ..scenario import ScenarioError, from_dict, to_dict
 from .api import (
@@ -317,29 +317,6 @@ def series(flight: Flight, stride: int) -> SeriesOut:
     return SeriesOut(**out)
 
 
-class _Cache:
-    """A small thread-safe LRU map."""
-
-    def __init__(self, size: int) -> None:
-        self.size = size
-        self._items: OrderedDict[str, Any] = OrderedDict()
-        self._lock = threading.Lock()
-
-    def put(self, key: str, value: Any) -> None:
-        with self._lock:
-            self._items[key] = value
-            self._items.move_to_end(key)
-            while len(self._items) > self.size:
-                self._items.popitem(last=False)
-
-    def get(self, key: str) -> Any:
-        with self._lock:
-            if key not in self._items:
-                return None
-            self._items.move_to_end(key)
-            return self._items[key]
-
-
 def _animation_bin(flight: Flight, fid: str) -> bytes:
     """``api.ANIMATION_FORMAT`` of the flight: the keys of its .glb's ``flight`` animation."""
     from ..export import gltf
@@ -375,12 +352,14 @@ class Service:
 
     def __init__(self, limits: Limits = LIMITS) -> None:
         self.limits = limits
-        self.flights = _Cache(KEEP_FLIGHTS)
-        self._glb = _Cache(KEEP_GLB)
-        self._glb_untextured = _Cache(KEEP_GLB)
-        self._animations = _Cache(KEEP_GLB)
-        self._regions = _Cache(KEEP_REGIONS)
-        self._legs = _Cache(KEEP_REGIONS)  # legs already judged, per scenario but its targets
+        self.flights: Recent[Flight] = Recent(KEEP_FLIGHTS)
+        self._glb: Recent[bytes] = Recent(KEEP_GLB)
+        self._glb_untextured: Recent[bytes] = Recent(KEEP_GLB)
+        self._animations: Recent[bytes] = Recent(KEEP_GLB)
+        self._regions: Recent[list[tuple[float, float]]] = Recent(KEEP_REGIONS)
+        self._legs: Recent[dict[Any, Any]] = Recent(
+            KEEP_REGIONS
+        )  # legs already judged, per scenario but its targets
         self._legs_lock = threading.Lock()
         self._build_locks: dict[str, threading.Lock] = {}
         self._ground: bytes | None = None
@@ -597,7 +576,9 @@ class Service:
             )
         return flight
 
-    def _once(self, cache: _Cache, kind: str, fid: str, build: Callable[[Flight], bytes]) -> bytes:
+    def _once(
+        self, cache: Recent[bytes], kind: str, fid: str, build: Callable[[Flight], bytes]
+    ) -> bytes:
         """``build(flight)`` of flight ``fid``, kept in ``cache``: two requests at once (two
         tabs) build it once."""
         flight = self.flight(fid)
