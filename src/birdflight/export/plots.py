@@ -106,18 +106,7 @@ def draw_top_view(
     ground every ``ticks`` seconds (dot = head), the targets (at Z = 0).  Z grows down the
     page, so the view is from above (X to the right, Y toward the reader) and a bird flying
     toward +X has its right wing toward the bottom."""
-    z = flight.z
-    ax.plot(flight.x, z, color=color, lw=1.6, label=label or flight.scenario.control.model)
-    step = max(1, int(round(ticks / flight.scenario.simulation.dt)))
-    half = 0.012 * max(np.ptp(flight.x), np.ptp(flight.y), np.ptp(z), 1.0)
-    idx = np.arange(0, len(flight.t), step)
-    nose = R.quaternion_matrices(R.attitudes(flight)[idx])[:, :, 0]  # body x in the world
-    for i, (nx, _, nz) in zip(idx, nose, strict=True):
-        dx, dz = half * nx, half * nz
-        ax.plot([flight.x[i] - dx, flight.x[i] + dx], [z[i] - dz, z[i] + dz], color="k", lw=1.2)
-        ax.plot(flight.x[i] + dx, z[i] + dz, "o", color="k", ms=2.0)
-    if targets and flight.scenario.targets:
-        draw_targets(ax, [flight], top=True)
+    _draw_projected(ax, flight, 2, label, color, ticks, targets)
     if not ax.yaxis_inverted():
         ax.invert_yaxis()
 
@@ -132,18 +121,33 @@ def _draw_side_view_3d(
 ) -> None:
     """``draw_trajectory`` of a 3-D flight: the body axis drawn is its projection on the
     X-Y plane (the attitude's body x), so a yawed body's tick shortens."""
-    ax.plot(flight.x, flight.y, color=color, lw=1.6, label=label or flight.scenario.control.model)
+    _draw_projected(ax, flight, 1, label, color, ticks, targets)
+
+
+def _draw_projected(
+    ax: plt.Axes,
+    flight: Flight,
+    axis: int,
+    label: str | None,
+    color: str,
+    ticks: float,
+    targets: bool,
+) -> None:
+    """A 3-D flight's path projected on the plane of world X and world ``axis`` (1: Y, the side
+    view; 2: Z, the top view), with the attitude's body x projected on it every ``ticks``
+    seconds (dot = head) and the targets."""
+    v = flight.y if axis == 1 else flight.z
+    ax.plot(flight.x, v, color=color, lw=1.6, label=label or flight.scenario.control.model)
     step = max(1, int(round(ticks / flight.scenario.simulation.dt)))
     half = 0.012 * max(np.ptp(flight.x), np.ptp(flight.y), np.ptp(flight.z), 1.0)
     idx = np.arange(0, len(flight.t), step)
-    nose = R.quaternion_matrices(R.attitudes(flight)[idx])[:, :, 0]
-    for i, (nx, ny, _) in zip(idx, nose, strict=True):
-        dx, dy = half * nx, half * ny
-        ax.plot([flight.x[i] - dx, flight.x[i] + dx], [flight.y[i] - dy, flight.y[i] + dy],
-                color="k", lw=1.2)  # fmt: skip
-        ax.plot(flight.x[i] + dx, flight.y[i] + dy, "o", color="k", ms=2.0)
+    nose = R.quaternion_matrices(R.attitudes(flight)[idx])[:, :, 0]  # body x in the world
+    for i, n in zip(idx, nose, strict=True):
+        dx, dv = half * n[0], half * n[axis]
+        ax.plot([flight.x[i] - dx, flight.x[i] + dx], [v[i] - dv, v[i] + dv], color="k", lw=1.2)
+        ax.plot(flight.x[i] + dx, v[i] + dv, "o", color="k", ms=2.0)
     if targets and flight.scenario.targets:
-        draw_targets(ax, [flight])
+        draw_targets(ax, [flight], top=axis == 2)
 
 
 def _trajectory_3d_png(flight: Flight, path: str | Path) -> None:
