@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from birdflight.core.params import Scenario
+from birdflight.core.params import Pose, Scenario
 from birdflight.scenario import load
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,6 +68,16 @@ def root(tmp_path_factory: pytest.TempPathFactory) -> Path:
     shutil.copytree(SCENARIOS, folder / "scenarios")
     return folder
 
+
+#: A flat, unswept, untwisted wing held still: the rigid wing of the analytic cases.
+FLAT = Pose(
+    dihedral_secondaries=0,
+    dihedral_primaries=0,
+    sweep_secondaries=0,
+    sweep_primaries=0,
+    twist_secondaries=0,
+    twist_primaries=0,
+)
 
 #: Aerodynamics that give no force at all (no lift slope to speak of, no drag): with it a bird
 #: flies the ballistic parabola whatever its wings and steering do.  (The air itself cannot be

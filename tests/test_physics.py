@@ -15,22 +15,13 @@ from birdflight.core import packing
 from birdflight.core.atmosphere import density
 from birdflight.core.flight import FlightError, fly, run_segment
 from birdflight.core.geometry import body_mass_properties
-from birdflight.core.params import Aero, Phase, Pose, Scenario
+from birdflight.core.params import Aero, Phase, Scenario
 from birdflight.core.tunnel import tunnel
 
-from .conftest import NO_AIR, with_
+from .conftest import FLAT, NO_AIR, with_
 from .scipy_free_roots import brentq
 
 G = 9.81
-#: A flat, unswept, untwisted wing held still: the rigid wing of the analytic cases.
-FLAT = Pose(
-    dihedral_secondaries=0,
-    dihedral_primaries=0,
-    sweep_secondaries=0,
-    sweep_primaries=0,
-    twist_secondaries=0,
-    twist_primaries=0,
-)
 
 
 def test_ballistic_flight_matches_the_parabola() -> None:

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from birdflight.core import aero as A
+from tests.conftest import FLAT
 from tests.theodorsen import theodorsen, wagner
 
 RHO, U, CHORD = 1.2, 10.0, 0.3
@@ -310,16 +311,12 @@ def _steady_coefficients(scn, alpha: float) -> tuple[float, float]:
 
 
 def _flat_glider(span_efficiency: float = 1.0):
-    from birdflight.core.params import Phase, Pose
+    from birdflight.core.params import Phase
 
     scn = _smooth_eagle("unsteady", 1e-3)
-    flat = Pose(
-        dihedral_secondaries=0.0, dihedral_primaries=0.0, sweep_secondaries=0.0,
-        sweep_primaries=0.0, twist_secondaries=0.0, twist_primaries=0.0,
-    )  # fmt: skip
     return scn.model_copy(
         update={
-            "phases": [Phase(start=0.0, mode="glide", pose=flat, profile_drag=0.0)],
+            "phases": [Phase(start=0.0, mode="glide", pose=FLAT, profile_drag=0.0)],
             "aero": scn.aero.model_copy(
                 update={
                     "zero_lift_angle": 0.0,

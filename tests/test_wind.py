@@ -19,17 +19,10 @@ from birdflight.core.kernel_wind import (
     von_karman_longitudinal,
     von_karman_transverse,
 )
-from birdflight.core.params import Aero, Phase, Pose, Scenario
+from birdflight.core.params import Aero, Phase, Scenario
 from birdflight.scenario import ScenarioError, loads
 
-FLAT = Pose(
-    dihedral_secondaries=0,
-    dihedral_primaries=0,
-    sweep_secondaries=0,
-    sweep_primaries=0,
-    twist_secondaries=0,
-    twist_primaries=0,
-)
+from .conftest import FLAT
 
 
 def _samples(scn: Scenario, x: np.ndarray, y: float = 20.0, t: float = 0.0) -> np.ndarray:
