@@ -978,8 +978,9 @@ def test_a_drawn_field_changes_the_geometry_key(
 def test_glb_without_textures_is_the_same_file_with_one_pixel_images(
     handcrafted: Scenario, tmp_path: Path
 ) -> None:
-    """``build(textures=False)``: the same document but the two images, one pixel each, and the
-    scene names the texture key of the images left out; the Khronos validator passes it."""
+    """``build(textures=False)``: the same document but the two images, one pixel each, and
+    the flap cycle and glide animations the studio's page never plays (it plays ``flight``);
+    the scene names the texture key of the images left out; the Khronos validator passes it."""
     from birdflight.export import appearance as A
 
     f = fly(with_(handcrafted, simulation={"duration": 0.5}))
@@ -995,8 +996,23 @@ def test_glb_without_textures_is_the_same_file_with_one_pixel_images(
     ]
     assert pngs == list(gltf.PLACEHOLDER_PNGS)
     assert len(blob_bare) < len(blob_full) - 200_000  # two 512 px images left out
-    # Everything but the images is the same: every accessor's bytes.
-    for a, b in zip(full.accessors, bare.accessors, strict=True):
+    assert [a.name for a in full.animations] == list(gltf.ANIMATIONS)
+    assert [a.name for a in bare.animations] == ["flight"]
+    assert list(bare.scenes[0].extras["animations"]) == ["flight"]
+    assert bare.animations[0].to_dict() == full.animations[0].to_dict()
+    # Everything but the images and the two animations left out is the same: every accessor's
+    # bytes; the full file's further accessors are those of the flap cycle and the glide.
+    dropped = {
+        full.animations[k].samplers[i].input
+        for k in (1, 2)
+        for i in range(len(full.animations[k].samplers))
+    } | {
+        full.animations[k].samplers[i].output
+        for k in (1, 2)
+        for i in range(len(full.animations[k].samplers))
+    }
+    assert sorted(dropped) == list(range(len(bare.accessors), len(full.accessors)))
+    for a, b in zip(full.accessors[: len(bare.accessors)], bare.accessors, strict=True):
         va, vb = full.bufferViews[a.bufferView], bare.bufferViews[b.bufferView]
         assert (a.count, a.type, a.componentType) == (b.count, b.type, b.componentType)
         assert (

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from birdflight.core import kernel as K
+from birdflight.core.feet import clearance, feet_heights
 from birdflight.core.flight import fly
 from birdflight.core.landing import max_speed, touchdown_of
 from birdflight.core.params import Scenario
@@ -47,13 +48,16 @@ def _check_landed(f) -> None:  # type: ignore[no-untyped-def]
     assert td.speed <= max_speed(scn)
     assert td.sink_rate <= scn.landing.max_sink_rate if scn.landing else 3.05
     assert td.body_angle >= 0.0
-    # the flight never passes below the ground: only the last row is at or below it
+    # the flight never passes below the ground: only the last row is at or below it, and it
+    # is the feet (core.feet) that meet it, the cg standing above them
     assert (f.y[:-1] > scn.simulation.ground).all()
+    low, surface = feet_heights(scn, f.rec), td.position[1]  # the ground's or the perch's
+    assert (low[:-1] > surface).all() and low[-1] <= surface and f.y[-1] > surface
 
 
 def test_the_shipped_pigeon_lands_after_its_course(pigeon_flight) -> None:  # type: ignore[no-untyped-def]
     """The pigeon passes its three targets, then lands ahead: no faster than its stall speed
-    (7.49 m/s), sinking gently, body pitched up (measured 7.09 m/s, 0.79 m/s, 36.6 deg)."""
+    (7.49 m/s), sinking gently, body pitched up (measured 7.12 m/s, 0.79 m/s, 36.7 deg)."""
     f = pigeon_flight
     assert all(t.reached for t in f.targets)
     _check_landed(f)
@@ -125,7 +129,9 @@ def test_a_dive_into_the_ground_is_a_crash_and_says_why() -> None:
     f = fly(scn)
     td = touchdown_of(scn, f.rec, f.end)
     assert f.end == "ground" and td is not None and not td.landed
-    assert (f.y[:-1] >= 12.0).all() and f.y[-1] < 12.0  # nothing flown beneath the ground
+    # nothing flown beneath the ground: the feet (core.feet) meet it at the last row
+    low = feet_heights(scn, f.rec)
+    assert (f.y[:-1] >= 12.0).all() and (low[:-1] >= 12.0).all() and low[-1] < 12.0
     assert "crashed" in td.why and "body angle" in td.why and "speed" in td.why
     assert td.speed > max_speed(scn)
 
@@ -133,8 +139,8 @@ def test_a_dive_into_the_ground_is_a_crash_and_says_why() -> None:
 def test_the_shipped_eagles_touch_down_and_keep_their_course() -> None:
     """The moment eagle (the paper's line search) still passes P1-P3 within 2 m and its flight
     ends at the ground in its landing phase, not 40 m up as before; it is judged by the same
-    bounds (measured: 9.96 m/s against its stall speed of 9.25 m/s, sinking 2.16 m/s, body
-    7.6 deg: a crash, see docs/model.md, "Landing")."""
+    bounds (measured: 10.11 m/s against its stall speed of 9.25 m/s, sinking 2.19 m/s, body
+    7.3 deg: a crash, see docs/model.md, "Landing")."""
     scn = load(SCENARIOS / "eagle_moment.toml")
     f = fly(scn)
     assert all(t.closest_distance <= 2.0 for t in f.targets[:3])
@@ -191,8 +197,8 @@ def test_in_the_land_phase_energy_control_inverts_the_land_pose_table(
 def test_the_eagle_under_energy_control_lands(eagle_energy: Scenario, x: float | None) -> None:
     """The eagle's course under energy control in its flapping pose (no land phase), then a
     landing ahead or at a point 190-240 m past P4: a landing within the bounds (measured:
-    ahead 8.79 m/s, sinking 2.13 m/s, body 30.3 deg; at the points 9.00 m/s, 1.37 m/s, 24-27
-    deg, 11.7 m short of the point: the flare of this slow path loop carries it less far than
+    ahead 8.77 m/s, sinking 2.12 m/s, body 30.9 deg; at the points 9.01-9.04 m/s, 1.36-1.37 m/s,
+    25-26 deg, 12.5-12.7 m short of the point: the flare of this slow path loop carries it less far than
     planned)."""
     landing: dict[str, object] = {} if x is None else {"point": (x, 0.0)}
     scn = with_(eagle_energy, phases=[{"start": 0.0, "mode": "flap"}], landing=landing)
@@ -210,7 +216,7 @@ def test_an_eagle_that_misses_its_perch_lands_on_the_ground_beyond(
 ) -> None:
     """The eagle does not yet reach a perch (10 m up, 180 m past P4): it comes down to the
     perch's height some 13 m short of it, flies on beneath it and lands on the ground ahead
-    within the bounds instead (measured 45 m past, 8.78 m/s, sinking 2.18 m/s), never crashing
+    within the bounds instead (measured 45 m past, 8.80 m/s, sinking 2.16 m/s), never crashing
     into the perch nor flying through the ground."""
     scn = with_(
         eagle_energy,
@@ -253,13 +259,14 @@ def test_bad_landing_input_is_refused_with_a_clear_message(text: str, key: str, 
 
 
 def test_touchdown_is_interpolated_to_the_surface() -> None:
-    """The touchdown values are those where the path crosses the surface height, between the
-    last row above it and the first at or below it."""
+    """The touchdown values are those where the lowest toe crosses the surface height, between
+    the last row with the feet above it and the first with them at or below it."""
     scn = Scenario()
     prev = np.zeros(K.N_REC)
     row = np.zeros(K.N_REC)
     prev[0], row[0] = 1.0, 1.1
-    prev[1 + K.S_Y], row[1 + K.S_Y] = 0.2, -0.2
+    # the cg this high above the feet at the rows' body angles (cg at the body centre here)
+    prev[1 + K.S_Y], row[1 + K.S_Y] = 0.2 + clearance(scn, 0.2), -0.2 + clearance(scn, 0.4)
     prev[1 + K.S_VX], row[1 + K.S_VX] = 6.0, 4.0
     prev[1 + K.S_VY], row[1 + K.S_VY] = -1.0, -1.0
     prev[1 + K.S_TH], row[1 + K.S_TH] = 0.2, 0.4
@@ -269,3 +276,30 @@ def test_touchdown_is_interpolated_to_the_surface() -> None:
     assert td.time == pytest.approx(1.05) and td.speed == pytest.approx(math.hypot(5.0, 1.0))
     assert td.sink_rate == pytest.approx(1.0) and td.body_angle == pytest.approx(0.3)
     assert td.landed  # 5.1 m/s is below the default eagle's stall speed
+
+
+def test_the_feet_touch_down_not_the_cg(pigeon_flight) -> None:  # type: ignore[no-untyped-def]
+    """The touchdown is where the lowest toe of the lowered feet meets the ground: at that
+    instant the cg stands the feet's clearance at the touchdown's body angle above it (the
+    pigeon's about 5 cm at 37 deg: core.feet), not on it."""
+    f = pigeon_flight
+    scn = f.scenario
+    td = touchdown_of(scn, f.rec, f.end)
+    assert td is not None and td.landed
+    u = (td.time - f.t[-2]) / (f.t[-1] - f.t[-2])
+    y_cg = (1 - u) * f.y[-2] + u * f.y[-1]
+    lift = clearance(scn, td.body_angle)
+    assert 0.03 < lift < 0.08
+    # the cg's offset from the body centre is the difference (a few mm)
+    assert abs(y_cg - scn.simulation.ground - lift) < 0.01
+
+
+def test_a_perch_is_met_by_the_feet(pigeon: Scenario) -> None:
+    """On a perch as on the ground the feet meet it: the perch's row is the first with the
+    lowest toe at or below the perch's height."""
+    px = pigeon.targets[-1][0] + 60.0
+    f = fly(with_(pigeon, landing={"point": (px, 5.0), "perch": True}))
+    td = touchdown_of(f.scenario, f.rec, f.end)
+    assert td is not None and td.on == "perch" and f.end == "landed", (f.end, td)
+    low = feet_heights(f.scenario, f.rec)
+    assert low[-2] > 5.0 >= low[-1] and f.y[-1] > 5.0

@@ -392,3 +392,55 @@ def test_world_mesh_places_the_bird_on_its_path(handcrafted: Scenario, heading: 
     assert rise == pytest.approx(fl.body_angle[7], abs=1e-12)
     right = v[np.unique(f[ids == M.PART_WING_R])][:, 2]
     assert np.mean(heading * right > 0) > 0.97
+
+
+def _lowest_by_part(v: np.ndarray, f: np.ndarray, ids: np.ndarray) -> dict[str, float]:
+    """The lowest world Y of each part's vertices."""
+    part = np.full(len(v), -1)
+    part[f.reshape(-1)] = np.repeat(ids, 3)
+    return {name: float(v[part == k, 1].min()) for k, name in enumerate(M.PARTS)}
+
+
+@pytest.mark.parametrize("body_deg", [0.0, 20.0, 40.0, 70.0])
+def test_the_cores_feet_are_the_drawn_toes(pigeon: Scenario, body_deg: float) -> None:
+    """core.feet's toe tips are vertices of the drawn legs (lowered, swung for the body angle):
+    the lowest drawn leg vertex of the pitched bird is the core's clearance below the body
+    centre, to the micrometre."""
+    from birdflight.core import feet
+
+    th = body_deg * DEG
+    one = np.ones(1)
+    drive = R.Drive(np.zeros((1, 6)), one, one, one, np.zeros(1), np.full(1, th))
+    v, f, ids = M.bird_mesh(pigeon, np.zeros(6), 1, drive=drive)
+    part = np.full(len(v), -1)
+    part[f.reshape(-1)] = np.repeat(ids, 3)
+    legs = v[part == M.PART_LEGS]
+    tips = feet.toe_tips(pigeon, th)
+    assert np.linalg.norm(legs[:, None] - tips[None], axis=2).min(axis=0).max() < 1e-9
+    up = np.array([math.sin(th), math.cos(th), 0.0])
+    assert -(legs @ up).min() == pytest.approx(feet.clearance(pigeon, th), abs=1e-6)
+
+
+@pytest.mark.parametrize("name", ["pigeon", "eagle_sweep"])
+def test_the_drawn_bird_ends_standing_on_its_feet(name: str) -> None:
+    """A flight that lands ends, as drawn (``rig.drawn``: its last row at the touchdown), with
+    its lowered toes on the ground and every other part above them: the body, the raised
+    tail and the wings clear the ground (measured at the pigeon's 37 deg and the sweep eagle's
+    39 deg body angle: body 2 and 14 mm, tail 7 and 23 mm above)."""
+    from birdflight.core import feet
+    from birdflight.core.landing import touchdown_of
+
+    f = fly(load(SCENARIOS / f"{name}.toml"))
+    td = touchdown_of(f.scenario, f.rec, f.end)
+    assert f.end == "landed" and td is not None
+    d = R.drawn(f)
+    assert d.t[-1] == pytest.approx(td.time) and d.t[-2] == f.t[-2] and len(d.t) == len(f.t)
+    assert R.flight_drive(d).legs[-1] == pytest.approx(1.0)
+    ground = f.scenario.simulation.ground
+    # to 10 um: the row is blended linearly, the feet's height is not linear in the body angle
+    assert feet.feet_heights(f.scenario, d.rec)[-1] == pytest.approx(ground, abs=1e-5)
+    low = _lowest_by_part(*M.world_mesh(d, len(d.t) - 1))
+    assert low["legs"] == pytest.approx(ground, abs=1e-5)
+    assert all(y > ground for part, y in low.items() if part != "legs"), low
+    # one step later, as recorded, the feet were already below it
+    assert _lowest_by_part(*M.world_mesh(f, len(f.t) - 1))["legs"] < ground

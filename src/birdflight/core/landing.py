@@ -22,8 +22,9 @@ with when the scenario has a ``[landing]`` table) the guidance flies the bird:
    wing barely holds by the point.  Birds touch down far slower, about 1 m/s in zebra
    finches and diamond doves (Provini et al. 2014, J. Exp. Biol. 217: 2659-2666), by beating
    near the hover, which this quasi-steady beat-mean model cannot do.
-4. **Touchdown**: the flight ends where the centre of gravity reaches the ground or comes to
-   its perch's height within ``perch_radius`` of it.  It is ``landed`` when the touchdown is no
+4. **Touchdown**: the flight ends where the lowest toe of the lowered feet (``core.feet``)
+   reaches the ground or comes to its perch's height within ``perch_radius`` of it; the
+   guidance flies the cg to the surface plus the feet's clearance below it.  It is ``landed`` when the touchdown is no
    faster than ``landing.max_speed``, sinks no faster than ``landing.max_sink_rate`` and has
    the body at least ``min_body_angle`` above the horizon; otherwise a crash (``ground``, or
    ``perch crash``), and ``Touchdown`` says which bound was broken.
@@ -40,6 +41,7 @@ import numpy as np
 
 from . import kernel as K
 from .energy import EnergyControl, TrimTable, phugoid_time, stall_speed, trim_table
+from .feet import clearance, feet_heights
 from .params import Landing, Scenario
 
 #: Aircraft reference landing speed over stall speed (14 CFR 25.125: V_REF >= 1.23 V_SR).
@@ -128,9 +130,10 @@ def land_start(scn: Scenario) -> float | None:
 
 
 def judge(scn: Scenario, prev: np.ndarray, row: np.ndarray, surface: float, on: str) -> Touchdown:
-    """The touchdown between record rows ``prev`` (above ``surface``) and ``row`` (at or below
-    it), interpolated to the instant the centre of gravity crossed the surface height."""
-    y0, y1 = prev[1 + K.S_Y], row[1 + K.S_Y]
+    """The touchdown between record rows ``prev`` (its feet above ``surface``) and ``row`` (at
+    or below it), interpolated to the instant the lowest toe (``feet.feet_heights``) crossed
+    the surface height."""
+    y0, y1 = feet_heights(scn, np.stack([prev, row]))
     u = 1.0 if y0 == y1 else min(max((y0 - surface) / (y0 - y1), 0.0), 1.0)
     at = (1 - u) * prev + u * row
     h = scn.initial.heading
@@ -168,13 +171,13 @@ def judge(scn: Scenario, prev: np.ndarray, row: np.ndarray, surface: float, on: 
 
 
 def perch_row(scn: Scenario, rows: np.ndarray) -> int | None:
-    """Index of the first record row where the bird meets its perch: at the perch's height or
-    across it from the row before, within ``perch_radius`` of it."""
+    """Index of the first record row where the bird meets its perch: its lowest toe at the
+    perch's height or across it from the row before, within ``perch_radius`` of it."""
     land = scn.landing
     if land is None or not land.perch or land.point is None or len(rows) < 2:
         return None
     px, py = land.point
-    y, x = rows[:, 1 + K.S_Y], rows[:, 1 + K.S_X]
+    y, x = feet_heights(scn, rows), rows[:, 1 + K.S_X]
     # The perch's height crossed from above or below (a bird may swoop up onto it).
     crossed = (y[1:] - py) * (y[:-1] - py) <= 0.0
     hit = crossed & (y[:-1] != py) & (np.abs(x[1:] - px) <= perch_radius(scn))
@@ -351,10 +354,15 @@ class Lander:
             self.given = False
             self.flaring = False
         if self.point is None:
-            run = max(y - self.ground, 0.0) / math.tan(self.slope)
+            run = max(y - self._feet_clear(state) - self.ground, 0.0) / math.tan(self.slope)
             self.point = (x + self.h * run, self.ground)
             self.surface = self.ground
         return self.point
+
+    def _feet_clear(self, state: np.ndarray) -> float:
+        """Height of the cg above its lowered feet at the state's body angle (m): the flare
+        brings the feet, not the cg, down to the surface (``feet.clearance``)."""
+        return clearance(self.scn, float(state[K.S_TH]))
 
     def _flare_height(self, v: float, gamma: float) -> float:
         """Height above the surface from which the pull-out to the touchdown sink is still
@@ -400,7 +408,7 @@ class Lander:
         """(path angle command rad, speed command m/s) of the approach or the flare."""
         px, py = self._resolve(state)
         x, y = float(state[K.S_X]), float(state[K.S_Y])
-        height = y - self.surface
+        height = y - self._feet_clear(state) - self.surface  # of the feet
         dist = self.h * (px - x)  # ahead of the bird, m
         sink = -v * math.sin(gamma)
         if self.energy is not None:  # the flare height of the approach path, fixed

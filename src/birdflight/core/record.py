@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from . import kernel as K
+from .feet import feet_heights
 from .landing import perch_row
 from .params import Scenario
 
@@ -328,9 +329,15 @@ def floor_of(scn: Scenario) -> tuple[float, str]:
 
 
 def floor_row(scn: Scenario, rows: np.ndarray) -> int | None:
-    """Index of the first record row below the floor (``floor_of``) or on the perch of
-    ``scn.landing`` (``landing.perch_row``); None if none is."""
-    below = np.flatnonzero(rows[:, 1 + K.S_Y] < floor_of(scn)[0])
+    """Index of the first record row below the floor (``floor_of``: the cg below
+    ``simulation.min_altitude``, or the lowest toe of the lowered feet below
+    ``simulation.ground``, ``feet.feet_heights``) or on the perch of ``scn.landing``
+    (``landing.perch_row``); None if none is."""
+    sim = scn.simulation
+    low = feet_heights(scn, rows) < sim.ground
+    if sim.min_altitude is not None:
+        low |= rows[:, 1 + K.S_Y] < sim.min_altitude
+    below = np.flatnonzero(low)
     i = int(below[0]) if len(below) else None
     p = perch_row(scn, rows)
     return p if p is not None and (i is None or p < i) else i

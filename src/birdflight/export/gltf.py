@@ -59,6 +59,8 @@ WORLD_TO_GLTF = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
 TARGET_MARKER_RADIUS = 0.25  # m
 ANIMATION_NAME = "flight"
 ANIMATIONS = ("flight", "flap_cycle", "glide")
+#: The animations of the studio's bird (``build(textures=False)``): the page plays the flight.
+VIEWER_ANIMATIONS = ("flight",)
 RIG_NAME = "bird.rig"
 FRAME_RATES = (24, 25, 30, 50)
 DEFAULT_FPS = 50
@@ -203,7 +205,7 @@ def animation_frames(flight: Flight, fps: int) -> dict[str, int]:
     """Frame count (last key's frame) of each animation at ``fps``."""
     scn = flight.scenario
     return {
-        "flight": _frames(float(flight.t[-1] - flight.t[0]), fps),
+        "flight": _frames(float(R.drawn(flight).t[-1] - flight.t[0]), fps),
         "flap_cycle": max(2, round(fps / scn.beat.frequency)),
         "glide": GLIDE_SECONDS * fps,
     }
@@ -211,7 +213,9 @@ def animation_frames(flight: Flight, fps: int) -> dict[str, int]:
 
 def _flight_clip(flight: Flight, fps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The whole flight resampled at the frames of ``fps``: key times (s), rig-node transforms
-    (n, 4, 4) in glTF axes, joints' body-frame transforms (n, J, 4, 4)."""
+    (n, 4, 4) in glTF axes, joints' body-frame transforms (n, J, 4, 4).  A flight that ended on
+    the ground or its perch ends at its touchdown, the feet on the surface (``rig.drawn``)."""
+    flight = R.drawn(flight)
     n = animation_frames(flight, fps)["flight"]
     times = np.arange(n + 1) / fps
     drive = M.flight_drive(flight).resample(flight.t - flight.t[0], times)
@@ -222,18 +226,23 @@ def _flight_clip(flight: Flight, fps: int) -> tuple[np.ndarray, np.ndarray, np.n
     return times, rig, R.pose(flight.scenario, drive)
 
 
-def _clips(flight: Flight, fps: int) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]:
-    """Per animation: name, key times (s), rig-node transforms (n, 4, 4) in glTF axes, joints'
-    body-frame transforms (n, J, 4, 4)."""
+def _clips(
+    flight: Flight, fps: int, kept: tuple[str, ...] = ANIMATIONS
+) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]:
+    """Per animation of ``kept`` (in ``ANIMATIONS`` order): name, key times (s), rig-node
+    transforms (n, 4, 4) in glTF axes, joints' body-frame transforms (n, J, 4, 4)."""
     scn = flight.scenario
     frames = animation_frames(flight, fps)
-    out = [("flight", *_flight_clip(flight, fps))]
+    out = [("flight", *_flight_clip(flight, fps))] if "flight" in kept else []
     # In place: the rig node at rest (the bird at the origin facing glTF +Z).
     still = np.eye(4)
-    for name, drive in (
-        ("flap_cycle", R.flap_cycle_drive(scn, frames["flap_cycle"])),
-        ("glide", R.glide_drive(scn, 1)),
+    for name, make in (
+        ("flap_cycle", lambda: R.flap_cycle_drive(scn, frames["flap_cycle"])),
+        ("glide", lambda: R.glide_drive(scn, 1)),
     ):
+        if name not in kept:
+            continue
+        drive = make()
         k = len(drive)
         times = np.arange(k) / fps if name == "flap_cycle" else np.array([0.0, GLIDE_SECONDS])
         out.append((name, times, np.tile(still, (k, 1, 1)), R.pose(scn, drive)))
@@ -342,10 +351,12 @@ def build(flight: Flight, fps: int = DEFAULT_FPS, textures: bool = True) -> g.GL
     """The glTF document of ``flight`` (binary blob attached), keys at whole frames of ``fps``
     (one of ``FRAME_RATES``); ``write`` saves it.
 
-    ``textures=False``: the same document with one-pixel images (``PLACEHOLDER_PNGS``) in place
-    of the colour atlas and the normal map, for a viewer that holds the textures of the same
-    ``appearance.texture_key`` (the studio, after an edit of the bird's shape alone); the
-    scene's extras name the key (``texture_key``) either way."""
+    ``textures=False``: the studio's bird (``bird.glb``), the same document with one-pixel
+    images (``PLACEHOLDER_PNGS``) in place of the colour atlas and the normal map, for a viewer
+    that holds the textures of the same ``appearance.texture_key`` (the studio, after an edit
+    of the bird's shape alone); the scene's extras name the key (``texture_key``) either way.
+    It carries the ``flight`` animation alone, the one that viewer plays (``VIEWER_ANIMATIONS``):
+    the flap cycle and the glide are for animators, in the textured file."""
     if fps not in FRAME_RATES:
         raise ValueError(f"frame rate {fps!r} fps: allowed {', '.join(map(str, FRAME_RATES))} fps")
     scn = flight.scenario
@@ -434,7 +445,8 @@ def build(flight: Flight, fps: int = DEFAULT_FPS, textures: bool = True) -> g.GL
         nodes.append(g.Node(name=f"target.P{k + 1}", mesh=1, translation=[float(c) for c in pos]))
 
     animations = []
-    for name, times, rig, body in _clips(flight, fps):
+    kept = ANIMATIONS if textures else VIEWER_ANIMATIONS
+    for name, times, rig, body in _clips(flight, fps, kept):
         tr = _tracks(skel.parents, rest_local, times, rig, body, name)
         t_acc = w.add(tr.times, _FLOAT, bounds=True)
         samplers, channels = [], []
@@ -471,14 +483,18 @@ def build(flight: Flight, fps: int = DEFAULT_FPS, textures: bool = True) -> g.GL
                     "scenario": scn.name,
                     "frame_rate_fps": fps,
                     "animations": {
-                        "flight": {"frames": frames["flight"], "loop": False},
-                        "flap_cycle": {
-                            "frames": frames["flap_cycle"],
-                            "loop": True,
-                            "beat_frequency_hz": scn.beat.frequency,
-                            "played_frequency_hz": fps / frames["flap_cycle"],
-                        },
-                        "glide": {"frames": frames["glide"], "loop": True},
+                        k: v
+                        for k, v in {
+                            "flight": {"frames": frames["flight"], "loop": False},
+                            "flap_cycle": {
+                                "frames": frames["flap_cycle"],
+                                "loop": True,
+                                "beat_frequency_hz": scn.beat.frequency,
+                                "played_frequency_hz": fps / frames["flap_cycle"],
+                            },
+                            "glide": {"frames": frames["glide"], "loop": True},
+                        }.items()
+                        if k in kept
                     },
                     "axes": "x_gltf = -z_world, y_gltf = Y_world (up), z_gltf = X_world; metres",
                     "texture_key": A.texture_key(scn),

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import feet as FEET
 from ..core import geometry as G
 from ..core import kernel as K
 from ..core.flight import Flight
@@ -95,8 +96,7 @@ BEAK_DROOP = 0.35  # tip this fraction of the beak length below the beak's axis
 NECK_OVERLAP = 0.02  # m the neck reaches into the body and into the head beyond the gap's ends
 NECK_RADIUS = 0.8  # in the head's height and width
 LEG_RADIUS = 0.3  # feathered leg's radius at the hip, in body.half_width (bare: half of it)
-TOE_LENGTH = 0.3  # in leg_length
-TOE_RADIUS = 0.05  # in leg_length
+TOE_RADIUS = 0.05  # in leg_length (the toes' length and shape: core.feet, where they touch down)
 
 
 def aerofoil(camber: float, thickness: float, n: int = AEROFOIL_POINTS) -> np.ndarray:
@@ -745,17 +745,18 @@ def _legs(scn: Scenario, names: tuple[str, ...], parts: _Parts, detail: int) -> 
     wt[:, lj] = 1.0
     parts.add(v, f, _region("legs", 0.6 * sv[:, 0], sv[:, 1]), wt, PART_LEGS, "leg.R")
     foot = rest[fj, :3, :3]
-    toe_len, toe_r = TOE_LENGTH * ap.leg_length, TOE_RADIUS * ap.leg_length
-    for ang, length in ((-0.45, 0.9), (0.0, 1.0), (0.45, 0.9), (math.pi, 0.7)):
-        d = math.cos(ang) * foot[:, 1] + math.sin(ang) * foot[:, 0]
-        d = d - 0.25 * foot[:, 2] * (1 if ang != math.pi else 0)
-        d /= np.linalg.norm(d)
+    toe_len, toe_r = FEET.TOE_LENGTH * ap.leg_length, TOE_RADIUS * ap.leg_length
+    for ang, length in FEET.TOES:
+        # The toe's direction in the foot bone's frame (x out, y forward, z up when lowered):
+        # the tips are core.feet.toe_tips in the rest pose, where the flight touches down.
+        t_dir = FEET.toe_direction(ang)
+        d = t_dir[0] * foot[:, 1] + t_dir[2] * foot[:, 0] + t_dir[1] * foot[:, 2]
         tk = 6
         ts = np.linspace(0.0, 1.0, tk)
         pts = (
             ankle
             + (ts * toe_len * length)[:, None] * d
-            - (0.6 * toe_len * ts**2 * length)[:, None] * foot[:, 2]
+            - (FEET.TOE_CURL * toe_len * ts**2 * length)[:, None] * foot[:, 2]
         )
         rad = toe_r * (1 - 0.7 * ts)
         rad[0] = rad[-1] = 0.0
@@ -910,7 +911,9 @@ def skeleton(scn: Scenario) -> R.Skeleton:
 def drive_with(angles: np.ndarray) -> R.Drive:
     """The rest drive with the wings at ``angles`` (6,)."""
     d = R.rest_drive()
-    return R.Drive(np.asarray(angles, dtype=float)[None], d.fingers, d.tail, d.legs, d.head_pitch)
+    return R.Drive(
+        np.asarray(angles, dtype=float)[None], d.fingers, d.tail, d.legs, d.head_pitch, d.pitch
+    )
 
 
 def bird_mesh(

@@ -36,14 +36,16 @@ The body in the world: a 3-D flight's (``simulation.dynamics = "6dof"``) root mo
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import feet, packing
 from ..core import kernel as K
-from ..core import packing
 from ..core.flight import Flight
+from ..core.landing import touchdown_of
 from ..core.params import MODE_DEFAULTS, Scenario
 
 #: Elbow this fraction of the secondaries' span from the shoulder, hand this fraction of the
@@ -55,15 +57,25 @@ HAND_AT = 0.25
 NECK_BASE = (0.7, 0.45)
 #: Tail root: fraction of body.rear behind the centre, of body.top above it.
 TAIL_ROOT_AT = (0.7, 0.3)
-#: Hip: fraction of body.rear behind the centre, of body.bottom below, of half_width out.
-HIP_AT = (0.15, 0.55, 0.4)
-#: Lowered leg (rest): down and a little forward; tucked: swept back along the belly.
-LEG_DOWN_DIR = (0.3, -1.0, 0.05)
+#: The lowered leg (rest), its hip and its toes are the feet that meet the ground
+#: (``core.feet``: the touchdown is where their lowest toe reaches it).  Tucked: swept back
+#: along the belly.
+LEG_DOWN_DIR = feet.LEG_DOWN_DIR
 LEG_TUCKED_DIR = (-1.0, -0.12, 0.0)
+#: A flight that ends on the ground or its perch lowers its legs this long (s) before the
+#: touchdown, over LEGS_BLEND s (drawing only, by eye: a bird lowers them late in the
+#: approach), if no ``land`` phase has lowered them already.
+LEGS_LEAD = 2.0
+LEGS_BLEND = 0.8
 #: Fingers of a closed hand: this fraction of the spread angle between neighbours remains.
 FINGERS_CLOSED = 0.12
 #: Share of the head's pitch compensation taken by the neck (the rest by the head joint).
 NECK_SHARE = 0.4
+#: With the legs lowered the tail rises about its root by the body angle above TAIL_FREE, at
+#: most TAIL_LIFT_MAX (rad; drawing only, by eye): a bird pitched up to land holds its fanned
+#: tail off the ground its feet reach.
+TAIL_FREE = 0.0
+TAIL_LIFT_MAX = math.radians(40.0)
 #: Most head pitch compensation (rad): a bird keeps its gaze level within about this.
 HEAD_PITCH_LIMIT = 40 * math.pi / 180
 
@@ -134,7 +146,7 @@ def layout(scn: Scenario) -> Layout:
     neck_base = np.array([NECK_BASE[0] * bd.front, NECK_BASE[1] * bd.top, 0.0])
     tail_root = np.array([-TAIL_ROOT_AT[0] * bd.rear, TAIL_ROOT_AT[1] * bd.top, 0.0])
     tail_base = np.array([-bd.rear - b.tail.root_gap, TAIL_ROOT_AT[1] * bd.top * 0.6, 0.0])
-    hip = np.array([-HIP_AT[0] * bd.rear, -HIP_AT[1] * bd.bottom, HIP_AT[2] * bd.half_width])
+    hip = feet.hip(scn)
     # The chest joint ends the body bone: nearer the centre than every other child of the body
     # (tail, legs), so Blender's importer (bone length = nearest child) ends the body bone on it.
     nearest_branch = min(np.linalg.norm(tail_root), np.linalg.norm(hip))
@@ -206,7 +218,9 @@ class Drive:
     angles (n, 6): the core's wing angles (dihedral s, p, sweep s, p, tip twist s, p; rad).
     fingers (n,): 0 closed hand, 1 fingers spread.  tail (n,): 0 closed, 1 fully fanned.
     legs (n,): 0 tucked, 1 lowered.  head_pitch (n,): head turned nose-up about the body's
-    lateral axis relative to the body (rad).
+    lateral axis relative to the body (rad).  pitch (n,): the body's angle above the horizon
+    (rad): the lowered legs swing forward to keep their direction to the horizon
+    (``core.feet.swing``) and the tail rises toward it (``TAIL_FREE``) as the body pitches up.
     """
 
     angles: np.ndarray
@@ -214,6 +228,7 @@ class Drive:
     tail: np.ndarray
     legs: np.ndarray
     head_pitch: np.ndarray
+    pitch: np.ndarray
 
     def __len__(self) -> int:
         return len(self.angles)
@@ -226,6 +241,7 @@ class Drive:
             self.tail[idx],
             self.legs[idx],
             self.head_pitch[idx],
+            self.pitch[idx],
         )
 
     def resample(self, times: np.ndarray, at: np.ndarray) -> Drive:
@@ -237,14 +253,19 @@ class Drive:
             return np.column_stack([np.interp(at, times, a[:, k]) for k in range(a.shape[1])])
 
         return Drive(
-            f(self.angles), f(self.fingers), f(self.tail), f(self.legs), f(self.head_pitch)
+            f(self.angles),
+            f(self.fingers),
+            f(self.tail),
+            f(self.legs),
+            f(self.head_pitch),
+            f(self.pitch),
         )
 
 
 def rest_drive() -> Drive:
     """The rest pose: wings straight out, fingers spread, tail fanned, legs down, head level."""
     one = np.ones(1)
-    return Drive(np.zeros((1, 6)), one, one, one, np.zeros(1))
+    return Drive(np.zeros((1, 6)), one, one, one, np.zeros(1), np.zeros(1))
 
 
 def _segment_frames(angles: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -338,8 +359,13 @@ def pose(scn: Scenario, drive: Drive) -> np.ndarray:
             out[:, j] = m if side == "R" else MIRROR @ m @ MIRROR
 
     # Tail and rectrices: the fan opens about the tail bone's z (the tail's up direction).
-    tail_rot = bone_frame(lay.tail_base - lay.tail_root, up)
-    put("tail", tail_rot, lay.tail_root)
+    # With the legs lowered and the body pitched up, the tail rises about its root toward the
+    # horizon (it clears the ground the feet touch).
+    lift = drive.legs * np.clip(drive.pitch - TAIL_FREE, 0.0, TAIL_LIFT_MAX)
+    r_lift = _rot(lateral, -lift)
+    tail_rot = r_lift @ bone_frame(lay.tail_base - lay.tail_root, up)
+    tail_base = lay.tail_root + np.einsum("nab,b->na", r_lift, lay.tail_base - lay.tail_root)
+    out[:, names.index("tail")] = _rigid(tail_rot, np.broadcast_to(lay.tail_root, (n, 3)))
     ap = scn.appearance
     half = ap.rectrices // 2
     closed = ap.tail_closed
@@ -350,18 +376,23 @@ def pose(scn: Scenario, drive: Drive) -> np.ndarray:
         # Right rectrices turn toward +z: about the tail bone's local z (up), a positive angle
         # takes the backward-pointing bone toward +z (its local x is -z).
         r = tail_rot @ _rot(np.array([0.0, 0.0, 1.0]), ang)
-        m = _rigid(r, np.broadcast_to(lay.tail_base, (n, 3)))
+        m = _rigid(r, tail_base)
         out[:, names.index(f"tail.R.{k:02d}")] = m
         out[:, names.index(f"tail.L.{k:02d}")] = MIRROR @ m @ MIRROR
 
     # Legs: lowered (rest) or tucked back along the belly.
     legs = drive.legs[:, None]
     d = _unit((1 - legs) * _unit(np.array(LEG_TUCKED_DIR)) + legs * _unit(np.array(LEG_DOWN_DIR)))
-    leg_rot = bone_frame(d, np.broadcast_to(fwd, (n, 3)))
-    ankle = lay.hip + scn.appearance.leg_length * 0.6 * d
+    # Lowered, the legs swing forward as the body pitches up (core.feet.swing: the feet the
+    # flight touches down on).
+    r_swing = _rot(lateral, -drive.legs * feet.swing(drive.pitch))
+    leg_rot = r_swing @ bone_frame(d, np.broadcast_to(fwd, (n, 3)))
+    ankle = lay.hip + np.einsum(
+        "nab,nb->na", r_swing, scn.appearance.leg_length * feet.ANKLE_AT * d
+    )
     # Toes forward when lowered, pointing back (folded) when tucked.
     toe_dir = _unit((1 - legs) * _unit(np.array([-1.0, 0.2, 0.0])) + legs * fwd)
-    foot_rot = bone_frame(toe_dir, np.broadcast_to(up, (n, 3)))
+    foot_rot = r_swing @ bone_frame(toe_dir, np.broadcast_to(up, (n, 3)))
     for side in ("R", "L"):
         ml = _rigid(leg_rot, np.broadcast_to(lay.hip, (n, 3)))
         mf = _rigid(foot_rot, ankle)
@@ -443,7 +474,38 @@ def flight_drive(flight: Flight) -> Drive:
     fingers = finger_spread(flap, dbeta, scn) * (1 - dive)
     tail = np.maximum(tail_fan(scn, flight.diag(K.D_AIRSPEED)), land) * (1 - dive)
     head = np.clip(flight.climb_angle - flight.body_angle, -HEAD_PITCH_LIMIT, HEAD_PITCH_LIMIT)
-    return Drive(angles, fingers, tail, land, head)
+    legs = legs_lowered(flight, land)
+    return Drive(angles, fingers, tail, legs, head, flight.body_angle.copy())
+
+
+def drawn(flight: Flight) -> Flight:
+    """``flight`` as it is drawn: one that ended on the ground or its perch ends at the instant
+    its lowest toe touched it (``core.landing.touchdown_of``), its last record row (the first
+    one step past the surface) replaced by the row interpolated to that instant, so that the
+    drawn feet stand on the surface at the end; any other flight as it is."""
+    td = touchdown_of(flight.scenario, flight.rec, flight.end)
+    if td is None:
+        return flight
+    t0, t1 = float(flight.t[-2]), float(flight.t[-1])
+    u = 1.0 if t1 == t0 else min(max((td.time - t0) / (t1 - t0), 0.0), 1.0)
+    rec = flight.rec.copy()
+    rec[-1] = (1 - u) * flight.rec[-2] + u * flight.rec[-1]
+    if flight.sixdof:  # the blended attitude quaternion, normalised
+        col = K.N_REC - K.N_STATE
+        q = rec[-1, [col + s for s in (K.S3_QW, K.S3_QX, K.S3_QY, K.S3_QZ)]]
+        rec[-1, [col + s for s in (K.S3_QW, K.S3_QX, K.S3_QY, K.S3_QZ)]] = q / np.linalg.norm(q)
+    return dataclasses.replace(flight, rec=rec)
+
+
+def legs_lowered(flight: Flight, land: np.ndarray) -> np.ndarray:
+    """How far the legs are lowered at each step (0 tucked, 1 lowered): as the ``land`` phase
+    weight ``land``, and in the last LEGS_LEAD s before a touchdown on the ground or the perch
+    (the feet meet it: ``core.feet``) whatever the phase."""
+    if touchdown_of(flight.scenario, flight.rec, flight.end) is None or len(flight.t) == 0:
+        return land
+    t = flight.t
+    ramp = _smooth((t - (t[-1] - LEGS_LEAD)) / LEGS_BLEND)
+    return np.maximum(land, ramp)
 
 
 def flap_cycle_drive(scn: Scenario, frames: int) -> Drive:
@@ -461,7 +523,7 @@ def flap_cycle_drive(scn: Scenario, frames: int) -> Drive:
         angles[k], rates[k] = out[:6], out[6]
     one = np.ones(frames + 1)
     cruise = tail_fan(scn, np.full(frames + 1, scn.initial.speed))
-    return Drive(angles, finger_spread(one, rates, scn), cruise, 0 * one, 0 * one)
+    return Drive(angles, finger_spread(one, rates, scn), cruise, 0 * one, 0 * one, 0 * one)
 
 
 def glide_pose(scn: Scenario) -> np.ndarray:
@@ -485,7 +547,9 @@ def glide_pose(scn: Scenario) -> np.ndarray:
 def glide_drive(scn: Scenario, frames: int) -> Drive:
     """The glide held for ``frames`` + 1 instants: fingers spread, tail half fanned, legs up."""
     one = np.ones(frames + 1)
-    return Drive(np.tile(glide_pose(scn), (frames + 1, 1)), one, 0.5 * one, 0 * one, 0 * one)
+    return Drive(
+        np.tile(glide_pose(scn), (frames + 1, 1)), one, 0.5 * one, 0 * one, 0 * one, 0 * one
+    )
 
 
 # --- the body in the world, in three dimensions ----------------------------------------------

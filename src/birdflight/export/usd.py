@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from ..core.flight import Flight
-from . import mesh
+from . import mesh, rig
 
 FRAME_RATES = (24, 25, 30, 50)  # the glTF export's (gltf.FRAME_RATES)
 DEFAULT_FPS = 50
@@ -64,7 +64,9 @@ def _pxr() -> tuple[Any, ...]:
 
 
 def frame_count(flight: Flight, fps: int) -> int:
-    """Last whole frame at or before the flight's end at ``fps`` (the glTF's ``flight`` clip)."""
+    """Last whole frame at or before the flight's end at ``fps`` (the glTF's ``flight`` clip;
+    a flight that ended on the ground or its perch ends at its touchdown, ``rig.drawn``)."""
+    flight = rig.drawn(flight)
     return int(np.floor(float(flight.t[-1] - flight.t[0]) * fps + 1e-6))
 
 
@@ -112,7 +114,9 @@ def write(path: str | Path, flight: Flight, fps: int = DEFAULT_FPS) -> None:
     if fps not in FRAME_RATES:
         raise ValueError(f"frame rate {fps!r} fps: allowed {', '.join(map(str, FRAME_RATES))} fps")
     Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt = _pxr()
-    from . import rig, video
+    from . import video
+
+    flight = rig.drawn(flight)  # ends at its touchdown, the feet on the surface
 
     scn = flight.scenario
     model = mesh.model(scn)

@@ -48,6 +48,7 @@ import numpy as np
 from ..core import kernel as K
 from ..core.flight import Flight
 from . import rig as R
+from .rig import drawn
 
 #: Default video size in pixels (width, height), and the smallest and largest accepted.
 VIDEO_SIZE = (1280, 720)
@@ -694,6 +695,7 @@ class FlightScene:
 
         from .mesh import vertex_colours, vertex_normals, world_mesh
 
+        flight = drawn(flight)  # a touchdown's last frame: the feet on the surface
         self.flight = flight
         self._world_mesh = world_mesh
         self._normals = vertex_normals
@@ -1103,6 +1105,7 @@ def render(
     from .atomic import atomic_path
 
     folder = Path(folder)
+    flight = drawn(flight)  # ends at its touchdown, the feet on the surface
     steps, rate = frame_steps(flight, fps)
     strip_at = set(filmstrip_frames(len(steps)).tolist())
     gif_every = max(1, math.ceil(rate / GIF_MAX_FPS - 1e-9))
