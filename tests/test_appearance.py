@@ -134,3 +134,30 @@ def test_vertex_colours_follow_the_palette(handcrafted: Scenario) -> None:
     beak = np.unique(m.faces[m.part_ids == M.PART_BEAK])
     cere = np.abs(col[beak] - A.rgb(handcrafted.appearance.cere)).max(axis=1) < 0.08
     assert cere.mean() > 0.1  # the beak's first quarter (13 % of its vertices)
+
+
+def test_the_coverts_are_rows_of_feathers(handcrafted: Scenario) -> None:
+    """The wing coverts are painted as overlapping rows of feathers, not a flat panel: across
+    the chord, at every place along the span, the relief drops at each row's tip outline (four
+    outlines between the five rows; the normal map draws them); along a row the feathers'
+    tones differ; and the atlas's coverts region holds that relief and shading (on each
+    surface of the wing, its mirror image about the leading edge)."""
+    ap = handcrafted.appearance
+    n = ap.primaries + ap.secondaries
+    chord = np.linspace(0.0, 0.999, 2000)
+    for s in np.linspace(0.01, 0.99, 9):
+        h, _ = A.covert_rows(np.full_like(chord, s), chord, n)
+        assert np.sum(np.diff(h) < -0.2) == len(A.COVERT_ROWS) - 1, s
+    span = np.linspace(0.0, 1.0, 4000)
+    _, shade = A.covert_rows(span, np.full_like(span, 0.8), n)  # the greater coverts
+    assert shade.std() > 0.03
+    img, height = A.paint(handcrafted)
+    rr, cc, s, t = A._grid(A.REGIONS["coverts"])
+    c = np.where(t < 0.5, 1 - 2 * t, 2 * t - 1)
+    relief, _ = A.covert_rows(s, c, n)
+    np.testing.assert_allclose(height[rr, cc], relief, atol=1e-12)
+    col = img[rr, cc].mean(axis=-1)
+    top = t < 0.45  # the upper surface, away from the leading edge's dark band
+    # the rows show in colour alone (flat light, vertex colours): more than twice the spread
+    # the atlas's 3.5 % grain alone gives a flat panel of this colour (measured 0.017 of 0.17)
+    assert np.std(col[top]) > 2 * 0.035 * np.mean(col[top])

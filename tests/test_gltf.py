@@ -1022,3 +1022,50 @@ def test_glb_without_textures_is_the_same_file_with_one_pixel_images(
     path = tmp_path / "bare.glb"
     path.write_bytes(b"".join(bare.save_to_bytes()))
     _validate(path)
+
+
+@pytest.mark.blender
+def test_blender_shows_the_landed_pigeon_on_its_feet(tmp_path: Path) -> None:
+    """The shipped pigeon's landing, its last frame rendered by Blender from the side over the
+    ground slab (``--ground``): the red toes touch the ground's edge, and no other part of the
+    bird (grey) reaches into the ground (the body stands 2 mm above it at the touchdown)."""
+    from PIL import Image
+
+    from birdflight.scenario import load
+
+    f = fly(load(ROOT / "scenarios" / "pigeon.toml"))
+    assert f.end == "landed"
+    glb = tmp_path / "pigeon.glb"
+    doc = gltf.build(f)
+    glb.write_bytes(b"".join(doc.save_to_bytes()))
+    last = doc.scenes[0].extras["animations"]["flight"]["frames"]
+    out = tmp_path / "landed.png"
+    run_blender(
+        ROOT / "tools/blender/import_flight.py", glb, "--render", out, "--action", "flight",
+        "--frame", str(last), "--view", "side", "--size", "480", "320", "--ground",
+    )  # fmt: skip
+    img = np.asarray(Image.open(out).convert("RGB"), dtype=float) / 255.0
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    ground = (g > r + 0.1) & (g > b + 0.1)  # the green slab
+    toes = (r > 0.6) & (g < 0.4) & (b < 0.45)  # the pigeon's red feet
+    assert ground.sum() > 1000 and toes.sum() > 5
+    # The slab's upper edge is a straight line (the camera is the bird's: the ground tilts by
+    # the body angle): fitted on the columns the bird does not cover.
+    sky = np.abs(img - img[0, -1]).max(axis=2) < 0.08
+    bird = ~sky & ~ground
+    cols = np.flatnonzero(ground.any(axis=0) & ~bird.any(axis=0))
+    edge = np.polyfit(cols, np.argmax(ground[:, cols], axis=0), 1)
+    ty, tx = np.nonzero(toes)
+    # A toe on the edge: within 8 px (about 12 mm at this scale; measured 6 px), the last whole
+    # frame lying 5 ms (4 mm of sink) before the touchdown and the toes' tapering tips too thin
+    # to cover a pixel.
+    assert (np.polyval(edge, tx) - ty).min() <= 8.0
+    # Nothing else below it: the pigeon's greys (body, wings, tail), away from the blended
+    # pixels along the slab's and the toes' outlines.
+    grey = (np.abs(r - g) < 0.08) & (np.abs(g - b) < 0.12) & (img.max(axis=2) > 0.3) & bird
+    near = ground | toes
+    for _ in range(2):
+        near = near | np.roll(near, 1, 0) | np.roll(near, -1, 0)
+        near = near | np.roll(near, 1, 1) | np.roll(near, -1, 1)
+    by, bx = np.nonzero(grey & ~near)
+    assert len(by) > 1000 and (by <= np.polyval(edge, bx) + 1.5).all()

@@ -476,7 +476,8 @@ def test_size_1920x1080_on_request(flight: Flight, tmp_path: Path) -> None:
 
 
 def test_video_bird_wears_the_gltf_palette(flight: Flight) -> None:
-    """The video colours each vertex from the scenario's [appearance] atlas, the glTF file's:
+    """The video textures the bird with the scenario's [appearance] atlas, the glTF file's;
+    sampled at the vertices (``mesh.vertex_colours``) it is
     a juvenile golden eagle, dark brown overall with light patches (white wing patches and tail
     base), and no bald eagle's white head."""
     from birdflight.export import mesh
@@ -612,5 +613,40 @@ def test_chase_picture_of_the_banked_bird_has_its_right_wing_down(flight3d: Flig
             (cr, rr), (cl, rl) = scene.to_pixels(v[[np.argmax(out), np.argmin(out)]])
             assert cr > cl + 20 and rr > rl + 3, (i, cr, cl, rr, rl)
             assert "bank +15.0 deg" in scene.info.GetInput()
+    finally:
+        scene.close()
+
+
+def test_the_video_textures_the_bird_with_the_atlas(flight: Flight) -> None:
+    """The bird wears the atlas as a texture on the mesh's texture coordinates (VTK's t runs
+    up the image, glTF's v down): the texture's image is the painted atlas, the coordinates
+    are (u, 1 - v), and at the vertices the texture gives the vertex colours' palette, so the
+    coverts' rows and the feathers' shafts show between vertices where vertex colours could
+    not."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    from birdflight.export import appearance as A
+    from birdflight.export import mesh
+
+    scene = video.FlightScene(flight, (320, 180), "follow", trail=False, antialias="none")
+    try:
+        tex = scene.bird_actor.texture
+        assert tex is not None
+        data = tex.GetInput()
+        w, h, _ = data.GetDimensions()
+        stored = vtk_to_numpy(data.GetPointData().GetScalars()).reshape(h, w, -1)[..., :3]
+        atlas = np.rint(A.paint(flight.scenario)[0] * 255).astype(np.uint8)
+        np.testing.assert_array_equal(stored[::-1], atlas)  # VTK's first row is the bottom
+        uv = mesh.model(flight.scenario).uv
+        tc = np.asarray(scene.bird.active_texture_coordinates)
+        np.testing.assert_allclose(tc, np.column_stack([uv[:, 0], 1 - uv[:, 1]]))
+        # what the texture holds at each vertex (nearest texel, so a neighbour of the vertex
+        # colours' texel at times: the atlas's grain) is the vertex colour; the image upside
+        # down is not
+        col = np.clip((tc[:, 0] * w).astype(int), 0, w - 1)
+        row = np.clip((tc[:, 1] * h).astype(int), 0, h - 1)
+        vc = mesh.vertex_colours(flight.scenario).astype(float)
+        assert np.abs(stored[row, col] - vc).mean() < 3.0
+        assert np.abs(stored[h - 1 - row, col] - vc).mean() > 20.0
     finally:
         scene.close()

@@ -13,15 +13,16 @@ What it does, beyond Blender's own glTF importer:
   on the armature.
 
 Options: ``--save out.blend`` saves the scene; ``--render out.png [--frame N] [--action NAME]
-[--size W H] [--view side|top|bottom|front]`` renders one frame with Workbench (texture colours,
-flat light) from a camera framing the bird.
+[--size W H] [--view side|top|bottom|front] [--ground]`` renders one frame with Workbench
+(texture colours, flat light) from a camera framing the bird; ``--ground`` puts a slab of
+grass-green ground under it at the scenario's ground height (``ground_m`` in the scene's
+extras), its top at that height, so that a landing's last frame shows where the feet are.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import struct
 import sys
 
@@ -94,6 +95,7 @@ def render(
     size: tuple[int, int],
     view: str,
     action: str | None,
+    ground: float | None = None,
 ) -> None:
     scene = bpy.context.scene
     if action:
@@ -123,6 +125,19 @@ def render(
         "three_quarter": (up * 0.8 + right * 0.5 + fwd * 0.6).normalized(),
     }
     d = dirs[view]
+    if ground is not None:
+        # A slab of ground under the bird, its top at the ground's height (glTF Y is Blender
+        # Z): seen edge-on from the side it is a band whose top edge is the ground.
+        bpy.ops.mesh.primitive_cube_add(size=1.0)
+        slab = bpy.context.active_object
+        slab.name = "ground"
+        side = 20.0 * extent
+        slab.scale = (side, side, 0.1 * extent)
+        slab.location = (centre.x, centre.y, ground - 0.05 * extent)
+        mat = bpy.data.materials.new("ground")
+        mat.diffuse_color = (0.25, 0.42, 0.18, 1.0)
+        slab.data.materials.append(mat)
+        slab.color = mat.diffuse_color
     cam_data = bpy.data.cameras.new("render.camera")
     cam_data.type = "ORTHO"
     cam_data.ortho_scale = extent * 1.05
@@ -178,6 +193,9 @@ def main(argv: list[str]) -> None:
         "--view", default="top", choices=["top", "bottom", "side", "front", "three_quarter"]
     )
     p.add_argument("--factory", action="store_true", help="start from an empty scene")
+    p.add_argument(
+        "--ground", action="store_true", help="render a slab of ground at the scenario's height"
+    )
     a = p.parse_args(argv)
     if a.factory or bpy.app.background:
         bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -194,7 +212,8 @@ def main(argv: list[str]) -> None:
         )
     )
     if a.render:
-        render(arm, a.render, a.frame, tuple(a.size), a.view, a.action)
+        ground = float(extras.get("ground_m", 0.0)) if a.ground else None
+        render(arm, a.render, a.frame, tuple(a.size), a.view, a.action, ground)
     if a.save:
         bpy.ops.wm.save_as_mainfile(filepath=a.save)
 

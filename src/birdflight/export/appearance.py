@@ -104,6 +104,53 @@ def _scales(s: np.ndarray, t: np.ndarray, n_s: float, n_t: float) -> np.ndarray:
     return np.clip(1 - ((ft - 0.5) * 2) ** 2, 0, 1) ** 0.5 * (0.35 + 0.65 * fs)
 
 
+#: The coverts' rows across each surface of the wing, from the leading edge back to the
+#: coverts' cut: (the row's tips as a fraction of that band, feathers in the row for each
+#: flight feather).  Marginal (two rows), lesser, median and greater coverts, the greater
+#: ones one over each flight feather (Proctor & Lynch 1993, Manual of Ornithology); the row
+#: widths are by eye from photographs of an eagle's upper wing.
+COVERT_ROWS = ((0.12, 3.0), (0.24, 3.0), (0.42, 2.0), (0.66, 1.5), (1.0, 1.0))
+#: Depth of a covert's rounded tip, in its row's width.
+COVERT_TIP = 0.45
+
+
+def covert_rows(s: np.ndarray, chord: np.ndarray, flight_feathers: int) -> tuple[np.ndarray, ...]:
+    """Relief height (0..1) and brightness factor of the coverts' feathers at span fraction
+    ``s`` (0 shoulder, 1 the coverts' end) and ``chord`` (0 leading edge, 1 the cut).
+
+    Each row (``COVERT_ROWS``) lies over the one behind it, its feathers pointing back with
+    rounded tips (every other row staggered by half a feather): a feather rises toward its
+    tip, where it lies on the next row, and drops at the tip's outline, so that the normal map
+    draws each outline; a shaft runs down its middle.  The feather's base, under the tips of
+    the row ahead, is shaded, its tip a little paler, and each feather's tone varies a little
+    (seeded by its place), so that the rows read as feathers in colour alone (a renderer
+    without the normal map, the video's vertex colours)."""
+    height = np.zeros_like(s)
+    shade = np.ones_like(s)
+    todo = np.ones(s.shape, dtype=bool)
+    start = 0.0
+    for k, (edge, per) in enumerate(COVERT_ROWS):
+        width = edge - start
+        n = max(1.0, per * flight_feathers)
+        pos = s * n + 0.5 * (k % 2)
+        b = 2.0 * (pos % 1.0) - 1.0  # across the feather, -1..1
+        tip = edge - COVERT_TIP * width * b * b
+        last = k == len(COVERT_ROWS) - 1
+        here = todo & ((chord < tip) | last)
+        base = start - COVERT_TIP * width  # hidden under the row ahead
+        u = np.clip((chord - base) / np.maximum(tip - base, 1e-6), 0.0, 1.0)
+        shaft = np.exp(-((b / 0.1) ** 2)) * (1 - 0.5 * u)
+        h = 0.25 + 0.55 * u**0.8 + 0.2 * shaft
+        ident = np.floor(pos) + 97.0 * k
+        tone = 1.0 + 0.08 * (2.0 * ((np.sin(ident * 12.9898) * 43758.5453) % 1.0) - 1.0)
+        sh = tone * (0.68 + 0.32 * _smooth(u / 0.5)) * (1 + 0.2 * _step(u, 0.9, 0.08))
+        height = np.where(here, h, height)
+        shade = np.where(here, sh, shade)
+        todo &= ~here
+        start = edge
+    return height, shade
+
+
 @dataclass(frozen=True)
 class PaintInputs:
     """All that ``paint`` reads of a scenario: the appearance, the head's length, the length
@@ -202,11 +249,13 @@ def paint(scn: Scenario | PaintInputs) -> tuple[np.ndarray, np.ndarray]:
     img[rr, cc] = _mix(plumage, under, _step(t, 0.55, 0.3))
     height[rr, cc] = SOFT * _scales(s, t, 8, 10)
 
-    # Wing coverts: rows of small feathers, upper and lower surface; pigeon-style second bar
-    # across the greater coverts of the arm.
+    # Wing coverts: rows of overlapping feathers, upper and lower surface (``covert_rows``);
+    # pigeon-style second bar across the greater coverts of the arm.
     rr, cc, s, t = _grid(REGIONS["coverts"])
     chord = np.where(t < 0.5, 1 - 2 * t, 2 * t - 1)  # 0 at the leading edge, 1 at the cut
     col = _mix(np.broadcast_to(plumage, s.shape + (3,)), under, _step(t, 0.5, 0.01))
+    relief, shade = covert_rows(s, chord, ap.primaries + ap.secondaries)
+    col = col * shade[..., None]
     col = col * (1 - 0.18 * (1 - _step(chord, 0.12, 0.1)))[..., None]  # dark leading edge
     if ap.wing_bars >= 2 and inp.arm_share is not None:
         arm = inp.arm_share
@@ -214,7 +263,7 @@ def paint(scn: Scenario | PaintInputs) -> tuple[np.ndarray, np.ndarray]:
         bar *= (t < 0.5) * _step(s, 0.12, 0.05)
         col = _mix(col, rgb(ap.wing_bar_colour), bar)
     img[rr, cc] = col
-    height[rr, cc] = SOFT * _scales(chord, s, 5, 24)
+    height[rr, cc] = relief
 
     # Flight feathers and rectrices.
     n_p, n_s, half = ap.primaries, ap.secondaries, ap.rectrices // 2

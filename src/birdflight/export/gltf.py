@@ -498,6 +498,7 @@ def build(flight: Flight, fps: int = DEFAULT_FPS, textures: bool = True) -> g.GL
                     },
                     "axes": "x_gltf = -z_world, y_gltf = Y_world (up), z_gltf = X_world; metres",
                     "texture_key": A.texture_key(scn),
+                    "ground_m": scn.simulation.ground,
                     "textures": "painted" if textures else "placeholders",
                 },
             )

@@ -693,7 +693,9 @@ class FlightScene:
         import pyvista as pv
         from matplotlib.colors import to_rgb
 
-        from .mesh import vertex_colours, vertex_normals, world_mesh
+        from .appearance import paint
+        from .mesh import model as bird_model
+        from .mesh import vertex_normals, world_mesh
 
         flight = drawn(flight)  # a touchdown's last frame: the feet on the surface
         self.flight = flight
@@ -820,14 +822,20 @@ class FlightScene:
         # The bird.
         self.bird = pv.PolyData(v.copy(), cells)
         self.parts = vertex_parts(ids, self._faces, len(v))
-        # The glTF file's palette: the scenario's [appearance] atlas sampled at each vertex.
-        self.bird.point_data["rgb"] = vertex_colours(flight.scenario)
+        # The glTF file's palette: the scenario's [appearance] atlas, as a texture on the
+        # mesh's texture coordinates (glTF's v runs down the image, VTK's up), so the
+        # feathers' rows, shafts and bars show between the vertices too.
         self.bird.point_data["Normals"] = vertex_normals(v, self._faces)
         self.bird.point_data.active_normals_name = "Normals"
+        uv = bird_model(flight.scenario).uv
+        self.bird.active_texture_coordinates = np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])
+        # pyvista stores the image's top row at VTK's t = 1: the atlas goes in as painted.
+        atlas = pv.Texture(np.rint(paint(flight.scenario)[0] * 255).astype(np.uint8))
+        atlas.interpolate = True
+        atlas.mipmap = True
         self.bird_actor = p.add_mesh(
             self.bird,
-            scalars="rgb",
-            rgb=True,
+            texture=atlas,
             smooth_shading=False,  # normals are ours and updated each frame
             ambient=0.25,
             diffuse=0.9,
