@@ -12,6 +12,7 @@ from birdflight.core import kernel as K
 from birdflight.core import packing
 from birdflight.core.energy import EnergyControl, trim_table
 from birdflight.core.envelope import course
+from birdflight.core.feet import feet_heights
 from birdflight.core.flight import fly, run_segment
 from birdflight.core.params import Scenario
 from birdflight.core.tunnel import tunnel
@@ -203,7 +204,8 @@ def test_no_target_or_start_below_the_ground() -> None:
 
 def test_a_flight_ends_where_it_reaches_the_ground() -> None:
     """A hand-crafted glide with the body pitched down sinks into the ground at 12 m: the
-    flight ends at the first step below it, the end says so, nothing flies on beneath it."""
+    flight ends at the first step with its feet (core.feet) below it, the end says so, nothing
+    flies on beneath it."""
     scn = Scenario(
         simulation={"duration": 20.0, "ground": 12.0},
         initial={"position": (0.0, 20.0), "speed": 14.0, "climb_angle": math.radians(-20)},
@@ -212,7 +214,8 @@ def test_a_flight_ends_where_it_reaches_the_ground() -> None:
     )
     f = fly(scn)
     assert f.end == "ground"
-    assert f.y[-1] < 12.0 <= f.y[-2]
+    low = feet_heights(scn, f.rec)
+    assert low[-1] < 12.0 <= low[-2] and f.y[-2] >= 12.0
     assert f.t[-1] < 19.0
 
 

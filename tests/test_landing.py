@@ -281,7 +281,7 @@ def test_touchdown_is_interpolated_to_the_surface() -> None:
 def test_the_feet_touch_down_not_the_cg(pigeon_flight) -> None:  # type: ignore[no-untyped-def]
     """The touchdown is where the lowest toe of the lowered feet meets the ground: at that
     instant the cg stands the feet's clearance at the touchdown's body angle above it (the
-    pigeon's about 5 cm at 37 deg: core.feet), not on it."""
+    pigeon's 6.3 cm at 37 deg: core.feet), not on it."""
     f = pigeon_flight
     scn = f.scenario
     td = touchdown_of(scn, f.rec, f.end)
