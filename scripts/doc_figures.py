@@ -146,6 +146,13 @@ UNSTEADY = {
         update={"model": "unsteady"}
     ),
 }
+#: The O7 rows with the beat's dynamic twist (feathering): the shares derived in docs/model.md
+#: (O7, "Feathering") for the eagle, kappa 0.33 at the shoulder to 1.0 at the tip.
+FEATHERING = {"feathering_root": 0.33, "feathering_tip": 1.0}
+FEATHERED = {
+    "quasi-steady, feathering 0.33-1.0": Aero(),
+    "unsteady, feathering 0.33-1.0": Aero(model="unsteady"),
+}
 
 
 def o7() -> str:
@@ -156,8 +163,11 @@ def o7() -> str:
         "|---|---|---|---|---|---|",
     ]
     body = math.radians(5.0)
-    for label, aero in UNSTEADY.items():
+    rows_in = [(label, aero, {}) for label, aero in UNSTEADY.items()]
+    rows_in += [(label, aero, FEATHERING) for label, aero in FEATHERED.items()]
+    for label, aero, beat in rows_in:
         scn = with_aero(scenario("handcrafted"), aero)
+        scn = scn.model_copy(update={"beat": scn.beat.model_copy(update=beat)})
         at10 = tunnel(scn, 10.0, body).means()
         at20 = tunnel(scn, 20.0, body).means()
         f, err = flown(scn)

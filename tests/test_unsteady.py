@@ -429,3 +429,160 @@ def test_wing_lift_and_drag_are_half_the_wings_forces(model):
     assert 2 * out[0, :, K.D_WING_LIFT] == pytest.approx(out[0, :, K.D_NORMAL], rel=1e-9, abs=1e-9)
     assert -2 * out[0, :, K.D_WING_DRAG] == pytest.approx(out[0, :, K.D_THRUST], rel=1e-9, abs=1e-9)
     assert np.ptp(out[0, :, K.D_WING_LIFT]) > 10.0  # the beat's lift swings: not a constant
+
+
+# --- The dynamic twist (feathering) of the beat -----------------------------------------------
+
+
+def _feathered(path: str, model: str, root: float, tip: float, **beat):
+    from birdflight.scenario import load
+
+    from .conftest import ROOT
+
+    scn = load(ROOT / "scenarios" / path)
+    return scn.model_copy(
+        update={
+            "aero": scn.aero.model_copy(update={"model": model}),
+            "beat": scn.beat.model_copy(
+                update={"feathering_root": root, "feathering_tip": tip, **beat}
+            ),
+        }
+    )
+
+
+def _wing_at(km, t):
+    from birdflight.core import kernel as K
+
+    ang, work, twist, pose, wv = K.wing_scratch(km.stations.shape[0])
+    K.wing(
+        km.p, km.beat, km.stations, km.phases, km.shoulder, t, km.beat[8], 0.0, 1.0, 0.0,
+        ang, work, twist, pose, wv,
+    )  # fmt: skip
+    return ang, pose, wv
+
+
+@pytest.mark.parametrize("path", ["eagle_handcrafted.toml", "pigeon.toml"])
+def test_feathering_kinematics_are_the_wings_own_rates(path):
+    """The heave h and the rates section_heave writes are the pose's own: h = (section
+    velocity) . n exactly, and h', V_zeta' and e' the central differences of the pose's h,
+    V_zeta = velocity . c and e, over the beat and through the phase blends."""
+    from birdflight.core import kernel as K
+
+    scn = _feathered(path, "quasi_steady", 0.3, 0.9)
+    km = K.pack_given(scn)
+
+    def kin(t):
+        _, pose, _ = _wing_at(km, t)
+        vel = pose[:, 3:6]
+        return pose, (vel * pose[:, 9:12]).sum(1), (vel * pose[:, 12:15]).sum(1), pose[:, 6:8]
+
+    P = 1.0 / scn.beat.frequency
+    starts = [ph.start for ph in scn.phases[1:]]
+    times = list(np.linspace(0.013, 2 * P - 0.011, 41))  # (not at a reversal: h' jumps there)
+    for s in starts:  # through each blend
+        times += list(np.linspace(s + 1e-3, s + 0.9, 13))
+    d = 1e-6
+    assert len(times) > 41 or path == "pigeon.toml"  # the eagle's blends are gone through
+    for t in times:
+        pose, h, _, _ = kin(t)
+        _, hm, vzm, em = kin(t - d)
+        _, hp, vzp, ep = kin(t + d)
+        assert pose[:, K.PO_HEAVE] == pytest.approx(h, abs=1e-12)
+        scale = 1.0 + np.abs(pose[:, K.PO_DHEAVE]).max()
+        assert pose[:, K.PO_DHEAVE] == pytest.approx((hp - hm) / (2 * d), abs=1e-6 * scale)
+        scale = 1.0 + np.abs(pose[:, K.PO_DVZETA]).max()
+        assert pose[:, K.PO_DVZETA] == pytest.approx((vzp - vzm) / (2 * d), abs=1e-6 * scale)
+        de = (ep - em) / (2 * d)
+        assert pose[:, K.PO_DEX : K.PO_DEY + 1] == pytest.approx(de, abs=1e-6 * (1 + abs(de).max()))
+    # The share runs linearly along the wing from the shoulder's to the tip's.
+    _, pose, _ = _wing_at(km, 0.1)
+    assert pose[0, K.PO_KAPPA] == pytest.approx(0.3)
+    assert pose[-1, K.PO_KAPPA] == pytest.approx(0.9)
+    assert np.all(np.diff(pose[:, K.PO_KAPPA]) > 0)
+
+
+def _incidence_gap(kappa: float, speed: float = 20.0, body_deg: float = 5.0):
+    """Eq. 9's angle of every station in the tunnel, less its geometric incidence (twist plus
+    body angle), with the feathering share ``kappa`` all along the wing (rad, (n, J))."""
+    from birdflight.core import kernel as K
+    from birdflight.core.tunnel import tunnel
+
+    # No sweep beat: the chordwise air speed stays far above the feathering's floor.
+    scn = _feathered(
+        "eagle_handcrafted.toml", "quasi_steady", kappa, kappa,
+        sweep_amplitude_secondaries=0.0, sweep_amplitude_primaries=0.0,
+    )  # fmt: skip
+    body = math.radians(body_deg)
+    r = tunnel(scn, speed, body, cycles=1, samples_per_cycle=60)
+    km = K.pack_given(scn)
+    twist = np.array([_wing_at(km, t)[1][:, 15] for t in r.t])
+    return r.station_alpha - (twist + body)
+
+
+def test_full_feathering_holds_each_section_at_its_geometric_incidence():
+    """kappa = 1: each section pitches by its whole plunge angle, so its angle of attack is
+    its twist plus the body angle at every instant; kappa = 0 leaves the plunge's angle (tens
+    of degrees at the tip); in between the gap is (1 - kappa) times it."""
+    full = _incidence_gap(1.0)
+    none = _incidence_gap(0.0)
+    half = _incidence_gap(0.5)
+    assert np.abs(full).max() < 1e-12
+    assert np.abs(none).max() > math.radians(20.0)
+    assert half == pytest.approx(0.5 * none, abs=1e-12)
+
+
+def test_feathering_rate_is_the_twists_time_derivative():
+    """In the tunnel (airspeed and attitude held) the rate ``feathering`` returns, which the
+    three-quarter-chord angle and the added mass use, is d theta_d / dt."""
+    from birdflight.core import kernel as K
+
+    scn = _feathered("eagle_handcrafted.toml", "unsteady", 0.33, 1.0)
+    km = K.pack_given(scn)
+    speed, body = 15.0, math.radians(5.0)
+    ubx, uby = -speed * math.cos(body), speed * math.sin(body)
+
+    def theta(t):
+        _, pose, wv = _wing_at(km, t)
+        out = []
+        for j in range(km.stations.shape[0]):
+            vz, _, vc = K.section_air(pose, j, 0.0, wv[K.W_XCG], wv[K.W_YCG], ubx, uby)
+            th, q = K.feathering(pose, j, vz, vc, ubx, uby, speed)
+            out.append((th, q, vc))
+        return np.array(out)
+
+    d = 1e-6
+    checked = 0
+    for t in np.linspace(0.011, 1.0 / scn.beat.frequency, 37):
+        now, lo, hi = theta(t), theta(t - d), theta(t + d)
+        floor = K.FEATHER_FLOOR * speed
+        free = (np.minimum(lo[:, 2], hi[:, 2]) > floor + 0.05) & (np.abs(now[:, 0]) > 0)
+        fd = (hi[free, 0] - lo[free, 0]) / (2 * d)
+        assert now[free, 1] == pytest.approx(fd, rel=1e-5, abs=1e-5)
+        checked += int(free.sum())
+    assert checked > 300
+
+
+@pytest.mark.parametrize("model", ["quasi_steady", "unsteady"])
+def test_vanishing_feathering_is_the_papers_flight_bit_for_bit(model):
+    """With a share of 1e-300 the feathering's whole machinery runs (the accelerations, the
+    heave, the twist and its rate) and changes no number of the flight: kappa = 0 is the
+    paper's beat, and switching the feathering on touches nothing else."""
+    from birdflight.core.flight import fly
+
+    def flight(tip):
+        scn = _feathered("eagle_handcrafted.toml", model, 0.0, tip)
+        sim = scn.simulation.model_copy(update={"duration": 6.0})
+        return fly(scn.model_copy(update={"simulation": sim})).rec
+
+    ref = flight(0.0)
+    assert np.array_equal(flight(1e-300), ref)
+    assert not np.array_equal(flight(0.5), ref)  # a real share does change it
+
+
+def test_feathering_is_planar_only():
+    scn = _feathered("eagle_handcrafted.toml", "quasi_steady", 0.0, 0.0)
+    data = scn.model_dump()
+    data["simulation"]["dynamics"] = "6dof"
+    data["beat"]["feathering_tip"] = 0.5
+    with pytest.raises(ValueError, match="feathering_tip: the dynamic twist"):
+        type(scn).model_validate(data)

@@ -158,12 +158,18 @@ def unsteady_loads(
     ``alpha_lag`` the lagged three-quarter-chord angle of attack; ``pitch_rate`` the chord's
     nose-up rotation rate (rad/s).  The section's forces, along its chord normal (N) and its
     chord (T, forward):
-        N = q C_n,  C_n = sigma (alpha_lag - alpha0) attached, C_dcf sin(alpha_lag) separated
-        T = q (eta C_n,att alpha_s - Cd0),  alpha_s = alpha_lag - alpha_i - c q_c / (4U)
-    with q = rho U^2 c / 2 and the induced angle alpha_i = C_n / (pi e AR) (``induced_factor``
-    C_n).  With eta = 1 and no lag the attached resultant lies normal to the downwash-tilted
-    inflow: the quasi-steady lift and its induced drag.  Past stall (|C_n,att| > C_L,max) the
-    attached share falls smoothly to 0 over the next 10 % of C_L,max, and with it the suction.
+        attached:  F = sigma sin(alpha_lag - alpha0),  N = q F cos(alpha_s),
+                   T = q (eta F sin(alpha_s) - Cd0),  alpha_s = alpha_lag - alpha_i - c q_c / (4U)
+        separated: N = q C_dcf sin(alpha_lag)
+    with q = rho U^2 c / 2 and the induced angle alpha_i = C_n,att / (pi e AR)
+    (``induced_factor`` C_n,att, C_n,att = sigma (alpha_lag - alpha0)).  The attached force F
+    is a flat plate's potential-flow force, 2 pi sin(alpha) normal to the inflow, with the
+    wing's slope sigma for 2 pi: with eta = 1 and no lag it lies normal to the downwash-tilted
+    inflow, the quasi-steady lift and its induced drag to second order in the angles.  (The
+    small-angle forms N = q C_n,att, T = q eta C_n,att alpha_s give a resultant
+    sigma alpha sqrt(1 + alpha^2), 45 % too large at the 60 deg a fast beat's tips meet:
+    docs/validation.md.)  Past stall (|C_n,att| > C_L,max) the attached share falls smoothly
+    to 0 over the next 10 % of C_L,max, and with it the suction.
     """
     u2 = v_beta * v_beta + v_chord * v_chord
     q = 0.5 * rho * u2 * chord
@@ -175,12 +181,15 @@ def unsteady_loads(
             att = 0.0
         elif over > 0.0:
             att = 1.0 - over * over * (3.0 - 2.0 * over)
-    cn = att * cn_att + (1.0 - att) * crossflow * math.sin(alpha_lag)
     u = math.sqrt(u2)
     a_s = alpha_lag - induced_factor * cn_att
     if u > 1e-9:
         a_s -= 0.25 * chord * pitch_rate / u
-    ct = att * suction * cn_att * a_s - profile_drag
+    # The attached force stands normal to the inflow at a_s to the chord: cos a_s of it along
+    # the chord normal, sin a_s of it (the leading-edge suction) along the chord.
+    f_att = lift_slope * math.sin(alpha_lag - zero_lift)
+    cn = att * f_att * math.cos(a_s) + (1.0 - att) * crossflow * math.sin(alpha_lag)
+    ct = att * suction * f_att * math.sin(a_s) - profile_drag
     c_, s_ = math.cos(chord_angle), math.sin(chord_angle)
     return q * (ct * s_ + cn * c_), q * (ct * c_ - cn * s_), cn
 

@@ -3,7 +3,8 @@ the impulse of the air the wings carry with them (docs/model.md, O7, added mass)
 
 ``air_frame`` gives the body's attitude and the freestream at an instant (the moment
 reference of Eq. 14 in the sweep model); ``section_air`` the air at one station;
-``chord_rate`` its chord's rotation rate; ``air_impulse`` the added mass's impulse.
+``chord_rate`` its chord's rotation rate; ``feathering`` the dynamic twist of its chord;
+``air_impulse`` the added mass's impulse.
 """
 
 from __future__ import annotations
@@ -18,7 +19,21 @@ from .control import MODEL_HANDCRAFTED, MODEL_SWEEP, cg_shift, keyframe_eval
 from .geometry import ST_FRAC, ST_WEIGHT
 from .jit import FASTMATH
 from .kernel_wind import wind_at
-from .kernel_wing import W_CBP, W_CBS, W_CZP, W_CZS, W_FLAP, W_XCG, W_YCG
+from .kernel_wing import (
+    PO_DEX,
+    PO_DEY,
+    PO_DHEAVE,
+    PO_DVZETA,
+    PO_HEAVE,
+    PO_KAPPA,
+    W_CBP,
+    W_CBS,
+    W_CZP,
+    W_CZS,
+    W_FLAP,
+    W_XCG,
+    W_YCG,
+)
 from .layout import (
     P_AMASS,
     P_E,
@@ -110,6 +125,42 @@ def chord_rate(stations, j, ang, pose, dth):
     return q_c + dth * pose[j, 8]
 
 
+#: The feathering's floor on the chordwise air speed, as a share of the airspeed (O7).
+FEATHER_FLOOR = 0.25
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def feathering(pose, j, v_zeta, v_chord, ubx, uby, airspeed):
+    """The dynamic twist (feathering) of station j's chord and its rate (docs/model.md, O7):
+    theta_d = kappa atan(h / (V + V_zeta)), kappa the beat's share at the station, h the
+    section's heave velocity from the wing's beat (up positive, ``kernel_wing.section_heave``)
+    and V + V_zeta the air's speed along its chord (``section_air``).  A section moving down
+    (h < 0) pitches nose down by kappa times the angle its plunge adds to Eq. 9 (pronation),
+    moving up nose up (supination); kappa = 1 holds it at its geometric incidence.  Where the
+    chordwise air speed falls below FEATHER_FLOOR times the airspeed (the paper's primaries
+    sweep forward nearly as fast as the air in the upstroke at 10-15 m/s), the floor takes its
+    place.  The rate is kappa (u h' - h u') / (u^2 + h^2) with u' the rate of V (the freestream
+    normal to the span, as the span turns) and of V_zeta from the wing's motion; the body's own
+    rates (airspeed, pitch) are left out, the wing's motion being computed before the state's
+    rates.  (0, 0) without feathering: the paper's beat."""
+    kap = pose[j, PO_KAPPA]
+    if kap == 0.0 or airspeed < 1e-9:
+        return 0.0, 0.0
+    h = pose[j, PO_HEAVE]
+    u_min = FEATHER_FLOOR * airspeed
+    if v_chord > u_min:
+        u = v_chord
+        v_free = v_chord - v_zeta
+        du = pose[j, PO_DVZETA]
+        if v_free > 1e-9:  # V = sqrt(|u_b|^2 - (u_b . e)^2): V' = -(u_b . e)(u_b . e') / V
+            u_e = ubx * pose[j, 6] + uby * pose[j, 7]
+            du -= u_e * (ubx * pose[j, PO_DEX] + uby * pose[j, PO_DEY]) / v_free
+    else:
+        u, du = u_min, 0.0
+    th_d = kap * math.atan2(h, u)
+    return th_d, kap * (u * pose[j, PO_DHEAVE] - h * du) / (u * u + h * h)
+
+
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def air_impulse(km_p, stations, keys, turb, s, t, ang, pose, wv, imp):
     """The impulse of the air the wings carry with them (O7, added mass) for state ``s`` with
@@ -119,7 +170,7 @@ def air_impulse(km_p, stations, keys, turb, s, t, ang, pose, wv, imp):
     if p[P_AMASS] < 0.5:  # switched off ([aero] added_mass = false)
         imp[0], imp[1], imp[2] = 0.0, 0.0, 0.0
         return
-    th, dth, _, uf, uy, _, climb, x_ref = air_frame(km_p, keys, turb, s, t, wv)
+    th, dth, _, uf, uy, airspeed, climb, x_ref = air_frame(km_p, keys, turb, s, t, wv)
     rho = density(s[S_Y], p[P_RHO0], p[P_T0], p[P_POLY], p[P_RGAS], p[P_G])
     ycg = wv[W_YCG]
     cth, sth = math.cos(th), math.sin(th)
@@ -129,9 +180,12 @@ def air_impulse(km_p, stations, keys, turb, s, t, ang, pose, wv, imp):
     cg_, sg_ = math.cos(geo), math.sin(geo)
     imp_t, imp_n, imp_m = 0.0, 0.0, 0.0
     for j in range(stations.shape[0]):
-        _, v_beta, v_chord = section_air(pose, j, dth, x_ref, ycg, ubx, uby)
-        q_c = chord_rate(stations, j, ang, pose, dth)
-        i_mu, i_n = added_mass_impulse(rho, pose[j, 16], v_beta, v_chord, pose[j, 15] + geo, q_c)
+        v_zeta, v_beta, v_chord = section_air(pose, j, dth, x_ref, ycg, ubx, uby)
+        th_d, q_d = feathering(pose, j, v_zeta, v_chord, ubx, uby, airspeed)
+        q_c = chord_rate(stations, j, ang, pose, dth) + q_d
+        i_mu, i_n = added_mass_impulse(
+            rho, pose[j, 16], v_beta, v_chord, pose[j, 15] + th_d + geo, q_c
+        )
         wgt = 2.0 * stations[j, ST_WEIGHT]
         if stations[j, 0] == 0.0:
             i_mu *= wv[W_CZS] * wgt

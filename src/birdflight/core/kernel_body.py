@@ -25,7 +25,7 @@ from .atmosphere import density
 from .control import MODEL_HANDCRAFTED, MODEL_MOMENT, pd_servo
 from .geometry import ST_WEIGHT
 from .jit import FASTMATH
-from .kernel_air import air_frame, air_impulse, chord_rate, section_air
+from .kernel_air import air_frame, air_impulse, chord_rate, feathering, section_air
 from .kernel_wing import (
     W_CBP,
     W_CBS,
@@ -165,7 +165,10 @@ def derivatives(
     for j in range(stations.shape[0]):
         px, py = pose[j, 0], pose[j, 1]
         v_zeta, v_beta, v_chord = section_air(pose, j, dth, x_ref, ycg, ubx, uby)
-        alpha = angle_of_attack(pose[j, 15], geo, v_beta, v_chord)  # Eq. 9
+        # The beat's dynamic twist (O7, feathering) and its rate.
+        th_d, q_d = feathering(pose, j, v_zeta, v_chord, ubx, uby, airspeed)
+        twist_j = pose[j, 15] + th_d
+        alpha = angle_of_attack(twist_j, geo, v_beta, v_chord)  # Eq. 9
         if stations[j, 0] == 0.0:
             cb_j, cz_j = wv[W_CBS], wv[W_CZS]  # Eqs 7, 8: cos beta, cos zeta
         else:
@@ -176,7 +179,7 @@ def derivatives(
         dyf = dxb * sg_ + dyb * cg_
         if unsteady:  # O7
             chord = pose[j, 16]
-            q_c = chord_rate(stations, j, ang, pose, dth)
+            q_c = chord_rate(stations, j, ang, pose, dth) + q_d
             a34, rate = three_quarter_chord(alpha, chord, q_c, v_beta, v_chord)
             base = N_STATE + N_LAG * j
             if stage == 2:
@@ -189,7 +192,7 @@ def derivatives(
                 y1, y2, y3 = s[base], s[base + 1], s[base + 2]
                 lagw[j, 0], lagw[j, 1] = a34, rate
             a_lag = lagged_angle(a34, y1, y2, y3, a1, a2, a3)
-            chord_angle = pose[j, 15] + geo
+            chord_angle = twist_j + geo
             n_load, mu, _ = unsteady_loads(
                 rho, chord, v_beta, v_chord, chord_angle, a_lag, q_c, p[P_SIGMA],
                 p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND], p[P_ETA], p[P_CDCF],

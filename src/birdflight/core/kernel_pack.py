@@ -118,7 +118,7 @@ class KernelModel(NamedTuple):
     (``simulate_serial(*km, ...)``)."""
 
     p: np.ndarray  # (N_P,) scalars
-    beat: np.ndarray  # (17,) beat parameters
+    beat: np.ndarray  # (19,) beat parameters
     stations: np.ndarray  # (J, ST_COLS)
     phases: np.ndarray  # (K, PH_COLS)
     keys: np.ndarray  # (Q, 3) body-angle keyframes
@@ -252,6 +252,8 @@ def pack_given(scn: Scenario) -> KernelModel:
             bt.flap_lag_phase,
             bt.lag_phase_primaries,
             bt.twist_change_time,
+            bt.feathering_root,  # kernel_wing.B_FEATHER_ROOT
+            bt.feathering_tip,  # kernel_wing.B_FEATHER_TIP
         ]
     )
     phases = np.zeros((len(scn.phases), PH_COLS))

@@ -17,7 +17,7 @@ from .aero import (
     unsteady_loads,
 )
 from .atmosphere import density
-from .kernel_air import air_frame, chord_rate, section_air
+from .kernel_air import air_frame, chord_rate, feathering, section_air
 from .kernel_pack import KernelModel
 from .kernel_wing import W_CD0, W_YCG, held_wing, wing_scratch
 from .layout import (
@@ -71,7 +71,7 @@ def station_diagnostics(km_p, beat, stations, phases, keys, turb, shoulder, rec,
         t = rec[b, 0]
         ang, work, twist, pose, wv = wing_scratch(n_st)
         held_wing(km_p, beat, stations, phases, shoulder, s, t, ang, work, twist, pose, wv)
-        th, dth, _, uf, uy, _, climb, x_ref = air_frame(km_p, keys, turb, s, t, wv)
+        th, dth, _, uf, uy, airspeed, climb, x_ref = air_frame(km_p, keys, turb, s, t, wv)
         rho = density(s[S_Y], p[P_RHO0], p[P_T0], p[P_POLY], p[P_RGAS], p[P_G])
         base = 1.0 - (p[P_POLY] - 1.0) / p[P_POLY] * p[P_G] * s[S_Y] / (p[P_RGAS] * p[P_T0])
         temp = p[P_T0] * max(base, 1e-3)
@@ -82,17 +82,18 @@ def station_diagnostics(km_p, beat, stations, phases, keys, turb, shoulder, rec,
         geo = th - climb
         cd0 = wv[W_CD0]
         for j in range(n_st):
-            _, v_beta, v_chord = section_air(pose, j, dth, x_ref, wv[W_YCG], ubx, uby)
-            alpha = angle_of_attack(pose[j, 15], geo, v_beta, v_chord)
+            v_zeta, v_beta, v_chord = section_air(pose, j, dth, x_ref, wv[W_YCG], ubx, uby)
+            th_d, q_d = feathering(pose, j, v_zeta, v_chord, ubx, uby, airspeed)
+            alpha = angle_of_attack(pose[j, 15] + th_d, geo, v_beta, v_chord)
             u = math.sqrt(v_beta * v_beta + v_chord * v_chord)
             chord = pose[j, 16]
             if unsteady:
-                q_c = chord_rate(stations, j, ang, pose, dth)
+                q_c = chord_rate(stations, j, ang, pose, dth) + q_d
                 a34, _ = three_quarter_chord(alpha, chord, q_c, v_beta, v_chord)
                 k = N_STATE + N_LAG * j
                 a_lag = lagged_angle(a34, s[k], s[k + 1], s[k + 2], p[P_LA1], p[P_LA2], p[P_LA3])
                 n_load, mu, _ = unsteady_loads(
-                    rho, chord, v_beta, v_chord, pose[j, 15] + geo, a_lag, q_c, p[P_SIGMA],
+                    rho, chord, v_beta, v_chord, pose[j, 15] + th_d + geo, a_lag, q_c, p[P_SIGMA],
                     p[P_ALPHA0], cd0, p[P_STALL] > 0.5, p[P_CLMAX], p[P_KIND], p[P_ETA],
                     p[P_CDCF],
                 )  # fmt: skip

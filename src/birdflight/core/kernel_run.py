@@ -471,9 +471,20 @@ def settle_lag(km_p, beat, stations, phases, keys, turb, shoulder, states, t, se
         settle_one(km_p, stations, keys, turb, s, setpoints[b], t, ang, pose, wv, diag, lagw)
 
 
-@njit(cache=True, parallel=True)
 def march_held(
     km_p, beat, stations, phases, keys, turb, shoulder, states, setpoints, dt, n_warm, out
+):
+    """``march_held_kept`` without keeping the states (a Python call: the batch loop stays
+    the one compiled parallel loop)."""
+    march_held_kept(
+        km_p, beat, stations, phases, keys, turb, shoulder, states, setpoints, dt, n_warm, out,
+        np.zeros((0, 0, 0)),
+    )  # fmt: skip
+
+
+@njit(cache=True, parallel=True)
+def march_held_kept(
+    km_p, beat, stations, phases, keys, turb, shoulder, states, setpoints, dt, n_warm, out, kept
 ):
     """Diagnostics of each body state ``states[b]`` (N_STATE,) held fixed while the wing beats,
     at times k dt for k = n_warm, ..., n_warm + R - 1 (``out`` is (n, R, N_DIAG); for a beat
@@ -483,7 +494,10 @@ def march_held(
     they are ``evaluate``'s at each instant.  The unsteady model's lag states start steady at
     t = 0 and advance as in flight, by exponential integration, over the ``n_warm`` steps that
     let the start fade and the ones recorded; each recorded row's forces include the added mass
-    of the step that starts there, as in a flight's record."""
+    of the step that starts there, as in a flight's record.  When ``kept`` is (n, R, width of
+    the state) it receives each recorded row's whole state, lag states included (the tunnel's
+    per-station angles, ``kernel.stations_of``)."""
+    keep = kept.shape[0] > 0
     n_st = stations.shape[0]
     unsteady = km_p[P_UNSTEADY] > 0.5
     n_rec = out.shape[1]
@@ -510,6 +524,9 @@ def march_held(
             derivatives(
                 km_p, stations, keys, turb, s, sp, s[S_EFF], t, ang, pose, wv, diag, lagw, 1, s, dt
             )
+            if keep and k >= n_warm:
+                for q in range(N_STATE + n_extra):
+                    kept[b, k - n_warm, q] = s[q]
             if not unsteady:
                 for q in range(N_DIAG):
                     out[b, k - n_warm, q] = diag[q]

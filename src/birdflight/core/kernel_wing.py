@@ -15,9 +15,9 @@ import numpy as np
 from numba import njit
 
 from .control import MODEL_SWEEP
-from .geometry import ST_MASS, wing_pose
+from .geometry import ST_MASS, ST_R, ST_SEG, wing_pose
 from .jit import FASTMATH
-from .kinematics import PH_CD0, blended, phase_index, wing_angles
+from .kinematics import PH_CD0, blended, phase_index, wing_accelerations, wing_angles
 from .layout import (
     P_EFFORT,
     P_IBH,
@@ -38,7 +38,96 @@ W_FLAP, W_STROKE, W_CD0, W_PHASE, W_XCG, W_YCG, W_INERTIA, W_CBS, W_CBP, W_CZS, 
 
 N_WING = 11
 
-N_POSE = 20  # wing_pose's 17 columns, then the mid-chord point (x, y, z) of each station
+#: wing_pose's 17 columns, then the mid-chord point (x, y, z) of each station, then the
+#: feathering's inputs (``section_heave``): its share kappa, the heave velocity h, its rate h',
+#: the rate of the chordwise velocity V_zeta from the wing's motion, and the span direction's
+#: rate (x, y).
+N_POSE = 26
+PO_KAPPA, PO_HEAVE, PO_DHEAVE, PO_DVZETA, PO_DEX, PO_DEY = 20, 21, 22, 23, 24, 25
+
+#: The wing angles' array: the six angles and their rates (``kinematics.wing_angles``), then
+#: the dihedrals' and sweeps' accelerations (``kinematics.wing_accelerations``, feathering).
+N_ANG = 16
+
+#: The packed beat's feathering shares at the shoulder and at the tip (``kernel_pack``).
+B_FEATHER_ROOT, B_FEATHER_TIP = 17, 18
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def feathering_on(beat):
+    """Whether the beat feathers the wing (docs/model.md, O7, dynamic twist)."""
+    return beat[B_FEATHER_ROOT] != 0.0 or beat[B_FEATHER_TIP] != 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def section_heave(beat, ang, stations, pose):
+    """The feathering's inputs of each station into ``pose[:, 20:26]`` (docs/model.md, O7):
+    its share kappa, linear along the wing from the shoulder (``beat[17]``) to the tip
+    (``beat[18]``); the heave velocity h (m/s, up positive) of its quarter-chord point from the
+    wing's own motion, along the section normal, and its rate h' (m/s^2); the rate of V_zeta,
+    the same motion's velocity along the chord; and the rate of the span direction e (x, y).
+
+    With e, n, c a segment's span direction, normal and chord (``geometry.segment_frame``),
+    e' . n = cos(zeta) beta' and e' . c = -zeta', so a secondaries' station at r has
+    h = r cos(zeta_s) beta_s' and V_zeta = -r zeta_s'.  A primaries' station is carried by the
+    wrist at span_s as well: h = span_s H + r cos(zeta_p) beta_p', V_zeta = span_s Q - r zeta_p'
+    with e_s' . n_p = H = cos(zeta_s) beta_s' cos(beta_s - beta_p) + sin(zeta_s) zeta_s'
+    sin(beta_p - beta_s) and e_s' . c_p = Q = -zeta_s' A + cos(zeta_s) sin(zeta_p) beta_s'
+    sin(beta_p - beta_s), A = cos(zeta_s) cos(zeta_p) + sin(zeta_s) sin(zeta_p)
+    cos(beta_s - beta_p).  The rates are their time derivatives, with the angles'
+    accelerations in ``ang[12:16]`` (``kinematics.wing_accelerations``).  All zero without
+    feathering."""
+    n_st = stations.shape[0]
+    if not feathering_on(beat):
+        for j in range(n_st):
+            for q in range(PO_KAPPA, N_POSE):
+                pose[j, q] = 0.0
+        return
+    span_s, span_p = 0.0, 0.0
+    for j in range(n_st):
+        if stations[j, ST_SEG] == 0.0:
+            span_s = max(span_s, stations[j, ST_R])
+        else:
+            span_p = max(span_p, stations[j, ST_R])
+    bs, bp, zs, zp = ang[0], ang[1], ang[2], ang[3]
+    dbs, dbp, dzs, dzp = ang[6], ang[7], ang[8], ang[9]
+    ddbs, ddbp, ddzs, ddzp = ang[12], ang[13], ang[14], ang[15]
+    czs, szs, czp, szp = math.cos(zs), math.sin(zs), math.cos(zp), math.sin(zp)
+    sbs, cbs, sbp, cbp = math.sin(bs), math.cos(bs), math.sin(bp), math.cos(bp)
+    cd, sd = math.cos(bs - bp), math.sin(bp - bs)  # cos(beta_s - beta_p), sin(beta_p - beta_s)
+    dcd, dsd = sd * (dbs - dbp), cd * (dbp - dbs)  # their rates
+    hs = czs * dbs  # h per unit r, secondaries
+    dhs = czs * ddbs - szs * dzs * dbs
+    hw = czs * dbs * cd + szs * dzs * sd  # H
+    dhw = dhs * cd + czs * dbs * dcd + (czs * dzs * dzs + szs * ddzs) * sd + szs * dzs * dsd
+    dhp = czp * ddbp - szp * dzp * dbp  # (h per unit r on the primaries: cos(zeta_p) beta_p')
+    am = czs * czp + szs * szp * cd  # A
+    dam = (
+        -szs * dzs * czp - czs * szp * dzp
+        + (czs * dzs * szp + szs * czp * dzp) * cd + szs * szp * dcd
+    )  # fmt: skip
+    dbq = (
+        (-szs * dzs * szp * dbs + czs * czp * dzp * dbs + czs * szp * ddbs) * sd
+        + czs * szp * dbs * dsd
+    )  # fmt: skip
+    dq = -ddzs * am - dzs * dam + dbq  # Q'
+    # e' (x, y) of each segment: e = (-sin zeta, cos zeta sin beta, ...).
+    dexs, deys = -czs * dzs, czs * cbs * dbs - szs * sbs * dzs
+    dexp, deyp = -czp * dzp, czp * cbp * dbp - szp * sbp * dzp
+    k0, k1 = beat[B_FEATHER_ROOT], beat[B_FEATHER_TIP]
+    for j in range(n_st):
+        r = stations[j, ST_R]
+        if stations[j, ST_SEG] == 0.0:
+            dist = r
+            h, dh, dvz, dex, dey = r * hs, r * dhs, -r * ddzs, dexs, deys
+        else:
+            dist = span_s + r
+            h = span_s * hw + r * czp * dbp
+            dh = span_s * dhw + r * dhp
+            dvz, dex, dey = span_s * dq - r * ddzp, dexp, deyp
+        pose[j, PO_KAPPA] = k0 + (k1 - k0) * dist / (span_s + span_p)
+        pose[j, PO_HEAVE], pose[j, PO_DHEAVE], pose[j, PO_DVZETA] = h, dh, dvz
+        pose[j, PO_DEX], pose[j, PO_DEY] = dex, dey
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -50,22 +139,24 @@ def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, eff, deff, ang, wor
     which only the sweep model uses, and the flapping effort (eff, deff), which only energy
     control moves from 1.
     """
-    flap, stroke = wing_angles(
-        t, beat, phases, int(km_p[P_MODEL]) == MODEL_SWEEP, zc, dzc, eff, deff, ang, work
-    )
+    sweep_model = int(km_p[P_MODEL]) == MODEL_SWEEP
+    flap, stroke = wing_angles(t, beat, phases, sweep_model, zc, dzc, eff, deff, ang, work)
+    if feathering_on(beat):
+        wing_accelerations(t, beat, phases, sweep_model, zc, dzc, eff, deff, ang, work)
     cd0, _ = blended(phases, t, PH_CD0)
     wv[W_FLAP], wv[W_STROKE], wv[W_CD0], wv[W_PHASE] = flap, stroke, cd0, phase_index(phases, t)
     wing_body(km_p, stations, shoulder, ang, pose, wv, twist, True)
+    section_heave(beat, ang, stations, pose)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def wing_scratch(n_st):
-    """The scratch arrays of one bird's wing() for ``n_st`` stations: angles and rates (12,),
-    their work space (12,), the twists' cos and sin (J, 2), the section poses (J, N_POSE) and
-    the per-instant wing quantities (N_WING,)."""
+    """The scratch arrays of one bird's wing() for ``n_st`` stations: angles, rates and
+    accelerations (N_ANG,), their work space (N_ANG,), the twists' cos and sin (J, 2), the
+    section poses (J, N_POSE) and the per-instant wing quantities (N_WING,)."""
     return (
-        np.empty(12),
-        np.empty(12),
+        np.zeros(N_ANG),
+        np.zeros(N_ANG),
         np.empty((n_st, 2)),
         np.empty((n_st, N_POSE)),
         np.empty(N_WING),
@@ -123,10 +214,10 @@ def wing_table(km_p, beat, stations, phases, shoulder, i0, dt, n_steps):
     on the bird's state (all but the sweep model); shared by every bird of a batch."""
     n_t = n_steps + 1
     n_st = stations.shape[0]
-    ang_tab = np.zeros((n_t, 12))
+    ang_tab = np.zeros((n_t, N_ANG))
     pose_tab = np.zeros((n_t, n_st, N_POSE))
     wv_tab = np.zeros((n_t, N_WING))
-    work = np.empty(12)
+    work = np.zeros(N_ANG)
     twist = np.empty((n_st, 2))
     for i in range(n_t):
         wing(
@@ -158,14 +249,17 @@ def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
     plus dzc (``kinematics.wing_angles``); the twist does not depend on it."""
     n_t = n_steps + 1
     n_st = stations.shape[0]
-    ang_tab = np.zeros((n_t, 12))
+    ang_tab = np.zeros((n_t, N_ANG))
     tw_tab = np.zeros((n_t, n_st, 2))
     wv_tab = np.zeros((n_t, N_WING))
-    work = np.empty(12)
+    work = np.zeros(N_ANG)
     pose = np.empty((n_st, N_POSE))
+    feather = feathering_on(beat)
     for i in range(n_t):
         t = (i0 + i) * dt
         flap, stroke = wing_angles(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_tab[i], work)
+        if feather:  # the accelerations with zc = 0: a bird's w' zc' term is left out
+            wing_accelerations(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_tab[i], work)
         wing_pose(ang_tab[i], stations, shoulder, pose)
         twist_trig(pose, tw_tab[i])
         cd0, _ = blended(phases, t, PH_CD0)
@@ -176,8 +270,9 @@ def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def sweep_wing(km_p, stations, shoulder, ang_row, tw_row, wv_row, zc, dzc, ang, pose, wv):
-    """wing() of one bird of the sweep model from the shared ``angle_table`` rows."""
-    for q in range(12):
+    """wing() of one bird of the sweep model from the shared ``angle_table`` rows (the
+    feathering's heave is the caller's, ``own_wing``)."""
+    for q in range(N_ANG):
         ang[q] = ang_row[q]
     ang[2] += zc
     ang[3] += zc
@@ -230,6 +325,7 @@ def own_wing(
         sweep_wing(
             km_p, stations, shoulder, ang_row, tw_row, wv_row, s[S_ZC], s[S_DZC], ang, pose, wv
         )
+        section_heave(beat, ang, stations, pose)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")

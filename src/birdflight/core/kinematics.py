@@ -43,6 +43,14 @@ def smootherstep(u: float) -> tuple[float, float, float]:
 
 
 @njit(cache=True, fastmath=FASTMATH)
+def smootherstep_accel(u: float) -> float:
+    """d^2 S / du^2 = 60 u (1 - u) (1 - 2u) for u in [0, 1], else 0."""
+    if u <= 0.0 or u >= 1.0:
+        return 0.0
+    return 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u)
+
+
+@njit(cache=True, fastmath=FASTMATH)
 def phase_index(phases: np.ndarray, t: float) -> int:
     """Index of the phase whose start is the last one at or before ``t``."""
     k = 0
@@ -67,6 +75,16 @@ def blended(phases: np.ndarray, t: float, col: int, k: int = -1) -> tuple[float,
     blend = phases[k, PH_BLEND]
     s, ds, _ = smootherstep((t - phases[k, PH_START]) / blend)
     return q0 + (q1 - q0) * s, (q1 - q0) * ds / blend
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def blended_accel(phases: np.ndarray, t: float, col: int, k: int) -> float:
+    """Second time derivative of ``blended`` (column ``col``, phase ``k``) at time ``t``."""
+    if k == 0 or phases[k, PH_BLEND] <= 0.0:
+        return 0.0
+    blend = phases[k, PH_BLEND]
+    dds = smootherstep_accel((t - phases[k, PH_START]) / blend)
+    return (phases[k, col] - phases[k - 1, col]) * dds / (blend * blend)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -123,7 +141,7 @@ def beat_angles(T: float, beat: np.ndarray, sweep_init: float, out: np.ndarray) 
     ----------
     T : float
         Time within the beat, 0 <= T < P (s).
-    beat : (17,) float array
+    beat : (19,) float array
         Packed beat parameters (see ``kernel.pack_given``), radians and seconds.
     sweep_init : float
         Initial sweep of the secondaries zeta_si (rad); the sweep model's control variable.
@@ -165,6 +183,85 @@ def beat_angles(T: float, beat: np.ndarray, sweep_init: float, out: np.ndarray) 
     tp, dtp = twist_tip(T, P, d, eps, beat[4], beat[5])
     out[0], out[1], out[2], out[3], out[4], out[5] = bs, bp, zs, zp, ts, tp
     out[6], out[7], out[8], out[9], out[10], out[11] = dbs, dbp, dzs, dzp, dts, dtp
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def beat_accelerations(T: float, beat: np.ndarray, out: np.ndarray) -> None:
+    """Second dT-derivatives of beta_s, beta_p, zeta_s, zeta_p of ``beat_angles`` (rad/s^2)
+    into ``out`` (4,), each stroke's own (at the reversal, T = t_d, the downstroke's).
+
+    Only the feathering (``section_heave``) uses them: the heave acceleration of a section."""
+    f = beat[0]
+    d = beat[1]
+    P = 1.0 / f
+    abs_, abp, azs, azp = beat[10], beat[11], beat[12], beat[13]
+    phi, phisp = beat[14], beat[15]
+    if T <= d * P:
+        w = TWO_PI * f / (2.0 * d)
+        a = w * T
+        ddbs = -abs_ * w * w * math.cos(a)
+        ddzs = azs * w * w * math.sin(a + phi)
+        out[0], out[1], out[2] = ddbs, ddbs, ddzs
+        out[3] = ddzs + azp * w * w * math.sin(a + phi + phisp)
+    else:
+        w = TWO_PI * f / (2.0 * (1.0 - d))
+        a = w * (T - d * P)
+        ddbs = -abs_ * w * w * math.cos(a + math.pi)
+        ddzs = azs * w * w * math.sin(a + phi + math.pi)
+        out[0], out[2] = ddbs, ddzs
+        out[1] = ddbs - 4.0 * abp * w * w * math.cos(2.0 * a)
+        out[3] = ddzs + azp * w * w * math.sin(a + phi + phisp + math.pi)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def wing_accelerations(
+    t: float,
+    beat: np.ndarray,
+    phases: np.ndarray,
+    sweep_model: bool,
+    zc: float,
+    dzc: float,
+    eff: float,
+    deff: float,
+    out: np.ndarray,
+    work: np.ndarray,
+) -> None:
+    """Second time derivatives of the dihedrals and sweeps of ``wing_angles`` (rad/s^2), into
+    ``out[12:16]`` (``out`` as ``wing_angles`` fills it, (16,)); ``work`` (16,) is scratch.
+
+    For angle = w B(T) + (1 - w) G(t) with dT/dt = w_p (``wing_angles``):
+        angle'' = w'' (B - G) + 2 w' (w_p B' - G') + w (w_p' B' + w_p^2 B'') + (1 - w) G''
+    with w = w_p e, w'' = w_p'' e + 2 w_p' e'.  The controls' own accelerations (the effort's
+    e'' and, in the sweep model, zc'') are left out: they are the servos' outputs, not known
+    when the wing is computed.  The feathering's rate is their only user."""
+    P = 1.0 / beat[0]
+    k = phase_index(phases, t)
+    wp, dwp = blended(phases, t, PH_FLAP, k)
+    ddwp = blended_accel(phases, t, PH_FLAP, k)
+    w, dw = wp * eff, dwp * eff + wp * deff
+    ddw = ddwp * eff + 2.0 * dwp * deff
+    clock = beat_clock(phases, t, k)
+    T = clock - P * math.floor(clock / P)
+    zsi = zc if sweep_model else beat[8]
+    beat_angles(T, beat, zsi, work)
+    beat_accelerations(T, beat, work[12:16])
+    for i in range(4):
+        g, dg = blended(phases, t, PH_POSE0 + i, k)
+        ddg = blended_accel(phases, t, PH_POSE0 + i, k)
+        if sweep_model and i == 2:
+            g, dg, ddg = zc, dzc, 0.0
+        elif sweep_model and i == 3:
+            g0, dg0 = blended(phases, t, PH_POSE0 + 2, k)
+            ddg0 = blended_accel(phases, t, PH_POSE0 + 2, k)
+            g, dg, ddg = g - g0 + zc, dg - dg0 + dzc, ddg - ddg0
+        b, db, ddb = work[i], work[6 + i], work[12 + i]
+        out[12 + i] = (
+            ddw * (b - g) + 2.0 * dw * (wp * db - dg) + w * (dwp * db + wp * wp * ddb)
+            + (1.0 - w) * ddg
+        )  # fmt: skip
+        if sweep_model and i >= 2:
+            # B's zeta_s and zeta_p contain zc: the rate's w zc' term (wing_angles) adds w' zc'.
+            out[12 + i] += 2.0 * dw * dzc
 
 
 @njit(cache=True, fastmath=FASTMATH)

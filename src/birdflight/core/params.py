@@ -469,6 +469,21 @@ class Beat(Frozen):
         gt=0,
         le=5,
     )
+    feathering_root: Finite = _f(
+        0.0,
+        "1",
+        "Dynamic twist (feathering, an addition: docs/model.md O7): the share kappa of its"
+        " own plunge angle a section pitches away, at the shoulder (0: the paper's beat)",
+        ge=0,
+        le=1,
+    )
+    feathering_tip: Finite = _f(
+        0.0,
+        "1",
+        "Dynamic twist: share kappa at the wing tip, linear along the wing from the shoulder's",
+        ge=0,
+        le=1,
+    )
 
     @model_validator(mode="after")
     def _eps(self) -> Beat:
@@ -1496,6 +1511,18 @@ class Scenario(Frozen):
                     self.aero.model,
                 )
             )
+        if sim.dynamics == "6dof":
+            for key in ("feathering_root", "feathering_tip"):
+                if getattr(self.beat, key) != 0.0:
+                    rules.append(
+                        Rule(
+                            ("beat", key),
+                            "the dynamic twist (O7) is planar only: the 3-D wing loads do "
+                            "not feather the sections",
+                            '0, or simulation.dynamics = "planar"',
+                            getattr(self.beat, key),
+                        )
+                    )
         if sim.min_altitude is not None and sim.min_altitude >= y0:
             rules.append(
                 Rule(

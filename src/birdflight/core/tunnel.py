@@ -33,6 +33,9 @@ class TunnelResult:
     speed: float
     body_angle: float
     period: float
+    #: (n, J) each station's angle of attack (rad): Eq. 9's, or the unsteady model's lagged
+    #: three-quarter-chord angle, the one its stall compares (``kernel.stations_of``)
+    station_alpha: np.ndarray | None = None
 
     def means(self) -> dict[str, float]:
         """Means over whole cycles (the samples cover whole periods, endpoint excluded)."""
@@ -93,15 +96,28 @@ def tunnel(
     state[:, K.S_ZC] = scn.beat.sweep_secondaries_init
     state[:, K.S_EFF] = 1.0  # the full beat, whatever the control
     out3 = np.zeros((1, n, K.N_DIAG))
-    K.march_held(
+    width = K.state_width(km)
+    kept = np.zeros((1, n, width))
+    n_warm = warmup * samples_per_cycle
+    K.march_held_kept(
         *km,  # p, beat, stations, phases, keys, turbulence, shoulder: the kernel's order
         state,
         np.full(1, body_angle),
         dt,
-        warmup * samples_per_cycle,
+        n_warm,
         out3,
+        kept,
     )
     out = out3[0]
+    # The recorded states as a flight's record (time, state, diagnostics, lag states), so the
+    # per-station angles are the flight recorder's own.
+    rec = np.zeros((n, K.N_REC + width - K.N_STATE))
+    unsteady = scn.aero.model == "unsteady"
+    rec[:, 0] = t + (n_warm * dt if unsteady else 0.0)  # march_held's instants
+    rec[:, 1 : 1 + K.N_STATE] = kept[0, :, : K.N_STATE]
+    rec[:, 1 + K.N_STATE : K.N_REC] = out
+    rec[:, K.N_REC :] = kept[0, :, K.N_STATE :]
+    alpha = K.stations_of(km, rec)[:, :, 0]
     return TunnelResult(
         t=t,
         thrust=out[:, K.D_THRUST],
@@ -112,6 +128,7 @@ def tunnel(
         speed=speed,
         body_angle=body_angle,
         period=period,
+        station_alpha=alpha,
     )
 
 
