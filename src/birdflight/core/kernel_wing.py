@@ -75,14 +75,11 @@ def section_heave(beat, ang, stations, pose):
     sin(beta_p - beta_s) and e_s' . c_p = Q = -zeta_s' A + cos(zeta_s) sin(zeta_p) beta_s'
     sin(beta_p - beta_s), A = cos(zeta_s) cos(zeta_p) + sin(zeta_s) sin(zeta_p)
     cos(beta_s - beta_p).  The rates are their time derivatives, with the angles'
-    accelerations in ``ang[12:16]`` (``kinematics.wing_accelerations``).  All zero without
-    feathering."""
+    accelerations in ``ang[12:16]`` (``kinematics.wing_accelerations``).  Without feathering
+    the columns keep the zeros ``wing_body`` wrote."""
     n_st = stations.shape[0]
     if not feathering_on(beat):
-        for j in range(n_st):
-            for q in range(PO_KAPPA, N_POSE):
-                pose[j, q] = 0.0
-        return
+        return  # wing_body left the columns at zero
     span_s, span_p = 0.0, 0.0
     for j in range(n_st):
         if stations[j, ST_SEG] == 0.0:
@@ -142,6 +139,8 @@ def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, eff, deff, ang, wor
     sweep_model = int(km_p[P_MODEL]) == MODEL_SWEEP
     flap, stroke = wing_angles(t, beat, phases, sweep_model, zc, dzc, eff, deff, ang, work)
     if feathering_on(beat):
+        if ang.shape[0] < N_ANG or work.shape[0] < N_ANG:
+            raise ValueError("the feathering needs ang and work of N_ANG (16) entries")
         wing_accelerations(t, beat, phases, sweep_model, zc, dzc, eff, deff, ang, work)
     cd0, _ = blended(phases, t, PH_CD0)
     wv[W_FLAP], wv[W_STROKE], wv[W_CD0], wv[W_PHASE] = flap, stroke, cd0, phase_index(phases, t)
@@ -178,6 +177,9 @@ def wing_body(km_p, stations, shoulder, ang, pose, wv, twist, own_twist):
     shared table: the twist does not depend on the sweep control)."""
     p = km_p
     wing_pose(ang, stations, shoulder, pose)
+    for j in range(stations.shape[0]):  # no feathering unless section_heave fills them
+        for q in range(PO_KAPPA, N_POSE):
+            pose[j, q] = 0.0
     if own_twist:
         twist_trig(pose, twist)
     # Centre of gravity and pitch inertia (body frame) with the wings where they are now.
@@ -272,7 +274,7 @@ def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
 def sweep_wing(km_p, stations, shoulder, ang_row, tw_row, wv_row, zc, dzc, ang, pose, wv):
     """wing() of one bird of the sweep model from the shared ``angle_table`` rows (the
     feathering's heave is the caller's, ``own_wing``)."""
-    for q in range(N_ANG):
+    for q in range(min(ang.shape[0], ang_row.shape[0])):  # (12 without the accelerations)
         ang[q] = ang_row[q]
     ang[2] += zc
     ang[3] += zc
