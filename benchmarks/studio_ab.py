@@ -24,6 +24,7 @@ from pathlib import Path
 from studio_roundtrip import (
     CHROMIUM_ARGS,
     ROOT,
+    SCENARIO,
     TOKEN,
     _free_port,
     _start_server,
@@ -77,6 +78,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--against", type=Path, required=True, help="the other checkout (its src/)")
     ap.add_argument("--edits", type=int, default=20, help="edits of each kind, per studio")
+    ap.add_argument(
+        "--scenario",
+        type=Path,
+        default=SCENARIO,
+        help="the scenario both studios start with (its targets[3] is the one edited)",
+    )
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -86,7 +93,7 @@ def main() -> None:
     out: dict[str, dict[str, object]] = {}
     try:
         for name, src in trees.items():
-            procs[name] = _start_server(ports[name], src, START_S)
+            procs[name] = _start_server(ports[name], src, START_S, args.scenario.resolve())
         with sync_playwright() as p:
             browser = p.chromium.launch(
                 executable_path=chromium_flags.EXECUTABLE, args=CHROMIUM_ARGS
@@ -121,7 +128,11 @@ def main() -> None:
         for proc in procs.values():
             proc.terminate()
             proc.wait(timeout=10)
-    result = {"trees": {k: str(v) for k, v in trees.items()}, "machine": f"{os.cpu_count()} cores"}
+    result = {
+        "trees": {k: str(v) for k, v in trees.items()},
+        "scenario": str(args.scenario),
+        "machine": f"{os.cpu_count()} cores",
+    }
     result.update(out)
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(result, indent=2) + "\n")
@@ -131,7 +142,9 @@ def main() -> None:
         "mass": "mass edited -> its bird drawn",
         "span": "hand's span edited -> its bird drawn",
     }
-    print(f"side by side, {args.edits} edits of each kind per studio, in turn")
+    print(
+        f"side by side, {args.scenario.name}, {args.edits} edits of each kind per studio, in turn"
+    )
     for kind, label in labels.items():
         for name in trees:
             s = out[name][kind]

@@ -85,11 +85,12 @@ def _stats(ms: list[float]) -> dict[str, float]:
 
 
 def _start_server(
-    port: int, src: Path | None = None, start_s: float = 60.0
+    port: int, src: Path | None = None, start_s: float = 60.0, scenario: Path = SCENARIO
 ) -> subprocess.Popen[bytes]:
-    """The studio of the default scenario on ``port``, once it answers; ``src``: the source
-    tree it runs (PYTHONPATH), else the installed one; ``start_s``: how long it may take."""
-    cmd = [sys.executable, "-m", "birdflight.cli", "studio", str(SCENARIO), "--port", str(port)]
+    """The studio of ``scenario`` (the default one) on ``port``, once it answers; ``src``: the
+    source tree it runs (PYTHONPATH), else the installed one; ``start_s``: how long it may
+    take."""
+    cmd = [sys.executable, "-m", "birdflight.cli", "studio", str(scenario), "--port", str(port)]
     env = {**os.environ, "BIRDFLIGHT_STUDIO_TOKEN": TOKEN}
     if src is not None:
         env["PYTHONPATH"] = str(src)

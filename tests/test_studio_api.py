@@ -15,6 +15,7 @@ import httpx
 import numpy as np
 import pytest
 
+from birdflight.core.columns import columns_of
 from birdflight.core.flight import FlightError
 from birdflight.core.params import Scenario
 from birdflight.scenario import ScenarioError, dumps, from_dict, load, loads, to_dict
@@ -763,3 +764,55 @@ def test_the_ground_is_the_videos_meadow(client: httpx.Client):
     img = np.asarray(Image.open(io.BytesIO(r.content)).convert("RGB"))
     assert img.shape == (service.GROUND_PIXELS, service.GROUND_PIXELS, 3)
     np.testing.assert_array_equal(img, ground_texture(service.GROUND_PIXELS))
+
+
+# --- flights in 3-D ---------------------------------------------------------------------------
+
+
+def sixdof(scn: dict) -> dict:
+    """The moment scenario flown as a rigid body in 3-D, its nose 10 deg to the right of the
+    heading at the start: the bird drifts off the plane (to -Z: it flies toward -X) by about
+    50 m while it passes P1-P4."""
+    out = _changed(scn, "simulation", "dynamics", "6dof")
+    out["initial"]["yaw_angle_deg"] = -10.0
+    return out
+
+
+def test_a_3d_flight_sends_its_lateral_series(client: httpx.Client, moment: dict):
+    scn = sixdof(moment)
+    r = client.post("/api/simulate", json={"scenario": scn})
+    assert r.status_code == 200, r.text
+    f = r.json()
+    assert f["ok"], f
+    direct = service.fly(from_dict(scn))
+    assert direct.sixdof
+    s = f["series"]
+    assert f["stride"] == 1 and len(s["z"]) == len(direct.t)
+    by_name = {c.name: c for c in columns_of(direct)}
+    # Each 3-D series is its declared column (core.columns), rounded as the others are.
+    np.testing.assert_allclose(s["z"], by_name["z"].values(direct), atol=0.6e-4, rtol=0)
+    np.testing.assert_allclose(s["roll_deg"], by_name["roll_deg"].values(direct), atol=0.6e-4)
+    track = by_name["heading_deg"].values(direct)
+    sent = np.array([np.nan if v is None else v for v in s["heading_deg"]])
+    assert np.array_equal(np.isnan(sent), np.isnan(track))
+    np.testing.assert_allclose(sent, track, atol=0.6e-4)
+    assert min(s["z"]) < -20.0  # it left the plane: there is a 3-D path to draw
+    # The bird's .glb is at the same place: the rig's translation in animation.bin is glTF's
+    # (x_gltf = -Z, y = Y, z_gltf = X), at the .glb's frames.
+    head, arrays = _animation(client.get(f["downloads"]["animation"]).content)
+    times, trans = arrays["times"], arrays["translation"]
+    z_at = np.interp(times, direct.t, direct.z)
+    x_at = np.interp(times, direct.t, direct.x)
+    assert np.max(np.abs(-trans[:, 0] - z_at)) < 0.5 and np.ptp(trans[:, 0]) > 20.0
+    assert np.max(np.abs(trans[:, 2] - x_at)) < 0.5
+
+
+def test_a_planar_flight_sends_no_lateral_series(client: httpx.Client, moment: dict):
+    r = client.post("/api/simulate", json={"scenario": moment})
+    f = r.json()
+    assert f["ok"]
+    assert all(f["series"][k] is None for k in ("z", "roll_deg", "heading_deg"))
+    # The three nulls are what the answer grows by: its size stays what it was.
+    without = {**f, "series": {k: v for k, v in f["series"].items() if v is not None}}
+    grown = len(r.content) - len(json.dumps(without, separators=(",", ":")))
+    assert 0 < grown < 60, grown

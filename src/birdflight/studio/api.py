@@ -56,7 +56,7 @@ from typing import TYPE_CHECKING, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, create_model
 from pydantic.json_schema import models_json_schema
 
-from ..core.columns import COLUMNS
+from ..core.columns import COLUMNS, SIXDOF_COLUMNS
 
 #: Longest path or file name accepted in a request.
 MAX_PATH_CHARS = 1000
@@ -209,7 +209,17 @@ class SummaryOut(Message):
 
 SERIES_DOC = """Arrays over time, one entry every ``stride`` steps: the columns of
 ``core.columns.COLUMNS`` marked ``studio``, each in its unit (angles in degrees, forces in N,
-moment in N m, positions in m, world X horizontal, Y up)."""
+moment in N m, positions in m, world X horizontal, Y up); a flight in 3-D
+(``simulation.dynamics = "6dof"``) adds the columns of ``SERIES_3D`` (world Z to the right),
+which are null for a planar flight (its Z is 0 throughout)."""
+
+#: The columns of a flight in 3-D (``core.columns.SIXDOF_COLUMNS``) the page draws: the
+#: lateral position (the trail, the bird's cg, the top view), the roll and the ground track
+#: (the readout).  Sent only for a 6dof flight, so a planar flight's answer keeps its size.
+SERIES_3D = ("z", "roll_deg", "heading_deg")
+#: Series in which a value may be missing (null): the ground track of a bird at rest over the
+#: ground has no direction (``Flight.ground_track`` is nan there).
+SERIES_GAPS = ("heading_deg",)
 
 
 def series_model() -> type[Message]:
@@ -222,6 +232,15 @@ def series_model() -> type[Message]:
         item: type = int if c.whole else float
         unit = f" [{c.unit}]" if c.unit else ""
         fields[c.name] = (list[item], Field(description=c.description + unit))  # type: ignore[valid-type]
+    by_name = {c.name: c for c in SIXDOF_COLUMNS}
+    for name in SERIES_3D:
+        c = by_name[name]  # a name the declaration lost fails here, at import
+        value: Any = list[float | None] if name in SERIES_GAPS else list[float]
+        unit = f" [{c.unit}]" if c.unit else ""
+        fields[name] = (
+            value | None,
+            Field(None, description=f"{c.description}{unit}; 3-D flights only (null if planar)"),
+        )
     return create_model("SeriesOut", __base__=Message, __doc__=SERIES_DOC, **fields)
 
 

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.columns import COLUMNS
+from ..core.columns import COLUMNS, columns_of
 from ..core.energy import UnflyableError
 from ..core.flight import Flight, FlightError, fly
 from ..core.memo import Recent
@@ -39,6 +39,8 @@ from ..scenario import ScenarioError, from_dict, to_dict
 from .api import (
     ANIMATION_FORMAT,
     ANIMATION_VERSION,
+    SERIES_3D,
+    SERIES_GAPS,
     ApiError,
     DownloadsOut,
     EnvelopeFiguresOut,
@@ -305,15 +307,25 @@ def _rounded(a: np.ndarray, decimals: int = SERIES_DECIMALS) -> list[float]:
 
 def series(flight: Flight, stride: int) -> SeriesOut:
     """The studio's columns (``core.columns.COLUMNS``) every ``stride``-th step, rounded to
-    ``SERIES_DECIMALS`` (time to 8: exact multiples of dt)."""
+    ``SERIES_DECIMALS`` (time to 8: exact multiples of dt); of a flight in 3-D also the
+    columns of ``api.SERIES_3D`` (a planar flight's are left null: its Z is 0 throughout)."""
     s = slice(None, None, stride)
-    out: dict[str, list[float] | list[int]] = {}
+    out: dict[str, list[float] | list[int] | list[float | None]] = {}
     for c in COLUMNS:
         if c.studio:
             v = c.values(flight)[s]
             out[c.name] = (
                 v.tolist() if c.whole else _rounded(v, 8 if c.name == "t" else SERIES_DECIMALS)
             )
+    if flight.sixdof:
+        extra = {c.name: c for c in columns_of(flight)}
+        for name in SERIES_3D:
+            v = extra[name].values(flight)[s]
+            rounded = _rounded(v)
+            if name in SERIES_GAPS:  # nan (no direction) is sent as null, never as a number
+                out[name] = [None if not math.isfinite(x) else x for x in rounded]
+            else:
+                out[name] = rounded
     return SeriesOut(**out)
 
 

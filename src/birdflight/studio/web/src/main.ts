@@ -5,7 +5,7 @@ import type { ControlsOut, EnvelopeOut, FlightOut, JobOut } from "./generated/ap
 import { nearest, Plot, type Band, type Marker } from "./plot";
 import { clone, fmt, ScenarioStore } from "./state";
 import { TargetsPanel } from "./targets";
-import { parseAnimation, VERDICT_COLORS, View3D, type CameraMode } from "./view3d";
+import { lateral, parseAnimation, VERDICT_COLORS, View3D, type CameraMode } from "./view3d";
 
 /** A flight's id and its bird's keys (FlightOut's, or its answer's headers). */
 type BirdKeys = Pick<FlightOut, "flight_id" | "geometry_key" | "texture_key">;
@@ -18,6 +18,11 @@ const GLB_DELAY_MS = 50; // after the last edit (benchmarks/studio_roundtrip.py 
 /** A change this soon after the one before is a step of a drag (a slider, a target): its new
  * bird waits for the drag to pause instead of being fetched with its flight. */
 const BURST_MS = 250;
+/** The scenario format takes a target's Z ([X, Y, Z], m): the top view's drag of a 3-D
+ * flight's target writes it. Without it a drag there moves X only. */
+const TARGETS_3D = false;
+/** Why a planar scenario's top view moves its targets along X only. */
+const PLANAR_TOP = "3-D needs simulation.dynamics = 6dof";
 
 interface StudioHooks {
   ready: boolean;
@@ -60,6 +65,10 @@ interface StudioHooks {
   setBirdVisible(v: boolean): void;
   birdScreen(): { x: number; y: number };
   targetScreen(i: number): { x: number; y: number } | null;
+  /** The 3-D view's trail, as drawn (three/glTF axes: x y z per point, x = -Z world). */
+  trail(): number[];
+  /** Where target i is drawn in the top view (CSS px of its canvas), or null. */
+  topTargetScreen(i: number): { x: number; y: number } | null;
   setMode(m: CameraMode): void;
   scenario(): FileScenario;
   idle(): boolean;
@@ -137,6 +146,8 @@ class Studio {
   }
 
   readonly plotTraj = new Plot($<HTMLCanvasElement>("plot-traj"), $("hover-traj"));
+  /** The top view: the ground track (X against Z) and the targets, dragged in X and Z. */
+  readonly plotTop = new Plot($<HTMLCanvasElement>("plot-top"), $("hover-top"));
   readonly plotWing = new Plot($<HTMLCanvasElement>("plot-wing"), $("hover-wing"));
   readonly plotForce = new Plot($<HTMLCanvasElement>("plot-force"), $("hover-force"));
 
@@ -216,6 +227,11 @@ class Studio {
       },
       birdScreen: () => this.view.birdScreen(),
       targetScreen: (i) => this.view.targetScreen(i),
+      trail: () => this.view.trailPositions.slice(),
+      topTargetScreen: (i) => {
+        const t = this.store.targets()[i];
+        return t ? this.plotTop.screenOf(Number(t[0]), Number(t[2] ?? 0)) : null;
+      },
       setMode: (m) => {
         this.setMode(m);
         this.view.draw();
@@ -570,11 +586,28 @@ class Studio {
     this.setMode("follow");
   }
 
+  /** Target i dragged in the side view or the trajectory plot: its X and Y (its Z kept). */
   private dragTarget(i: number, x: number, y: number, done: boolean): void {
-    this.view.moveTarget(i, x, y);
-    this.targets.showPosition(i, [x, y]);
+    const z = this.store.targets()[i]?.[2];
+    this.moveTarget(i, x, y, z === undefined ? undefined : Number(z), done);
+  }
+
+  /** Target i dragged in the top view to (x, z): its X, and its Z if the scenario flies in
+   * 3-D (a planar one has none: the drag moves X only, and the view says why). */
+  private dragTop(i: number, x: number, z: number, done: boolean): void {
+    const t = this.store.targets()[i];
+    if (!t) return;
+    const lateralOk = TARGETS_3D && this.store.threeD();
+    const keep = t[2] === undefined ? undefined : Number(t[2]);
+    this.moveTarget(i, x, Number(t[1]), lateralOk ? z : keep, done);
+  }
+
+  private moveTarget(i: number, x: number, y: number, z: number | undefined, done: boolean): void {
+    this.view.moveTarget(i, x, y, z ?? 0);
+    const p = z === undefined ? [x, y] : [x, y, z];
+    this.targets.showPosition(i, p);
     // Every move re-simulates (requests coalesce: one in flight, the newest wins).
-    this.targets.move(i, x, y);
+    this.targets.move(i, x, y, z);
     if (done) {
       this.store.settle();
       this.drawTargets();
@@ -698,6 +731,9 @@ class Studio {
       ["speed", `${s.speed[i].toFixed(2)} m/s`],
       ["climb", `${s.climb_deg[i].toFixed(1)}\u00b0`],
       ["body", `${s.body_deg[i].toFixed(1)}\u00b0`],
+      ...(s.z ? ([["Z", `${s.z[i].toFixed(2)} m`]] as Array<[string, string]>) : []),
+      ...(s.roll_deg ? ([["roll", `${s.roll_deg[i].toFixed(1)}\u00b0`]] as Array<[string, string]>) : []),
+      ...(s.heading_deg ? ([["track", s.heading_deg[i] === null ? "-" : `${s.heading_deg[i]!.toFixed(1)}\u00b0`]] as Array<[string, string]>) : []),
       ["stroke", STROKES[s.stroke[i]] ?? "?"],
       ["phase", `${s.phase[i] + 1} ${phase}`],
       ["steering to", target],
@@ -719,6 +755,22 @@ class Studio {
     this.plotWing.idleText = "Solid: secondaries, dashed: primaries; downstrokes shaded. Follows the timeline.";
     this.plotForce.idleText = "Thin: thrust and normal force; bold: their mean over a beat; moment on the right axis (N m).";
     this.plotTraj.onDrag = (id, x, y, done) => this.dragTarget(id, x, y, done);
+    this.plotTop.onDrag = (id, x, z, done) => this.dragTop(id, x, z, done);
+    this.plotTop.hoverText = (x, z) => {
+      const s = this.flight?.series;
+      if (!s) return "";
+      const zs = lateral(s);
+      let best = 0;
+      let bd = Infinity;
+      for (let i = 0; i < s.x.length; i++) {
+        const d = (s.x[i] - x) ** 2 + (zs[i] - z) ** 2;
+        if (d < bd) {
+          bd = d;
+          best = i;
+        }
+      }
+      return `X ${x.toFixed(1)} m, Z ${z.toFixed(1)} m | nearest path point: t ${s.t[best].toFixed(2)} s at (${s.x[best].toFixed(1)}, ${zs[best].toFixed(1)}) m`;
+    };
     this.plotTraj.onDoubleClick = (x, y) => this.targets.add([x, y]);
     this.plotTraj.hoverText = (x, y) => {
       const s = this.flight?.series;
@@ -738,7 +790,7 @@ class Studio {
       const s = this.flight?.series;
       if (!s) return "";
       const i = nearest(s.t, x);
-      return `t ${s.t[i].toFixed(2)} s: ` + keys.map(([label, k, unit]) => `${label} ${(s[k][i] as number).toFixed(2)}${unit}`).join(", ");
+      return `t ${s.t[i].toFixed(2)} s: ` + keys.map(([label, k, unit]) => `${label} ${((s[k] as number[])[i]).toFixed(2)}${unit}`).join(", ");
     };
     this.plotWing.hoverText = (x) =>
       at(x, [
@@ -764,6 +816,7 @@ class Studio {
   }
 
   private drawTrajectory(): void {
+    this.drawTop();
     const f = this.flight;
     const targets = this.store.targets();
     const radius = f?.target_radius_m ?? 2;
@@ -814,6 +867,44 @@ class Studio {
       segments,
       polygons,
       equal: true,
+      legend: false,
+    });
+  }
+
+  /** The top view, seen from above (world Z, to the bird's right when it flies toward +X,
+   * down the page): the ground track, the targets (a planar target at Z = 0), the bird and
+   * the start. The envelope is a side view's: it is not drawn here. */
+  private drawTop(): void {
+    const f = this.flight;
+    const threeD = this.store.threeD();
+    const lateralOk = TARGETS_3D && threeD;
+    const radius = f?.target_radius_m ?? 2;
+    const markers: Marker[] = this.store.targets().map((t, i) => {
+      const r = f?.targets.find((q) => q.index === i);
+      const color = r ? (r.reached ? "#1f9a3c" : "#d02828") : "#777";
+      return { x: Number(t[0]), y: Number(t[2] ?? 0), radius, color, fill: "rgba(255,212,0,0.25)", label: `P${i + 1}`, draggable: true, id: i };
+    });
+    const lines = [];
+    if (f) {
+      const s = f.series;
+      lines.push({ x: s.x, y: lateral(s), color: "#2a4d7a", label: "ground track", width: 1.6 });
+      const [bx, , bz] = this.view.birdAt(this.t);
+      markers.push({ x: bx, y: bz, color: "#e8452c", fill: "#e8452c", size: 4 });
+      markers.push({ x: s.x[0], y: lateral(s)[0], color: "#2a4d7a", size: 3, label: "start" });
+    }
+    this.plotTop.idleText = lateralOk
+      ? "Top view from above: the ground track; drag a target to move its X and Z."
+      : threeD
+        ? "Top view from above: the ground track; a drag moves a target's X (targets take no Z yet)."
+        : `Top view from above: drag a target to move its X; no lateral drag: ${PLANAR_TOP}.`;
+    this.plotTop.set({
+      title: threeD ? "Top view (ground track)" : `Top view (planar: ${PLANAR_TOP})`,
+      xLabel: "X (m)",
+      yLabel: "Z (m)",
+      lines,
+      markers,
+      equal: true,
+      yDown: true,
       legend: false,
     });
   }

@@ -55,6 +55,9 @@ export interface PlotSpec {
   yRange?: [number, number];
   cursorX?: number;
   legend?: boolean;
+  /** The y axis grows downward (a top view seen from above: world Z, to the right of a bird
+   * flying toward +X, is down the screen when X runs to the right). */
+  yDown?: boolean;
 }
 
 interface Frame {
@@ -148,6 +151,11 @@ export class Plot {
     }
   }
 
+  /** Where the data point (x, y) is drawn, in CSS pixels of the canvas (null before a draw). */
+  screenOf(x: number, y: number): { x: number; y: number } | null {
+    return this.frame ? { x: this.sx(x), y: this.sy(y) } : null;
+  }
+
   private px(e: PointerEvent | MouseEvent): [number, number] {
     const r = this.canvas.getBoundingClientRect();
     return [e.clientX - r.left, e.clientY - r.top];
@@ -158,8 +166,8 @@ export class Plot {
     if (!f) return null;
     const [px, py] = this.px(e);
     const x = f.x0 + ((px - f.left) / (f.right - f.left)) * (f.x1 - f.x0);
-    const y = f.y0 + ((f.bottom - py) / (f.bottom - f.top)) * (f.y1 - f.y0);
-    return [x, y];
+    const u = (this.spec?.yDown ? py - f.top : f.bottom - py) / (f.bottom - f.top);
+    return [x, f.y0 + u * (f.y1 - f.y0)];
   }
 
   private markerAt(e: PointerEvent | MouseEvent): Marker | null {
@@ -214,7 +222,8 @@ export class Plot {
   private sy(y: number, right = false): number {
     const f = this.frame!;
     const [a, b] = right ? [f.r0, f.r1] : [f.y0, f.y1];
-    return f.bottom - ((y - a) / (b - a)) * (f.bottom - f.top);
+    const u = (y - a) / (b - a);
+    return this.spec?.yDown && !right ? f.top + u * (f.bottom - f.top) : f.bottom - u * (f.bottom - f.top);
   }
 
   draw(): void {

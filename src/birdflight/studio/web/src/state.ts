@@ -168,9 +168,16 @@ export class ScenarioStore {
     this.emit("undo");
   }
 
-  targets(): Array<[number, number]> {
+  /** The targets as written: [X, Y] (m), or [X, Y, Z] where the scenario gives a Z. */
+  targets(): number[][] {
     const t = this.data.targets;
-    return Array.isArray(t) ? (t as Array<[number, number]>) : [];
+    return Array.isArray(t) ? (t as number[][]) : [];
+  }
+
+  /** The scenario flies in 3-D (simulation.dynamics = "6dof"): its targets may leave the
+   * plane Z = 0. */
+  threeD(): boolean {
+    return this.get("simulation.dynamics") === "6dof";
   }
 
   private emit(reason: string): void {

@@ -35,7 +35,7 @@ export class TargetsPanel {
     this.generalError = el("div", "error");
     this.list = el("div", "targets");
     this.envelopeBox = el("div", "envelope-facts");
-    root.append(head, this.generalError, this.envelopeBox, this.list, el("p", "hint", "Drag targets in the side view or on the trajectory plot; double-click there to add one."));
+    root.append(head, this.generalError, this.envelopeBox, this.list, el("p", "hint", "Drag targets in the side view or on the trajectory plot (X, Y) or in the top view (X, Z); double-click the side view or the plot to add one."));
     this.handles.set("targets", {
       el: root,
       setError: (msg) => {
@@ -49,7 +49,7 @@ export class TargetsPanel {
   }
 
   add(at?: [number, number]): void {
-    const targets = this.store.targets().map((t) => [...t] as [number, number]);
+    const targets = this.store.targets().map((t) => [...t]);
     let p: [number, number];
     if (at) p = at;
     else {
@@ -69,21 +69,23 @@ export class TargetsPanel {
     this.store.touch("targets-list");
   }
 
-  /** Set target i (while dragging: ``quiet`` updates the inputs but not the store). */
-  move(i: number, x: number, y: number): void {
-    const targets = this.store.targets().map((t) => [...t] as [number, number]);
+  /** Set target i to (x, y), or to (x, y, z) with a z (a drag is one undo step). */
+  move(i: number, x: number, y: number, z?: number): void {
+    const targets = this.store.targets().map((t) => [...t]);
     if (!targets[i]) return;
-    targets[i] = [Number(x.toFixed(2)), Number(y.toFixed(2))];
-    this.store.set("targets", targets, true); // a drag is one undo step
+    const r = (v: number) => Number(v.toFixed(2));
+    targets[i] = z === undefined ? [r(x), r(y)] : [r(x), r(y), r(z)];
+    this.store.set("targets", targets, true);
     this.showPosition(i, targets[i]);
   }
 
-  showPosition(i: number, p: [number, number]): void {
+  showPosition(i: number, p: number[]): void {
     const row = this.list.querySelector<HTMLElement>(`[data-target="${i}"]`);
     if (!row) return;
-    const [xi, yi] = row.querySelectorAll<HTMLInputElement>("input");
-    xi.value = fmt(p[0]);
-    yi.value = fmt(p[1]);
+    const inputs = row.querySelectorAll<HTMLInputElement>("input");
+    p.forEach((v, k) => {
+      if (inputs[k]) inputs[k].value = fmt(v);
+    });
   }
 
   /** The envelope's verdicts (before any flight), or why there is none. */
@@ -117,26 +119,27 @@ export class TargetsPanel {
       const row = el("div", "target");
       row.dataset.target = String(i);
       const name = el("b", "", `P${i + 1}`);
-      const xi = el("input", "num");
-      const yi = el("input", "num");
-      xi.type = yi.type = "text";
-      xi.setAttribute("aria-label", `targets[${i}][0]`);
-      yi.setAttribute("aria-label", `targets[${i}][1]`);
-      xi.value = fmt(p[0]);
-      yi.value = fmt(p[1]);
+      // X and Y; Z too where the target gives one (a target of a flight in 3-D).
+      const names = p.length > 2 ? ["X", "Y", "Z"] : ["X", "Y"];
+      const inputs = names.map((_, k) => {
+        const input = el("input", "num");
+        input.type = "text";
+        input.setAttribute("aria-label", `targets[${i}][${k}]`);
+        input.value = fmt(p[k]);
+        return input;
+      });
       const commit = () => {
         const targets = this.store.targets().map((t) => [...t] as unknown[]);
         const num = (s: string) => (s.trim() === "" ? null : Number.isFinite(Number(s)) ? Number(s) : s);
-        targets[i] = [num(xi.value), num(yi.value)];
+        targets[i] = inputs.map((input) => num(input.value));
         this.store.set("targets", targets);
       };
-      xi.addEventListener("change", commit);
-      yi.addEventListener("change", commit);
+      for (const input of inputs) input.addEventListener("change", commit);
       const del = el("button", "small", "\u00d7");
       del.title = `Remove P${i + 1}`;
       del.addEventListener("click", () => this.remove(i));
       const coords = el("div", "coords");
-      coords.append(name, el("span", "pair-label", "X"), xi, el("span", "pair-label", "Y"), yi, el("span", "unit", "m"), del);
+      coords.append(name, ...inputs.flatMap((input, k) => [el("span", "pair-label", names[k]), input]), el("span", "unit", "m"), del);
       const report = el("div", "report");
       const r = reports.find((x) => x.index === i);
       const same = r && Math.abs(r.position_m[0] - Number(p[0])) < 1e-9 && Math.abs(r.position_m[1] - Number(p[1])) < 1e-9;

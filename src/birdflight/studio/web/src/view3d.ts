@@ -71,9 +71,31 @@ const REGION_OPACITY = 0.22;
 /** Target colours by the envelope's verdict (core.envelope): inside, marginal, out of reach. */
 export const VERDICT_COLORS: Record<string, string> = { reachable: TARGET_COLOR, marginal: "#ff9a1f", "out of reach": "#e0262a" };
 
-/** World (X, Y) in the flight plane -> glTF/three coordinates. */
-export function w2t(x: number, y: number): THREE.Vector3 {
-  return new THREE.Vector3(0, y, x);
+/** World (X, Y, Z) -> glTF/three coordinates (Z 0: the plane of a planar flight). */
+export function w2t(x: number, y: number, z = 0): THREE.Vector3 {
+  return new THREE.Vector3(-z, y, x);
+}
+
+/** A flight's lateral positions (world Z, m): the series' z for a flight in 3-D, zeros for a
+ * planar one (its answer sends none). */
+export function lateral(s: FlightOut["series"]): number[] {
+  return s.z ?? new Array<number>(s.t.length).fill(0);
+}
+
+/** The ground track of a flight in 3-D (rad, from +X toward -Z, continuous), with the steps
+ * where it has no direction (null: at rest over the ground) given the last known one; null
+ * for a planar flight. */
+function groundTrack(s: FlightOut["series"]): number[] | null {
+  const h = s.heading_deg;
+  if (!h) return null;
+  const out = new Array<number>(h.length);
+  let last = h.find((v) => v !== null) ?? 0;
+  for (let i = 0; i < h.length; i++) {
+    const v = h[i];
+    if (v !== null) last = v;
+    out[i] = (last * Math.PI) / 180;
+  }
+  return out;
 }
 
 function interp(ts: number[], vs: number[], t: number): number {
@@ -182,6 +204,10 @@ export class View3D {
   private flight: FlightOut | null = null;
   private focusX: number[] = [];
   private focusY: number[] = [];
+  private focusZ: number[] = [];
+  /** The smoothed ground track of a flight in 3-D (rad), which the follow camera keeps to
+   * its right as the video's does (export.video.camera_track); null: planar, the heading. */
+  private focusTrack: number[] | null = null;
   private t = 0;
   private readonly sky: THREE.Mesh;
   private readonly ground: THREE.Mesh;
@@ -390,8 +416,10 @@ export class View3D {
     this.flight = f;
     const s = f.series;
     const pos: number[] = [];
-    for (let i = 0; i < s.t.length; i++) pos.push(0, s.y[i], s.x[i]);
+    const z = lateral(s);
+    for (let i = 0; i < s.t.length; i++) pos.push(-z[i], s.y[i], s.x[i]);
     if (pos.length < 6) pos.push(...pos);
+    this.trailPositions = pos;
     this.trailAll.geometry.dispose();
     this.trailDone.geometry.dispose();
     const a = new LineGeometry();
@@ -401,12 +429,18 @@ export class View3D {
     this.trailAll.geometry = a;
     this.trailDone.geometry = b;
     this.ground.position.y = f.ground_y_m;
-    this.sideGround.position.set(5, f.ground_y_m - 1000, 0);
+    // The side view looks along +x_gltf (+Z toward the camera is -x_gltf): its ground band and
+    // the envelope's region stand behind the farthest point of the path and of the targets.
+    this.far = Math.max(0, ...z.map((v) => -v), ...this.targetsGroup.children.map((g) => g.position.x));
+    this.placeBehind();
     this.shadow.position.y = f.ground_y_m + 0.03;
     const dt = s.t.length > 1 ? s.t[1] - s.t[0] : 0.02;
     const w = Math.max(1, Math.round(CAMERA_SMOOTHING / dt) | 1);
     this.focusX = runningMean(s.x, w);
     this.focusY = runningMean(s.y, w);
+    this.focusZ = runningMean(z, w);
+    const track = groundTrack(s);
+    this.focusTrack = track ? runningMean(track, w) : null;
     // The side view is framed on the first flight of a scenario only: re-framing on every
     // flight would move the picture under a target being dragged.
     if (!this.framed && !this.drag) {
@@ -417,7 +451,21 @@ export class View3D {
     this.setTime(Math.min(this.t, s.t[s.t.length - 1] ?? 0));
   }
 
-  setTargets(targets: Array<[number, number]>, reports: TargetOut[] | null, radius: number): void {
+  /** The trail's points as drawn (three/glTF axes, x y z per point; for tests). */
+  trailPositions: number[] = [];
+
+  /** x_gltf of the farthest point from the side view's camera (the path's and the targets'
+   * largest -Z), and the side view's backdrop placed behind it. */
+  private far = 0;
+
+  private placeBehind(): void {
+    const back = Math.max(this.far, ...this.targetsGroup.children.map((g) => g.position.x + TARGET_SPHERE * 4));
+    this.sideGround.position.set(back + 5, (this.flight?.ground_y_m ?? 0) - 1000, 0);
+    this.region.position.x = back + 2;
+    this.regionEdge.position.x = back + 1.9;
+  }
+
+  setTargets(targets: number[][], reports: TargetOut[] | null, radius: number): void {
     for (const m of this.targetsGroup.children) {
       m.traverse((o) => {
         if (o instanceof THREE.Mesh || o instanceof THREE.Sprite) {
@@ -428,11 +476,11 @@ export class View3D {
     }
     this.targetsGroup.clear();
     this.targetMeshes = [];
-    targets.forEach(([x, y], i) => {
+    targets.forEach(([x, y, z], i) => {
       const rep = reports?.[i];
       const ringColor = rep === undefined ? "#ffffff" : rep.reached ? "#2fbf4f" : "#e03030";
       const g = new THREE.Group();
-      g.position.copy(w2t(x, y));
+      g.position.copy(w2t(Number(x), Number(y), Number(z ?? 0)));
       const sphere = new THREE.Mesh(
         new THREE.SphereGeometry(TARGET_SPHERE, 24, 16),
         new THREE.MeshStandardMaterial({ color: TARGET_COLOR, emissive: TARGET_COLOR, emissiveIntensity: 0.6 }),
@@ -451,6 +499,7 @@ export class View3D {
       this.targetMeshes.push(sphere);
       this.colourTarget(sphere, this.verdicts[i] ?? "");
     });
+    this.placeBehind();
     this.scaleTargets();
     this.render();
   }
@@ -494,9 +543,9 @@ export class View3D {
   }
 
   /** Move target ``i`` without rebuilding (while dragging). */
-  moveTarget(i: number, x: number, y: number): void {
+  moveTarget(i: number, x: number, y: number, z = 0): void {
     const g = this.targetsGroup.children[i];
-    if (g) g.position.copy(w2t(x, y));
+    if (g) g.position.copy(w2t(x, y, z));
     this.render();
   }
 
@@ -657,11 +706,11 @@ export class View3D {
     this.render();
   }
 
-  /** The bird's cg at time t (world X, Y), from the flight's series. */
-  birdAt(t: number): [number, number] {
+  /** The bird's cg at time t (world X, Y, Z), from the flight's series. */
+  birdAt(t: number): [number, number, number] {
     const s = this.flight?.series;
-    if (!s) return [0, 0];
-    return [interp(s.t, s.x, t), interp(s.t, s.y, t)];
+    if (!s) return [0, 0, 0];
+    return [interp(s.t, s.x, t), interp(s.t, s.y, t), s.z ? interp(s.t, s.z, t) : 0];
   }
 
   setTime(t: number): void {
@@ -673,8 +722,8 @@ export class View3D {
       let i = 0;
       while (i < n - 1 && s.t[i + 1] <= t) i++;
       (this.trailDone.geometry as LineGeometry).instanceCount = Math.max(0, i);
-      const [x, y] = this.birdAt(t);
-      const bird = w2t(x, y);
+      const [x, y, z] = this.birdAt(t);
+      const bird = w2t(x, y, z);
       // The shadow's patch and the sun's shadow map follow the bird (where its shadow falls:
       // from the bird along the sun's rays down to the ground).
       const drop = Math.max(0, bird.y - this.ground.position.y) / SUN_DIRECTION.y;
@@ -701,8 +750,8 @@ export class View3D {
     (this.trailAll.material as LineMaterial).color.set(side ? "#24406a" : "#ffffff");
     (this.trailAll.material as LineMaterial).opacity = side ? 0.9 : 0.55;
     if (mode === "orbit") {
-      const [x, y] = this.birdAt(this.t);
-      const bird = w2t(x, y);
+      const [x, y, z] = this.birdAt(this.t);
+      const bird = w2t(x, y, z);
       this.orbit.target.copy(bird);
       this.persp.position.copy(bird).add(new THREE.Vector3(-8, 1.5, 6));
       this.lastBird.copy(bird);
@@ -717,13 +766,21 @@ export class View3D {
       const s = this.flight.series;
       const fx = interp(s.t, this.focusX, this.t);
       const fy = interp(s.t, this.focusY, this.t);
+      const fz = interp(s.t, this.focusZ, this.t);
+      // The bird's forward and right directions over the ground (world X, Z): the heading's
+      // +-X in the plane; in 3-D its smoothed ground track psi (from +X toward -Z), forward
+      // (cos psi, -sin psi) and right (sin psi, cos psi), as video.camera_track.
       const h = this.flight.heading;
-      // Direction in the world frame (X, Y, z) as video.camera_track, then to glTF axes.
-      const dX = h * Math.sin(CAMERA_AZIMUTH) * Math.cos(CAMERA_ELEVATION);
+      const psi = this.focusTrack ? interp(s.t, this.focusTrack, this.t) : h > 0 ? 0 : Math.PI;
+      const [fwdX, fwdZ, rightX, rightZ] = this.focusTrack ? [Math.cos(psi), -Math.sin(psi), Math.sin(psi), Math.cos(psi)] : [h, 0, 0, h];
+      // Direction in the world frame (X, Y, Z) as video.camera_track, then to glTF axes.
+      const ahead = Math.sin(CAMERA_AZIMUTH) * Math.cos(CAMERA_ELEVATION);
+      const aside = Math.cos(CAMERA_AZIMUTH) * Math.cos(CAMERA_ELEVATION);
+      const dX = ahead * fwdX + aside * rightX;
       const dY = Math.sin(CAMERA_ELEVATION);
-      const dz = h * Math.cos(CAMERA_AZIMUTH) * Math.cos(CAMERA_ELEVATION);
-      const focus = w2t(fx, fy);
-      this.persp.position.set(-dz * CAMERA_DISTANCE, fy + dY * CAMERA_DISTANCE, fx + dX * CAMERA_DISTANCE);
+      const dz = ahead * fwdZ + aside * rightZ;
+      const focus = w2t(fx, fy, fz);
+      this.persp.position.set(-(fz + dz * CAMERA_DISTANCE), fy + dY * CAMERA_DISTANCE, fx + dX * CAMERA_DISTANCE);
       this.persp.lookAt(focus);
     } else if (this.mode === "orbit") {
       const delta = bird.clone().sub(this.lastBird);
@@ -840,8 +897,8 @@ export class View3D {
 
   /** Where the bird's cg is drawn, in CSS pixels of the canvas (for tests). */
   birdScreen(): { x: number; y: number } {
-    const [x, y] = this.birdAt(this.t);
-    const p = w2t(x, y).project(this.camera);
+    const [x, y, z] = this.birdAt(this.t);
+    const p = w2t(x, y, z).project(this.camera);
     const r = this.canvas.getBoundingClientRect();
     return { x: ((p.x + 1) / 2) * r.width, y: ((1 - p.y) / 2) * r.height };
   }

@@ -257,7 +257,9 @@ export interface SearchOut {
 
 /** Arrays over time, one entry every ``stride`` steps: the columns of
  * ``core.columns.COLUMNS`` marked ``studio``, each in its unit (angles in degrees, forces in N,
- * moment in N m, positions in m, world X horizontal, Y up). */
+ * moment in N m, positions in m, world X horizontal, Y up); a flight in 3-D
+ * (``simulation.dynamics = "6dof"``) adds the columns of ``SERIES_3D`` (world Z to the right),
+ * which are null for a planar flight (its Z is 0 throughout). */
 export interface SeriesOut {
   /** Time since the start [s] */
   t: number[];
@@ -295,6 +297,12 @@ export interface SeriesOut {
   phase: number[];
   /** Target steered to (-1: none) */
   target: number[];
+  /** Position of the cg, world Z (to the right of a bird flying toward +X) [m]; 3-D flights only (null if planar) */
+  z: number[] | null;
+  /** Roll, right wing down positive [deg]; 3-D flights only (null if planar) */
+  roll_deg: number[] | null;
+  /** Ground track: direction of the ground velocity from world +X about the vertical, toward -Z positive like the yaw, continuous through +-180 deg (nan where the bird is at rest over the ground) [deg]; 3-D flights only (null if planar) */
+  heading_deg: (number | null)[] | null;
 }
 
 /** Fly this scenario (file form). */

@@ -1,0 +1,135 @@
+"""The studio with a flight in 3-D, in a real browser (Debian's Chromium, headless, driven by
+Playwright, as tests/test_studio_browser.py): the 3-D view's trail leaves the plane with the
+flight, the top view draws its ground track and moves a target's X (and, where the scenario
+format takes one, its Z) when it is dragged, and a planar scenario's top view says why it has
+no lateral drag.  Screenshots go to out/studio-screenshots/ (3d_*.png)."""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from birdflight.scenario import dumps, from_dict, load, to_dict
+from birdflight.studio.server import running
+
+from .test_studio_browser import TOKEN, Page, _open, context  # noqa: F401 (a fixture)
+
+pytestmark = pytest.mark.browser
+pytest.importorskip("playwright.sync_api")
+
+#: The moment scenario flown in 3-D with its nose 10 deg right of the heading: the bird drifts
+#: about 50 m off the plane (toward -Z, flying toward -X) while it passes P1-P4.
+NAME_3D = "eagle_moment_3d.toml"
+
+
+@pytest.fixture(scope="module")
+def server(root: Path) -> Iterator[str]:
+    data = to_dict(load(root / "scenarios/eagle_moment.toml"))
+    data["name"] = "eagle_moment_3d"
+    data["simulation"]["dynamics"] = "6dof"
+    data["initial"]["yaw_angle_deg"] = -10.0
+    (root / "scenarios" / NAME_3D).write_text(dumps(from_dict(data)))
+    with running(root / "scenarios" / NAME_3D, roots=[root], token=TOKEN) as url:
+        yield url
+
+
+@pytest.fixture
+def tab(context, server: str) -> Iterator[Page]:  # noqa: F811 (context: the fixture)
+    t = _open(context, server)
+    yield t
+    assert t.errors == [], t.errors
+    t.page.close()
+
+
+def _pixels(tab: Page, selector: str) -> np.ndarray:
+    png = tab.page.locator(selector).screenshot()
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+
+def _path_rows(img: np.ndarray) -> np.ndarray:
+    """Rows of a plot holding pixels of the path's colour (#2a4d7a)."""
+    near = np.abs(img - np.array([0x2A, 0x4D, 0x7A])).sum(axis=2) < 60
+    return np.flatnonzero(near.any(axis=1))
+
+
+def test_the_trail_and_the_top_view_follow_the_flight_in_3d(tab: Page):
+    f = tab.flight()
+    s = f["series"]
+    assert f["scenario"]["simulation"]["dynamics"] == "6dof"
+    assert min(s["z"]) < -20.0
+    # The 3-D view's trail is the flight's (X, Y, Z) in glTF axes: x = -Z, y = Y, z = X.
+    trail = np.array(tab.hooks("trail()")).reshape(-1, 3)
+    assert len(trail) == len(s["t"])
+    np.testing.assert_allclose(trail[:, 0], -np.array(s["z"]), atol=1e-9)
+    np.testing.assert_allclose(trail[:, 1], s["y"], atol=1e-9)
+    np.testing.assert_allclose(trail[:, 2], s["x"], atol=1e-9)
+    # The bird drawn at its cg (the readout names its Z) in the follow view...
+    tab.hooks("setTime(12.0)")
+    assert "Z " in tab.page.locator("#readout").inner_text()
+    tab.shot("3d_01_follow_view.png")
+    tab.hooks("setMode('orbit')")
+    tab.shot("3d_02_orbit_view.png")
+    tab.hooks("setMode('side')")
+    tab.shot("3d_03_side_view.png")
+    # ...and the top view: the ground track leaves the row of Z = 0.  Its ~55 m of Z over
+    # ~310 m of X, drawn to one scale in a plot ~170 px wide, span ~27 rows of pixels (a
+    # planar flight's track and start dot: 6, the last test).
+    assert tab.page.locator("#plot-top").is_visible()
+    rows = _path_rows(_pixels(tab, "#plot-top"))
+    assert rows.size and np.ptp(rows) > 15, rows
+    tab.shot("3d_04_plots.png", "#plots")
+
+
+def test_dragging_a_target_in_the_top_view_moves_it_and_reflies(tab: Page):
+    before = tab.flight()
+    target = [float(v) for v in tab.hooks("scenario()")["targets"][1]]  # P2
+    box = tab.page.locator("#plot-top").bounding_box()
+    p = tab.hooks("topTargetScreen(1)")
+    x, y = box["x"] + p["x"], box["y"] + p["y"]
+    n = tab.count()
+    tab.page.mouse.move(x, y)
+    tab.page.mouse.down()
+    tab.page.mouse.move(x + 12, y + 10, steps=6)  # right: +X; down: +Z (seen from above)
+    tab.page.mouse.up()
+    tab.wait_idle(n, glb=False)
+    moved = tab.hooks("scenario()")["targets"][1]
+    assert moved[0] > target[0] + 1.0  # X moved right
+    assert moved[1] == target[1]  # the top view leaves the height alone
+    after = tab.flight()
+    assert after["flight_id"] != before["flight_id"]  # flown again
+    assert after["scenario"]["targets"][1] == moved
+    assert after["targets"][1]["closest_distance_m"] != before["targets"][1]["closest_distance_m"]
+    if len(moved) > 2:  # the scenario format takes a target's Z: the drag wrote it
+        assert moved[2] > (target[2] if len(target) > 2 else 0.0) + 1.0
+    tab.shot("3d_05_after_top_drag.png")
+    tab.shot("3d_06_plots_after_top_drag.png", "#plots")
+
+
+def test_a_planar_scenarios_top_view_has_no_lateral_drag(tab: Page):
+    n = tab.count()
+    tab.page.locator("#file-select").select_option("scenarios/eagle_moment.toml")
+    tab.wait_idle(n)
+    assert tab.flight()["series"]["z"] is None
+    tab.page.mouse.move(0, 0)  # off the plot: its caption says why
+    assert "3-D needs simulation.dynamics = 6dof" in tab.page.locator("#hover-top").inner_text()
+    # Its track is the row of Z = 0: the rows of the 1.6 px line and the start's dot (3 px
+    # radius, the path's colour) only.
+    rows = _path_rows(_pixels(tab, "#plot-top"))
+    assert rows.size and np.ptp(rows) <= 7, rows
+    box = tab.page.locator("#plot-top").bounding_box()
+    p = tab.hooks("topTargetScreen(0)")
+    x, y = box["x"] + p["x"], box["y"] + p["y"]
+    n = tab.count()
+    tab.page.mouse.move(x, y)
+    tab.page.mouse.down()
+    tab.page.mouse.move(x + 12, y + 25, steps=6)
+    tab.page.mouse.up()
+    tab.wait_idle(n, glb=False)
+    moved = tab.hooks("scenario()")["targets"][0]
+    assert len(moved) == 2 and moved[0] > -45.0 + 1.0 and moved[1] == 30.0
+    tab.shot("3d_07_planar_top_view.png", "#plots")
