@@ -1069,6 +1069,11 @@ def reference() -> str:
             "height above the ground lies within its 10-1000 ft (3.05-305 m).",
             "- Each `[[wind.thermals]]` `spacing` is 0 or at least 0.271 `mixing_height` (a "
             "cell whose area holds the widest downdraft ring, 2 r2 = 0.153 zi across).",
+            "- A target is `[X, Y]` (in the vertical plane, Z = 0) or `[X, Y, Z]` (Z to the "
+            "right of a bird flying toward +X); a Z other than 0 needs `simulation.dynamics = "
+            '"6dof"`.  A 3-D flight measures its distance to a target in 3-D and has passed it '
+            "once it is more than `control.target_radius` beyond it along the leg's "
+            "horizontal direction (from the target before, or the start).",
             "- The first of `[[phases]]` starts at 0 s; each later phase starts no earlier "
             "than the end of the blend into the one before (start + blend).",
             f"- At most {MAX_STEPS:,} time steps (`simulation.duration / simulation.dt`): the "

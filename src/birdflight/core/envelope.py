@@ -560,9 +560,7 @@ def _leg(
         fast = slow = _Run("turn", v_lo, v_lo, t0, line, line - g0, tight, 0.0, 0.0, fast.path)
     radius = scn.control.target_radius
     # The next targets in this leg's frame, for the controller's plan.
-    rel = [
-        (h * (float(px) - start[0]), float(py) - start[1]) for px, py in scn.targets[index + 1 :]
-    ]
+    rel = [(h * (float(t[0]) - start[0]), float(t[1]) - start[1]) for t in scn.targets[index + 1 :]]
     nxt = rel[0] if rel else None
     cruise = _pursue(env, dur, rx, ry, v_cr, g_cr, t0, radius, first, ground, nxt, rel[1:])
     if scn.control.search != "energy":

@@ -81,6 +81,8 @@ def _item(unit: str | None = None, **kw: float) -> Any:
 
 #: One coordinate (X or Y) in m.
 Coord = Annotated[Finite, _item(ge=-COORD, le=COORD)]
+#: A target: [X, Y] in the vertical plane, or [X, Y, Z] in 3-D (Z to the right), in m.
+Target = Annotated[tuple[Coord, ...], Field(min_length=2, max_length=3)]
 #: One angle in rad within +-90 deg.
 Angle90 = Annotated[Finite, _item(ge=-90 * DEG, le=90 * DEG)]
 #: One sweep angle in rad within +-80 deg (the range of every sweep field).
@@ -1307,10 +1309,11 @@ class Scenario(Frozen):
         max_length=100,
         description="Flight phases in time order (1 to 100; the first starts at 0 s)",
     )
-    targets: list[tuple[Coord, Coord]] = Field(
+    targets: list[Target] = Field(
         default_factory=list,
         max_length=MAX_TARGETS,
-        description="Targets [X, Y] in m, each within +-100 km of the origin; at most 1000",
+        description="Targets [X, Y] (the vertical plane, Z = 0) or [X, Y, Z] (Z to the right; "
+        "3-D flights only) in m, each within +-100 km of the origin; at most 1000",
         json_schema_extra={"unit": "m"},
     )
     landing: Landing | None = Field(
@@ -1401,7 +1404,19 @@ class Scenario(Frozen):
                     y0,
                 )
             )
-        for i, (_, ty) in enumerate(self.targets):
+        for i, t in enumerate(self.targets):
+            ty = t[1]
+            if sim.dynamics == "planar" and len(t) == 3 and t[2] != 0.0:
+                rules.append(
+                    Rule(
+                        ("targets", i),
+                        f"Z = {_g(t[2])} m lies off the vertical plane, which a planar flight "
+                        "never leaves",
+                        '[X, Y] or [X, Y, 0], or simulation.dynamics = "6dof" for a target '
+                        "to the side",
+                        list(t),
+                    )
+                )
             if ty < sim.ground:
                 rules.append(
                     Rule(
@@ -1508,6 +1523,13 @@ class Scenario(Frozen):
             )
         _raise(rules)
         return self
+
+    @property
+    def target_points(self) -> list[tuple[float, float, float]]:
+        """Every target as (X, Y, Z) in m: a two-element target lies in the plane Z = 0."""
+        return [
+            (float(t[0]), float(t[1]), float(t[2]) if len(t) == 3 else 0.0) for t in self.targets
+        ]
 
     @property
     def lift_slope(self) -> float:

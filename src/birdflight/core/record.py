@@ -170,7 +170,7 @@ class FlightError(RuntimeError):
 @dataclass(frozen=True)
 class TargetReport:
     index: int
-    position: tuple[float, float]
+    position: tuple[float, ...]  # (X, Y) or (X, Y, Z), as the scenario gives it
     reached: bool
     closest_distance: float
     closest_time: float

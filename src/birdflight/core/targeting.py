@@ -341,6 +341,59 @@ def _first_event(
     return int(i[0]) + 1 if len(i) else None
 
 
+#: Record column of world Z (a 3-D flight's ``layout.SIXDOF`` slots follow the diagnostics).
+Z_COL = K.N_REC + K.S3_Z - K.N_STATE
+
+
+def leg_directions(scn: Scenario) -> list[tuple[float, float]]:
+    """For each target of a 3-D flight, the horizontal unit vector (X, Z) of its leg: from the
+    target before it (the start for the first) to it.  A target straight above or below the
+    one before (less than its radius off horizontally) takes the initial heading, +-X."""
+    pts = scn.target_points
+    h = float(scn.initial.heading)
+    prev = (float(scn.initial.position[0]), 0.0)
+    out = []
+    for x, _, z in pts:
+        dx, dz = x - prev[0], z - prev[1]
+        run = math.hypot(dx, dz)
+        out.append((dx / run, dz / run) if run > scn.control.target_radius else (h, 0.0))
+        prev = (x, z)
+    return out
+
+
+def _distance_3d(rec: np.ndarray, point: tuple[float, float, float]) -> np.ndarray:
+    """Distance (m) of each record row of a 3-D flight from ``point`` (X, Y, Z)."""
+    return np.sqrt(
+        (rec[:, 1 + K.S_X] - point[0]) ** 2
+        + (rec[:, 1 + K.S_Y] - point[1]) ** 2
+        + (rec[:, Z_COL] - point[2]) ** 2
+    )
+
+
+def _beyond(
+    x: np.ndarray | float,
+    z: np.ndarray | float,
+    point: tuple[float, float, float],
+    along: tuple[float, float],
+) -> np.ndarray | float:
+    """How far (m) a 3-D flight's position lies past ``point`` along its leg's horizontal
+    direction ``along`` (negative: short of it)."""
+    return (x - point[0]) * along[0] + (z - point[2]) * along[1]
+
+
+def _first_event_3d(
+    rec: np.ndarray, point: tuple[float, float, float], along: tuple[float, float], radius: float
+) -> int | None:
+    """``_first_event`` of a 3-D flight: within ``radius`` of the target in 3-D, or more than
+    ``radius`` past it along its leg's horizontal direction."""
+    r = rec[1:]
+    hit = (_distance_3d(r, point) <= radius) | (
+        _beyond(r[:, 1 + K.S_X], r[:, Z_COL], point, along) > radius
+    )
+    i = np.flatnonzero(hit)
+    return int(i[0]) + 1 if len(i) else None
+
+
 def _too_steep(state: np.ndarray, target: tuple[float, float], heading: int, c: Control) -> bool:
     """The target lies more than ``give_up_elevation`` above or below the horizon as seen from
     the bird, and not within a few target radii (close by, any direction is a near miss)."""
@@ -348,6 +401,78 @@ def _too_steep(state: np.ndarray, target: tuple[float, float], heading: int, c: 
     dy = target[1] - state[K.S_Y]
     far = math.hypot(dx, dy) > max(4.0 * c.target_radius, 4.0)
     return far and abs(math.atan2(dy, abs(dx))) > c.give_up_elevation
+
+
+def _too_steep_3d(state: np.ndarray, point: tuple[float, float, float], c: Control) -> bool:
+    """``_too_steep`` of a 3-D flight: the elevation over the horizontal distance to the
+    target."""
+    run = math.hypot(point[0] - state[K.S_X], point[2] - state[K.S3_Z])
+    dy = point[1] - state[K.S_Y]
+    far = math.hypot(run, dy) > max(4.0 * c.target_radius, 4.0)
+    return far and abs(math.atan2(dy, run)) > c.give_up_elevation
+
+
+def _miss_cause_3d(
+    scn: Scenario,
+    rec: np.ndarray,
+    chosen: np.ndarray,
+    point: tuple[float, float, float],
+    along: tuple[float, float],
+    passed: bool,
+    steep: bool = False,
+) -> str:
+    """``_miss_cause`` of a 3-D flight: distances in 3-D, elevations over the horizontal
+    distance, "behind" along the leg's horizontal direction ``along``."""
+    s = chosen
+    x, y, z = s[1 + K.S_X], s[1 + K.S_Y], s[Z_COL]
+    ahead = -float(_beyond(x, z, point, along))
+    run = math.hypot(point[0] - x, point[2] - z)
+    dy = point[1] - y
+    dist = math.hypot(run, dy)
+    if ahead < 0:
+        return (
+            f"passed: the target was already {abs(ahead):.0f} m behind the bird along its leg "
+            "when it became the current one"
+        )
+    elevation = math.degrees(math.atan2(dy, run))
+    ground = np.hypot(rec[:, 1 + K.S_VX], rec[:, Z_COL + K.S3_VZ - K.S3_Z])
+    climb = np.degrees(np.arctan2(rec[:, 1 + K.S_VY], ground))
+    best, worst = float(climb.max()), float(climb.min())
+    limit = math.degrees(scn.control.give_up_elevation)
+    if steep:
+        return (
+            f"too steep: from where the bird took this target it lay {elevation:.0f} deg above "
+            f"the horizon ({dist:.0f} m away), beyond control.give_up_elevation = {limit:.0f} deg"
+        )
+    if elevation > best + 15 or elevation < worst - 15:
+        return (
+            f"too steep: from where the bird took this target it lay {elevation:.0f} deg above the horizon "
+            f"({dist:.0f} m away), while the path angle of this flight ranged only from {worst:.0f} to {best:.0f} deg"
+        )
+    if passed:
+        after = rec[rec[:, 0] >= s[0]]
+        gap = _distance_3d(after, point)
+        c = after[int(np.argmin(gap))]
+        off = float(_side(c[1 + K.S_X], c[Z_COL], point, along))
+        side = "above" if c[1 + K.S_Y] > point[1] else "below"
+        lateral = "right" if off > 0 else "left"
+        speed = math.sqrt(
+            c[1 + K.S_VX] ** 2 + c[1 + K.S_VY] ** 2 + c[Z_COL + K.S3_VZ - K.S3_Z] ** 2
+        )
+        return (
+            f"passed {float(gap.min()):.1f} m from it ({abs(c[1 + K.S_Y] - point[1]):.1f} m "
+            f"{side}, {abs(off):.1f} m to the {lateral} of it) at {speed:.1f} m/s; from where the bird "
+            f"took it, it lay {elevation:.0f} deg above the horizon {dist:.0f} m away"
+        )
+    return "the flight ended before the bird got there"
+
+
+def _side(
+    x: float, z: float, point: tuple[float, float, float], along: tuple[float, float]
+) -> float:
+    """How far (m) a position lies to the right (+Z side when flying toward +X) of the leg's
+    horizontal direction ``along`` through ``point``."""
+    return (z - point[2]) * along[0] - (x - point[0]) * along[1]
 
 
 def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None) -> Flight:
@@ -402,7 +527,12 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
     setpoint = free
     level_y: float | None = None  # altitude held after the last target (after_last_target = level)
     level_x = 0.0  # where energy control's path to the level line meets it
-    targets = list(scn.targets)
+    # The controllers steer in the vertical plane (X, Y); a 3-D flight judges each target in
+    # 3-D (distance, and "passed" along its leg's horizontal direction).
+    targets = [(float(t[0]), float(t[1])) for t in scn.targets]
+    three = scn.simulation.dynamics == "6dof"
+    points = scn.target_points
+    legs = leg_directions(scn) if three else []
     k = 0  # current target
     taken_at: np.ndarray | None = None
     best = [(math.inf, 0.0) for _ in targets]
@@ -418,7 +548,11 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
     c0 = time.process_time()  # the whole loop: searches, controller and bookkeeping
     while done < n_total:
         n = min(n_cycle, n_total - done)
-        steep = k < len(targets) and _too_steep(state[0], targets[k], h, c)
+        steep = k < len(targets) and (
+            _too_steep_3d(state[0], points[k], c)
+            if three
+            else _too_steep(state[0], targets[k], h, c)
+        )
         aim: tuple[float, float] | None = None
         if k < len(targets) and not steep:
             aim = targets[k]
@@ -484,11 +618,11 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         # later in the cycle than either is never reached, so it costs nothing.
         floor = floor_row(scn, r0)
         end = last if floor is None else floor
-        event = (
-            _first_event(r0[: end + 1], targets[k], h, c.target_radius)
-            if k < len(targets)
-            else None
-        )
+        event = None
+        if k < len(targets) and three:
+            event = _first_event_3d(r0[: end + 1], points[k], legs[k], c.target_radius)
+        elif k < len(targets):
+            event = _first_event(r0[: end + 1], targets[k], h, c.target_radius)
         if event is not None:
             end = event
         landed = floor is not None and floor <= end
@@ -508,7 +642,10 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         sp_parts.append(np.full(len(rows), setpoint))
         # Distances to every target (closest approach is reported for all of them).
         for j, (tx, ty) in enumerate(targets):
-            d = np.hypot(r0[:, 1 + K.S_X] - tx, r0[:, 1 + K.S_Y] - ty)
+            if three:
+                d = _distance_3d(r0, points[j])
+            else:
+                d = np.hypot(r0[:, 1 + K.S_X] - tx, r0[:, 1 + K.S_Y] - ty)
             i = int(np.argmin(d))
             if d[i] < best[j][0]:
                 best[j] = (float(d[i]), float(r0[i, 0]))
@@ -519,19 +656,24 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         if k < len(targets):
             tx, ty = targets[k]
             reached = best[k][0] <= c.target_radius
-            ahead = h * (tx - state[0, K.S_X])
-            passed = ahead < -c.target_radius
-            steep = not reached and _too_steep(state[0], targets[k], h, c)
+            if three:
+                beyond = float(_beyond(state[0, K.S_X], state[0, K.S3_Z], points[k], legs[k]))
+                passed = beyond > c.target_radius
+                steep = not reached and _too_steep_3d(state[0], points[k], c)
+            else:
+                ahead = h * (tx - state[0, K.S_X])
+                passed = ahead < -c.target_radius
+                steep = not reached and _too_steep(state[0], targets[k], h, c)
             if reached or passed or steep or done >= n_total:
                 # The record up to the state judged here: the cycle's last row starts the next
                 # cycle's part, and a cause quotes the state it was decided in.
                 whole = np.concatenate(parts if final_cycle else [*parts, r0[-1:]])
-                cause = (
-                    None
-                    if reached
-                    else _miss_cause(scn, whole, taken_at, targets[k], passed, steep)
-                )
-                reports[k] = TargetReport(k, targets[k], reached, best[k][0], best[k][1], cause)
+                cause = None
+                if not reached and three:
+                    cause = _miss_cause_3d(scn, whole, taken_at, points[k], legs[k], passed, steep)
+                elif not reached:
+                    cause = _miss_cause(scn, whole, taken_at, targets[k], passed, steep)
+                reports[k] = TargetReport(k, scn.targets[k], reached, best[k][0], best[k][1], cause)
                 k += 1
                 taken_at = None
                 if not reached and c.on_miss == "stop":
@@ -563,7 +705,7 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         cause = r.cause if r is not None else "the flight ended before the bird steered to it"
         if r is None and failure is not None:
             cause = f"the simulation blew up at t = {failure.time:.2f} s before the bird got there"
-        final.append(TargetReport(j, targets[j], reached, best[j][0], best[j][1], cause))
+        final.append(TargetReport(j, scn.targets[j], reached, best[j][0], best[j][1], cause))
     allrec = np.concatenate(parts) if parts else np.zeros((0, K.record_width(km)))
     flight = Flight(
         scn,
@@ -581,4 +723,4 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
     return flight
 
 
-__all__ = ["bisect", "fly_targeted", "interpolate", "line_distance"]
+__all__ = ["bisect", "fly_targeted", "interpolate", "leg_directions", "line_distance"]

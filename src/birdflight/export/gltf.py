@@ -33,7 +33,7 @@ Animations (all LINEAR, keys at whole frames of the frame rate chosen at export,
 Material: one, ``plumage``: base colour from the colour atlas (sRGB PNG, ``appearance``), the
 feathers' relief from a normal map (PNG), double-sided (feathers are single sheets), not metallic.
 
-Targets (``scn.targets``, world (X, Y) at z = 0) are nodes ``target.P1``, ``target.P2``, ...
+Targets (``scn.target_points``, world (X, Y, Z)) are nodes ``target.P1``, ``target.P2``, ...
 carrying a small sphere.
 """
 
@@ -428,9 +428,9 @@ def build(flight: Flight, fps: int = DEFAULT_FPS, textures: bool = True) -> g.GL
         meshes.append(_marker(w, len(materials)))
         materials.append(_material("target", _TARGET_COLOUR, emissive=True))
     markers = []
-    for k, (x, y) in enumerate(scn.targets):
+    for k, (x, y, z) in enumerate(scn.target_points):
         markers.append(len(nodes))
-        pos = WORLD_TO_GLTF @ np.array([x, y, 0.0])
+        pos = WORLD_TO_GLTF @ np.array([x, y, z])
         nodes.append(g.Node(name=f"target.P{k + 1}", mesh=1, translation=[float(c) for c in pos]))
 
     animations = []

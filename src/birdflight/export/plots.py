@@ -23,10 +23,10 @@ TARGET_STYLE = {"ms": 10, "mec": "darkgoldenrod", "mew": 1.5}
 def draw_targets(ax: plt.Axes, flights: list[Flight], top: bool = False) -> None:
     """The targets of the first flight: filled where every flight reached it, hollow where
     none did, half filled where some did (those that missed it are named beside it).  ``top``:
-    in a top view (X, Z), where every target lies at Z = 0."""
+    in a top view (X, Z), each target at its Z (0 for a target in the vertical plane)."""
     names = [f.scenario.control.model for f in flights]
-    for k, (tx, t_y) in enumerate(flights[0].scenario.targets):
-        ty = 0.0 if top else t_y
+    for k, (tx, t_y, t_z) in enumerate(flights[0].scenario.target_points):
+        ty = t_z if top else t_y
         missed = [
             n
             for n, f in zip(names, flights, strict=True)
@@ -156,7 +156,7 @@ def _trajectory_3d_png(flight: Flight, path: str | Path) -> None:
     w, h = FIGURE_PIXELS_3D["trajectory.png"]
     z = flight.z
     ys = np.concatenate([flight.y, [t[1] for t in flight.scenario.targets]])
-    zs = np.concatenate([z, np.zeros(1)])
+    zs = np.concatenate([z, np.zeros(1), [t[2] for t in flight.scenario.target_points]])
     side_h, top_h = max(float(np.ptp(ys)), 1.0), max(float(np.ptp(zs)), 1.0)
     ratio = float(np.clip(side_h / top_h, 0.25, 4.0))
     fig, (side, top) = plt.subplots(

@@ -219,10 +219,10 @@ def write(path: str | Path, flight: Flight, fps: int = DEFAULT_FPS) -> None:
 
     span = video.wingspan(flight)
     yellow = _srgb_to_linear(np.array([255.0, 212.0, 0.0]) / 255.0)
-    for j, (tx, ty) in enumerate(scn.targets):
+    for j, (tx, ty, tz) in enumerate(scn.target_points):
         sphere = UsdGeom.Sphere.Define(stage, f"/Flight/Targets/P{j + 1}")
         sphere.CreateRadiusAttr(video.TARGET_RADIUS * span)
-        sphere.AddTranslateOp().Set(Gf.Vec3d(float(tx), float(ty), 0.0))
+        sphere.AddTranslateOp().Set(Gf.Vec3d(tx, ty, tz))
         sphere.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*yellow.tolist())]))
 
     stage.GetRootLayer().Export(str(path))

@@ -788,20 +788,20 @@ class FlightScene:
         self._target_actors = []
         self._target_points: np.ndarray | None = None
         if targets and flight.scenario.targets:
-            t = np.array(flight.scenario.targets, dtype=float)
+            t = np.array(flight.scenario.target_points, dtype=float)
             r = TARGET_RADIUS * self.span
             self._target_points = np.concatenate(
-                [np.column_stack([t[:, 0] + dx, t[:, 1] + dy, np.full(len(t), dz)])
+                [np.column_stack([t[:, 0] + dx, t[:, 1] + dy, t[:, 2] + dz])
                  for dx in (-r, r) for dy in (-r, r) for dz in (-r, r)]
             )  # fmt: skip
         if targets:
             radius = TARGET_RADIUS * self.span
-            for tx, ty in flight.scenario.targets:
-                sphere = pv.Sphere(radius=radius, center=(tx, ty, 0.0))
+            for tx, ty, tz in flight.scenario.target_points:
+                sphere = pv.Sphere(radius=radius, center=(tx, ty, tz))
                 self._target_actors.append(
                     p.add_mesh(sphere, color=TARGET_COLOR, smooth_shading=True, specular=0.3)
                 )
-                pole = pv.Line((tx, ty - radius, 0.0), (tx, self.ground, 0.0))
+                pole = pv.Line((tx, ty - radius, tz), (tx, self.ground, tz))
                 self._target_actors.append(
                     p.add_mesh(pole, color=TARGET_POLE_COLOR, line_width=2, lighting=False)
                 )

@@ -511,7 +511,7 @@ class Service:
                 best_brake_deg=deg(env.best_brake),
                 best_glide_deg=deg(env.best_glide),
             ),
-            targets=[(float(x), float(y)) for x, y in scn.targets],
+            targets=[(float(t[0]), float(t[1])) for t in scn.targets],
             timing=EnvelopeTimingOut(
                 envelope_ms=round((t1 - t0) * 1e3, 3),  # with the validation
                 course_ms=round((t2 - t1) * 1e3, 3),
