@@ -807,6 +807,21 @@ def test_a_3d_flight_sends_its_lateral_series(client: httpx.Client, moment: dict
     assert np.max(np.abs(trans[:, 2] - x_at)) < 0.5
 
 
+def test_targets_off_the_plane_are_a_3d_flights_only(client: httpx.Client, moment: dict):
+    scn = sixdof(moment)
+    scn["targets"][0] = [*scn["targets"][0], -5.0]
+    f = client.post("/api/simulate", json={"scenario": scn}).json()
+    assert f["ok"], f
+    assert f["scenario"]["targets"][0] == scn["targets"][0]
+    assert f["targets"][0]["position_m"] == scn["targets"][0]
+    assert len(f["targets"][1]["position_m"]) == 2  # as the scenario gives it
+    planar = copy.deepcopy(moment)
+    planar["targets"][0] = [*planar["targets"][0], -5.0]
+    err = client.post("/api/simulate", json={"scenario": planar}).json()
+    assert not err["ok"] and err["error"]["kind"] == "scenario"
+    assert [p["key"] for p in err["error"]["problems"]] == ["targets[0]"]
+
+
 def test_a_planar_flight_sends_no_lateral_series(client: httpx.Client, moment: dict):
     r = client.post("/api/simulate", json={"scenario": moment})
     f = r.json()

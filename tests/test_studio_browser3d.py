@@ -1,8 +1,7 @@
 """The studio with a flight in 3-D, in a real browser (Debian's Chromium, headless, driven by
 Playwright, as tests/test_studio_browser.py): the 3-D view's trail leaves the plane with the
-flight, the top view draws its ground track and moves a target's X (and, where the scenario
-format takes one, its Z) when it is dragged, and a planar scenario's top view says why it has
-no lateral drag.  Screenshots go to out/studio-screenshots/ (3d_*.png)."""
+flight, the top view draws its ground track and moves a target's X and Z when it is dragged,
+and a planar scenario's top view says why it has no lateral drag.  Screenshots go to out/studio-screenshots/ (3d_*.png)."""
 
 from __future__ import annotations
 
@@ -104,8 +103,11 @@ def test_dragging_a_target_in_the_top_view_moves_it_and_reflies(tab: Page):
     assert after["flight_id"] != before["flight_id"]  # flown again
     assert after["scenario"]["targets"][1] == moved
     assert after["targets"][1]["closest_distance_m"] != before["targets"][1]["closest_distance_m"]
-    if len(moved) > 2:  # the scenario format takes a target's Z: the drag wrote it
-        assert moved[2] > (target[2] if len(target) > 2 else 0.0) + 1.0
+    # The drag wrote the target's Z (a target [X, Y] is at Z = 0): down the page is +Z.
+    assert len(moved) == 3 and moved[2] > (target[2] if len(target) > 2 else 0.0) + 1.0
+    assert after["targets"][1]["position_m"] == moved
+    row = tab.page.locator('#targets-panel [data-target="1"]')
+    assert row.locator("input").nth(2).input_value() == f"{moved[2]:g}"
     tab.shot("3d_05_after_top_drag.png")
     tab.shot("3d_06_plots_after_top_drag.png", "#plots")
 

@@ -171,7 +171,9 @@ class TargetOut(Message):
     """``TargetReport.to_dict()``: one target's outcome."""
 
     index: int
-    position_m: tuple[float, float]
+    position_m: tuple[float, float] | tuple[float, float, float] = Field(
+        description="The target as the scenario gives it: (X, Y), or (X, Y, Z)"
+    )
     reached: bool
     closest_distance_m: float
     closest_time_s: float

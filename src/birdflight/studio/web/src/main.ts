@@ -20,7 +20,7 @@ const GLB_DELAY_MS = 50; // after the last edit (benchmarks/studio_roundtrip.py 
 const BURST_MS = 250;
 /** The scenario format takes a target's Z ([X, Y, Z], m): the top view's drag of a 3-D
  * flight's target writes it. Without it a drag there moves X only. */
-const TARGETS_3D = false;
+const TARGETS_3D = true;
 /** Why a planar scenario's top view moves its targets along X only. */
 const PLANAR_TOP = "3-D needs simulation.dynamics = 6dof";
 
@@ -885,9 +885,16 @@ class Studio {
       return { x: Number(t[0]), y: Number(t[2] ?? 0), radius, color, fill: "rgba(255,212,0,0.25)", label: `P${i + 1}`, draggable: true, id: i };
     });
     const lines = [];
+    const segments: Array<[number, number, number, number, string]> = [];
     if (f) {
       const s = f.series;
-      lines.push({ x: s.x, y: lateral(s), color: "#2a4d7a", label: "ground track", width: 1.6 });
+      const zs = lateral(s);
+      lines.push({ x: s.x, y: zs, color: "#2a4d7a", label: "ground track", width: 1.6 });
+      // Each target's closest approach, as in the side view.
+      for (const r of f.targets) {
+        const i = nearest(s.t, r.closest_time_s);
+        segments.push([r.position_m[0], r.position_m[2] ?? 0, s.x[i], zs[i], r.reached ? "#1f9a3c" : "#d02828"]);
+      }
       const [bx, , bz] = this.view.birdAt(this.t);
       markers.push({ x: bx, y: bz, color: "#e8452c", fill: "#e8452c", size: 4 });
       markers.push({ x: s.x[0], y: lateral(s)[0], color: "#2a4d7a", size: 3, label: "start" });
@@ -895,7 +902,7 @@ class Studio {
     this.plotTop.idleText = lateralOk
       ? "Top view from above: the ground track; drag a target to move its X and Z."
       : threeD
-        ? "Top view from above: the ground track; a drag moves a target's X (targets take no Z yet)."
+        ? "Top view from above: the ground track; a drag moves a target's X (this studio's scenarios take no target Z)."
         : `Top view from above: drag a target to move its X; no lateral drag: ${PLANAR_TOP}.`;
     this.plotTop.set({
       title: threeD ? "Top view (ground track)" : `Top view (planar: ${PLANAR_TOP})`,
@@ -903,6 +910,7 @@ class Studio {
       yLabel: "Z (m)",
       lines,
       markers,
+      segments,
       equal: true,
       yDown: true,
       legend: false,

@@ -142,7 +142,7 @@ export class TargetsPanel {
       coords.append(name, ...inputs.flatMap((input, k) => [el("span", "pair-label", names[k]), input]), el("span", "unit", "m"), del);
       const report = el("div", "report");
       const r = reports.find((x) => x.index === i);
-      const same = r && Math.abs(r.position_m[0] - Number(p[0])) < 1e-9 && Math.abs(r.position_m[1] - Number(p[1])) < 1e-9;
+      const same = r && r.position_m.length === p.length && r.position_m.every((v, k) => Math.abs(v - Number(p[k])) < 1e-9);
       if (r) {
         report.classList.add(r.reached ? "reached" : "missed");
         if (!same) report.classList.add("stale");

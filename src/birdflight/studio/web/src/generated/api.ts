@@ -329,7 +329,8 @@ export interface SummaryOut {
 /** ``TargetReport.to_dict()``: one target's outcome. */
 export interface TargetOut {
   index: number;
-  position_m: [number, number];
+  /** The target as the scenario gives it: (X, Y), or (X, Y, Z) */
+  position_m: [number, number] | [number, number, number];
   reached: boolean;
   closest_distance_m: number;
   closest_time_s: number;
