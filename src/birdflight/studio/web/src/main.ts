@@ -327,7 +327,7 @@ class Studio {
         // the targets' colours too: only the verdicts' text is laid out now.
         const later = this.inflight;
         this.showVerdicts(!later);
-        if (!later) this.drawTrajectory();
+        if (!later) this.drawTrajectory(false); // the top view shows no verdicts
         this.targets.setEnvelope(e, null);
       }
       this.shownRegion = e.region_key;
@@ -815,8 +815,10 @@ class Studio {
     this.drawForce();
   }
 
-  private drawTrajectory(): void {
-    this.drawTop();
+  /** The side-view plot, and (``top``) the top view: an envelope's answer changes only the
+   * former (its region and verdicts are a side view's). */
+  private drawTrajectory(top = true): void {
+    if (top) this.drawTop();
     const f = this.flight;
     const targets = this.store.targets();
     const radius = f?.target_radius_m ?? 2;
@@ -897,7 +899,7 @@ class Studio {
       }
       const [bx, , bz] = this.view.birdAt(this.t);
       markers.push({ x: bx, y: bz, color: "#e8452c", fill: "#e8452c", size: 4 });
-      markers.push({ x: s.x[0], y: lateral(s)[0], color: "#2a4d7a", size: 3, label: "start" });
+      markers.push({ x: s.x[0], y: zs[0], color: "#2a4d7a", size: 3, label: "start" });
     }
     this.plotTop.idleText = lateralOk
       ? "Top view from above: the ground track; drag a target to move its X and Z."
