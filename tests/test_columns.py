@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from birdflight.core import kernel as K
-from birdflight.core.columns import BY_NAME, COLUMNS, STROKES
+from birdflight.core.columns import BY_NAME, COLUMNS, SIXDOF_COLUMNS, STROKES
 from birdflight.core.flight import Flight, fly
 from birdflight.export import flightdir, tables
 from birdflight.scenario import load
 from birdflight.studio import service
-from birdflight.studio.api import SeriesOut
+from birdflight.studio.api import SERIES_3D, SeriesOut
 
 from .conftest import SCENARIOS
 
@@ -176,7 +176,13 @@ def test_csv_is_byte_identical_to_the_old_writer(
 def test_series_model_is_the_studio_columns():
     fields = SeriesOut.model_fields
     studio = [c for c in COLUMNS if c.studio]
-    assert list(fields) == [c.name for c in studio]
+    # The studio's columns, then those of a flight in 3-D the page draws (null if planar).
+    assert list(fields) == [c.name for c in studio] + list(SERIES_3D)
+    sixdof = {c.name: c for c in SIXDOF_COLUMNS}
+    for name in SERIES_3D:
+        assert not fields[name].is_required() and fields[name].default is None, name
+        assert (fields[name].description or "").startswith(sixdof[name].description), name
+        assert f"[{sixdof[name].unit}]" in (fields[name].description or ""), name
     assert {"vx", "vy", "wing_lift", "wing_drag", "power"}.isdisjoint(fields)  # CSV only
     for c in studio:
         (item,) = get_args(fields[c.name].annotation)
@@ -193,6 +199,8 @@ def test_series_equals_the_old_builder(stride: int, flights: dict[str, Flight]):
     f = flights["eagle_moment"]
     new = service.series(f, stride).model_dump()
     old = old_series(f, stride)
+    lateral = {k: new.pop(k) for k in SERIES_3D}
+    assert lateral == dict.fromkeys(SERIES_3D)  # a planar flight sends none
     assert new.keys() == old.keys()
     for k in old:
         assert new[k] == old[k], k
