@@ -907,7 +907,7 @@ class Studio {
         ? "Top view from above: the ground track; a drag moves a target's X (this studio's scenarios take no target Z)."
         : `Top view from above: drag a target to move its X; no lateral drag: ${PLANAR_TOP}.`;
     this.plotTop.set({
-      title: threeD ? "Top view (ground track)" : `Top view (planar: ${PLANAR_TOP})`,
+      title: threeD ? "Top view (ground track)" : "Top view (planar: Z = 0)",
       xLabel: "X (m)",
       yLabel: "Z (m)",
       lines,
