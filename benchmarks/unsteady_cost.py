@@ -5,7 +5,9 @@ The unsteady eagle does not stay aloft on the paper's beat (O7), so the ground i
 below and each flight runs its whole duration (or to a blow-up, reported); S is the simulation
 loop's CPU time (the best of ``--repeats``), D the simulated time.
 
-    .venv/bin/python benchmarks/unsteady_cost.py [--repeats 3]
+    .venv/bin/python benchmarks/unsteady_cost.py [--repeats 3] [--feathering 0.33:1]
+
+``--feathering ROOT:TIP`` flies both models with the beat's dynamic twist (O7, item 7).
 """
 
 from __future__ import annotations
@@ -31,11 +33,15 @@ def sd(scn, repeats: int) -> tuple[float, float, str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--feathering", default="0:0", help="shares at the shoulder and tip")
     args = ap.parse_args()
+    root, tip = (float(x) for x in args.feathering.split(":"))
     print("| sequence | quasi-steady S/D | unsteady S/D | ratio | unsteady flight |")
     print("|---|---|---|---|---|")
     for name, file in SCENARIOS.items():
         base = load(scenario_dir() / file)
+        feather = {"feathering_root": root, "feathering_tip": tip}
+        base = base.model_copy(update={"beat": base.beat.model_copy(update=feather)})
         sim = base.simulation.model_copy(update={"ground": -1e5, "min_altitude": None})
         out = []
         for model in ("quasi_steady", "unsteady"):
