@@ -10,7 +10,7 @@ import pytest
 
 from birdflight.core import kernel as K
 from birdflight.core import packing
-from birdflight.core.energy import EnergyControl, trim_table
+from birdflight.core.energy import EnergyControl, LegPlan, climb_paid, trim_table
 from birdflight.core.envelope import course
 from birdflight.core.flight import fly, run_segment
 from birdflight.core.params import Scenario
@@ -161,6 +161,38 @@ def _works(f) -> bool:
     )
 
 
+def test_a_climb_is_paid_by_the_speed_and_the_beat_within_their_energy(eagle: Scenario) -> None:
+    """``climb_paid`` on straight 30 deg legs from 20 m/s: the tallest climb it lets the bird
+    fly lies above what the kinetic energy above the floor speed buys alone, (V^2 - V_f^2) /
+    2 g (the beat works on the way), and below that plus the path's length times the sine of
+    the steepest climb the full beat sustains at any speed (the beat's best); a climb within
+    the beat's steady climb at the cruise speed is always paid, and its steepest angle is the
+    leg's own."""
+    ctrl = EnergyControl(eagle)
+    tab, g, v, floor = ctrl.table, eagle.atmosphere.gravity, 20.0, ctrl.v_protect
+    slope = math.radians(30.0)
+
+    def paid(rise: float) -> float | None:
+        run = rise / math.tan(slope)
+        leg = LegPlan(0.0, 0.0, 1, run, rise, math.tan(slope), math.tan(slope), 1.0)
+        return climb_paid(tab, leg, 0.0, 0.0, v, slope, floor, g)
+
+    lo, hi = 1.0, 60.0
+    assert paid(lo) is not None and paid(hi) is None
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if paid(mid) is not None else (lo, mid)
+    kinetic = (v * v - floor * floor) / (2.0 * g)
+    best = max(tab.thrust_range(float(u), tab.weight)[1] for u in tab.speeds) / tab.weight
+    assert kinetic < lo < kinetic + lo / math.sin(slope) * best, (lo, kinetic)
+    shallow = 0.8 * ctrl.sustained[1]
+    leg = LegPlan(
+        0.0, 0.0, 1, 100.0, 100.0 * math.tan(shallow), math.tan(shallow), math.tan(shallow), 1.0
+    )
+    got = climb_paid(tab, leg, 0.0, 0.0, ctrl.cruise, shallow, floor, g)
+    assert got is not None and abs(got - shallow) < 1e-9
+
+
 def test_random_courses_at_10_deg_work() -> None:
     """A small version of benchmarks/user_courses.py (200 courses measured 100 % working at
     +-10 deg): of 24 courses with legs within +-10 deg at least 23 must work."""
@@ -172,8 +204,8 @@ def test_random_courses_at_10_deg_work() -> None:
 
 def test_random_courses_at_25_deg_work() -> None:
     """The same at +-25 deg, courses with a target below the ground or out of the envelope set
-    apart as the benchmark does (200 courses measured 94.4 % of the rest working, 69.7 % before
-    the course plan; on these 40 seeds 30 of the 30 flown work, measured, 20 before, and at
+    apart as the benchmark does (200 courses measured 97.2 % of the rest working, 94.4 % before
+    the climb test of ``climb_paid``, 69.7 % before the course plan; on these 40 seeds 30 of the 30 flown work, measured, 20 before, and at
     least 28 must)."""
     base = load(SCENARIOS / "eagle_moment.toml")
     base = with_(base, control={"search": "energy"})

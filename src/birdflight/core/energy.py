@@ -513,6 +513,53 @@ def needed_speed(
     return math.sqrt(v2)
 
 
+#: Segments of the planned path over which ``climb_paid`` integrates the energy equation.
+CLIMB_SEGMENTS = 6
+
+
+def climb_paid(
+    tab: TrimTable,
+    leg: LegPlan,
+    s: float,
+    y: float,
+    v: float,
+    gamma: float,
+    floor: float,
+    g: float,
+) -> float | None:
+    """The steepest path angle (rad) of the climb from the bird at along-track ``s`` (m) and
+    height ``y`` (m), at airspeed ``v`` (m/s) and path angle ``gamma`` (rad), to the target of
+    the planned ``leg`` when the full beat can fly it without the speed falling below
+    ``floor``, else None (docs/model.md, "Energy control").
+
+    The climb is the plan with the bird's offset from it shrinking linearly to nothing at the
+    target.  Along it the beat-mean energy equation of Eqs 1-2, m V dV/ds = T - W sin(gamma),
+    i.e. V^2 grows by 2 (T ds - W dy) / m over a step of path ds that rises dy, is integrated
+    over CLIMB_SEGMENTS pieces: T is the full beat's beat-mean thrust at the speed there,
+    carrying the normal force the piece asks, N = W cos(gamma) + m V^2 kappa (kappa the turn of
+    the path over the piece), so the pull-up's induced drag, the length of the curved path and
+    the beat's work at the speeds it has on the way are all in it."""
+    span = leg.span - s
+    if span <= 0.0:
+        return None
+    w, m = tab.weight, tab.mass
+    step = span / CLIMB_SEGMENTS
+    off = y - leg.height(s)
+    v2, last, y0, steepest = v * v, gamma, y, -0.5 * math.pi
+    for k in range(1, CLIMB_SEGMENTS + 1):
+        y1 = leg.height(s + k * step) + off * (1.0 - k / CLIMB_SEGMENTS)
+        dy = y1 - y0
+        ds = math.hypot(step, dy)
+        gam = math.atan2(dy, step)
+        normal = w * math.cos(gam) + m * v2 * (gam - last) / ds
+        thrust = tab.thrust_range(math.sqrt(v2), normal)[1]
+        v2 += 2.0 * (thrust * ds - w * dy) / m
+        if v2 < floor * floor:
+            return None
+        last, y0, steepest = gam, y1, max(steepest, gam)
+    return steepest
+
+
 class UnflyableError(ValueError):
     """A scenario that energy control cannot fly: the bird holds no level flight, or the cruise
     speed asked for is below the least it can hold.  The message says why in numbers."""
@@ -691,13 +738,15 @@ class EnergyControl:
         # delay tau_path spent still diving (V tau_path sin|gamma|); a margin of 1.2 on both.
         g_lo = max(g_lo, self._ground_floor(v, gamma, y - self.ground))
         # A climb the speed pays for: while the bird's kinetic energy above the floor speed,
-        # with what the full beat climbs on the way (the steady climb angle at the cruise
-        # speed), covers the height still to climb to the target (with the plan's margin), it
-        # may follow the planned path however steep, with the beat's rocking as headroom.
-        dh = aim[1] - y
-        beat = math.hypot(aim[0] - x, dh) * math.sin(self.sustained[1])
-        if dh > 0.0 and v * v - self.v_protect**2 >= 2.0 * g * (PLAN_MARGIN * dh - beat):
-            g_hi = max(g_hi, min(leg.steepest(s) + self.rocking, 0.5 * math.pi))
+        # with the full beat's work on the way, covers the climb to the target along the plan
+        # (from the bird, below or above it, back onto it: ``climb_paid``), it may fly that
+        # climb however steep, with the beat's rocking as headroom.  Asked only when the plan
+        # or the carrot lies steeper than speed priority allows.
+        ahead_angle = max(leg.steepest(s), math.atan2(yc - yp, sc - sp))
+        if aim[1] > y and ahead_angle + self.rocking > g_hi:
+            steep = climb_paid(tab, leg, s, y, v, gamma, self.v_protect, g)
+            if steep is not None:
+                g_hi = max(g_hi, min(steep + self.rocking, 0.5 * math.pi))
         gamma_rate = min(gamma_rate, (g_hi - gamma) / self.tau_path)
         gamma_rate = max(gamma_rate, (g_lo - gamma) / self.tau_path)
         # The speed asked for: the cruise speed, or more where a climb ahead needs it.
