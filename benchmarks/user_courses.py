@@ -14,6 +14,15 @@ keeps its speed within 5-25 m/s and its body within 60 deg of its path up to the
 land phase's start; the landing guidance then flies the bird down, and how each flight ended,
 landed or crashed, is counted apart).  Prints the rates per model and angle range, and writes
 out/benchmarks/user_courses.json.
+
+``--dims 3`` flies courses in 3-D instead (``course_3d``): the scenario in 6-DOF under course
+control (``control.lateral = "course"``), its first phase only (no glide, landing phase or
+landing: the landing guidance flies in the vertical plane), from its cruise speed, each leg
+60-100 m long, turning by up to +-``--turn`` deg (120) from the leg before (the first leg
+within half that of the heading) and climbing at up to +-ANGLE deg.  A corner is "within the
+turn radius" when the track can round it at the bird's cruise speed and 30 deg of bank
+(radius R = V^2 / (g tan 30 deg)) in half of each leg beside it: R tan(turn / 2) at most half
+the shorter leg.  Rates are printed for all courses and for those whose every corner is.
 """
 
 from __future__ import annotations
@@ -47,6 +56,37 @@ def course(rng: random.Random, start: tuple[float, float], heading: int, angle: 
     return out
 
 
+def course_3d(
+    rng: random.Random, start: tuple[float, float], heading: int, angle: float, turn: float
+) -> list:
+    """3 or 4 targets [X, Y, Z] from ``start`` (see the module text)."""
+    x, y, z = start[0], start[1], 0.0
+    track = 0.0 if heading > 0 else math.pi  # from +X toward +Z
+    out = []
+    for k in range(rng.choice([3, 4])):
+        d = rng.uniform(60.0, 100.0)
+        track += math.radians(rng.uniform(-turn, turn) * (0.5 if k == 0 else 1.0))
+        a = math.radians(rng.uniform(-angle, angle))
+        x, z, y = x + d * math.cos(track), z + d * math.sin(track), y + d * math.tan(a)
+        out.append([round(x, 2), round(y, 2), round(z, 2)])
+    return out
+
+
+def corners_within(targets: list, start: tuple[float, float], radius: float) -> bool:
+    """Every corner of the course (the start's heading counted as the first leg's) can be
+    rounded on ``radius`` within half of the legs beside it."""
+    pts = [(start[0], 0.0)] + [(t[0], t[2]) for t in targets]
+    for a, b, c in zip(pts, pts[1:], pts[2:], strict=False):
+        l1 = math.hypot(b[0] - a[0], b[1] - a[1])
+        l2 = math.hypot(c[0] - b[0], c[1] - b[1])
+        t1 = math.atan2(b[1] - a[1], b[0] - a[0])
+        t2 = math.atan2(c[1] - b[1], c[0] - b[0])
+        bend = abs(math.atan2(math.sin(t2 - t1), math.cos(t2 - t1)))
+        if radius * math.tan(0.5 * bend) > 0.5 * min(l1, l2):
+            return False
+    return True
+
+
 def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
     *path, last = dotted.split(".")
     for key in path:
@@ -54,14 +94,15 @@ def _set(data: dict[str, Any], dotted: str, value: Any) -> None:
     data[last] = value
 
 
-def fly_course(job: tuple[str, float, int, str, list[str], list[str]]) -> dict[str, Any]:
+def fly_course(job: tuple) -> dict[str, Any]:
     """Fly one course; the figures that decide whether it works."""
     import numpy as np
 
     from birdflight.core.flight import FlightError, fly
     from birdflight.scenario import from_dict
 
-    model, angle, seed, search, sets, unsets = job
+    model, angle, seed, search, sets, unsets = job[:6]
+    dims, turn = job[6:] if len(job) > 6 else (2, 0.0)
     data = tomllib.loads((ROOT / f"scenarios/eagle_{model}.toml").read_text())
     data["control"]["search"] = search
     for kv in sets:
@@ -75,8 +116,36 @@ def fly_course(job: tuple[str, float, int, str, list[str], list[str]]) -> dict[s
         node.pop(last, None)
     ini = data["initial"]
     rng = random.Random(f"{model}-{angle}-{seed}")
-    data["targets"] = course(rng, tuple(ini["position"]), ini.get("heading", 1), angle)
-    if min(y for _, y in data["targets"]) < data.get("simulation", {}).get("ground", 0.0):
+    within = True
+    if dims == 3:
+        from birdflight.core.energy import EnergyControl
+
+        data["targets"] = course_3d(rng, tuple(ini["position"]), ini.get("heading", 1), angle, turn)
+        data["simulation"] = {**data.get("simulation", {}), "dynamics": "6dof"}
+        data["control"]["lateral"] = "course"
+        data["phases"] = data["phases"][:1]
+        data.pop("landing", None)
+        if min(t[1] for t in data["targets"]) >= data["simulation"].get("ground", 0.0):
+            cruise = EnergyControl(from_dict({**data, "targets": []})).cruise
+            ini["speed"] = round(cruise, 3)
+            length = sum(
+                math.dist(a, b)
+                for a, b in zip(
+                    [(ini["position"][0], ini["position"][1], 0.0)] + data["targets"],
+                    data["targets"],
+                    strict=False,
+                )
+            )
+            data["simulation"]["duration"] = round(length / (0.8 * cruise) + 3.0, 1)
+            g = 9.80665
+            within = corners_within(
+                data["targets"],
+                tuple(ini["position"]),
+                cruise**2 / (g * math.tan(math.radians(30))),
+            )
+    else:
+        data["targets"] = course(rng, tuple(ini["position"]), ini.get("heading", 1), angle)
+    if min(t[1] for t in data["targets"]) < data.get("simulation", {}).get("ground", 0.0):
         return {
             "model": model,
             "angle": angle,
@@ -87,9 +156,12 @@ def fly_course(job: tuple[str, float, int, str, list[str], list[str]]) -> dict[s
     scn = from_dict(data)
     from birdflight.core.envelope import course as plan
 
-    legs = plan(scn)
-    verdicts = [leg.verdict for leg in legs]
-    outside = [leg.cause for leg in legs if leg.verdict == "out of reach"]
+    if dims == 3:  # the envelope is a model of the vertical plane: not judged
+        verdicts, outside = ["reachable"] * len(data["targets"]), []
+    else:
+        legs = plan(scn)
+        verdicts = [leg.verdict for leg in legs]
+        outside = [leg.cause for leg in legs if leg.verdict == "out of reach"]
     blew = None
     try:
         f = fly(scn)
@@ -105,7 +177,8 @@ def fly_course(job: tuple[str, float, int, str, list[str], list[str]]) -> dict[s
     off = np.degrees(np.abs(f.body_angle - f.climb_angle))[course_rows]
     touch = touchdown_of(scn, f.rec, f.end)
     misses = [t.closest_distance for t in f.targets]
-    detail = target_detail(data["targets"], ini, f, t_land)
+    # (in the vertical plane: a 3-D course's details are those of its X and Y)
+    detail = target_detail([t[:2] for t in data["targets"]], ini, f, t_land)
     works = (
         blew is None
         and all(t.closest_distance <= RADIUS for t in f.targets)
@@ -132,6 +205,7 @@ def fly_course(job: tuple[str, float, int, str, list[str], list[str]]) -> dict[s
         "verdicts": verdicts,
         "envelope_causes": outside,
         "detail": detail,
+        "corners_within": within,
     }
 
 
@@ -240,6 +314,8 @@ def main() -> None:
         metavar="KEY",
         help="drop a key of the shipped scenario (its default applies), e.g. control.cg_shift_limit",
     )
+    ap.add_argument("--dims", type=int, choices=[2, 3], default=2, help="courses in 3-D: 3")
+    ap.add_argument("--turn", type=float, default=120.0, help="3-D: largest turn between legs, deg")
     ap.add_argument("--list", action="store_true", help="print every course")
     ap.add_argument(
         "--classify",
@@ -249,7 +325,7 @@ def main() -> None:
     )
     args = ap.parse_args()
     jobs = [
-        (m, a, args.seed * 100_000 + i, args.search, args.set, args.unset)
+        (m, a, args.seed * 100_000 + i, args.search, args.set, args.unset, args.dims, args.turn)
         for m in args.models
         for a in args.angles
         for i in range(args.courses)
@@ -296,6 +372,12 @@ def main() -> None:
             print(
                 f"{'':8s} {'':6s} ends: " + ", ".join(f"{k} {v}" for k, v in sorted(ends.items()))
             )
+            if args.dims == 3:
+                inside = [r for r in rs if r["corners_within"]]
+                print(
+                    f"{'':8s} {'':6s} every corner within the turn radius: {len(inside)} of {n}, "
+                    f"works {sum(r['works'] for r in inside) / max(len(inside), 1):.1%}"
+                )
             if args.classify:
                 classify([r for r in rs if not r["works"]])
             if args.list:

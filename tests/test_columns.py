@@ -157,7 +157,7 @@ def test_angle_columns_are_degrees_of_the_radian_record(flights: dict[str, Fligh
 # --- trajectory.csv -----------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("name", [n for n in SHIPPED if n != "eagle_turns"])  # planar ones
 def test_csv_is_byte_identical_to_the_old_writer(
     name: str, flights: dict[str, Flight], tmp_path: Path
 ):

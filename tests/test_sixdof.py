@@ -20,7 +20,10 @@ from birdflight.scenario import load
 from .conftest import with_
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-SHIPPED = sorted(p.stem for p in SCENARIOS.glob("*.toml"))
+#: The shipped planar scenarios (eagle_turns flies in 3-D: tests/test_turns.py).
+SHIPPED = sorted(
+    p.stem for p in SCENARIOS.glob("*.toml") if load(p).simulation.dynamics == "planar"
+)
 
 #: Reproduction tolerance of the planar flights flown in 3-D.  The 3-D kernel sums the same
 #: section loads in another order (body-frame vectors turned by the attitude matrix, not the

@@ -11,7 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from birdflight.core import targeting
+from birdflight.core import kernel as K
+from birdflight.core import targeting, turning
+from birdflight.core.energy import EnergyControl
 from birdflight.core.flight import fly
 from birdflight.core.params import Scenario
 from birdflight.export import flightdir
@@ -20,9 +22,14 @@ from birdflight.scenario import ScenarioError, load, loads
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
-def eagle3d(targets: list, duration: float = 4.0, **control: object) -> Scenario:
-    """The moment eagle in 3-D under energy control, flapping, with the bank servo on."""
+def eagle3d(
+    targets: list, duration: float = 4.0, speed: float | None = None, **control: object
+) -> Scenario:
+    """The moment eagle in 3-D under energy control, flapping, with the bank servo on (from
+    ``speed`` m/s when given)."""
     d = load(SCENARIOS / "eagle_moment.toml").model_dump()
+    if speed is not None:
+        d["initial"] = {**d["initial"], "speed": speed}
     d["simulation"] = {**d["simulation"], "dynamics": "6dof", "duration": duration}
     d["control"] = {**d["control"], "search": "energy", "lateral": "bank", **control}
     d["phases"] = [{"start": 0.0, "mode": "flap"}]
@@ -108,3 +115,135 @@ def test_two_and_three_element_targets_on_the_plane_fly_the_same() -> None:
     b = fly(eagle3d([(-60.0, 25.0, 0.0)], duration=1.5))
     assert np.array_equal(a.rec, b.rec)
     assert math.isclose(a.targets[0].closest_distance, b.targets[0].closest_distance)
+
+
+# --- Course control by bank-to-turn (control.lateral = "course") ---------------------------
+
+#: Largest sideslip (rad) in the turn toward a target 60 m ahead and 40 m aside: measured
+#: 6.39 deg (in the roll-in; 4.88 deg on the course with a 90 deg turn).
+SIDESLIP = math.radians(8.0)
+
+
+def sideslip(f) -> np.ndarray:
+    """The sideslip (rad, air from the right positive) of each record row of a 3-D flight."""
+    q = [f.sixdof_slot(s) for s in (K.S3_QW, K.S3_QX, K.S3_QY, K.S3_QZ)]
+    out = np.empty(len(f.t))
+    for i, row in enumerate(zip(*q, strict=True)):
+        r = np.array(K.rotation(*row)).reshape(3, 3)
+        u = r.T @ -np.array([f.vx[i], f.vy[i], f.vz[i]])  # the air in the body frame (calm)
+        out[i] = math.atan2(-u[2], math.hypot(u[0], u[1]))
+    return out
+
+
+def rolls(f) -> np.ndarray:
+    q = [f.sixdof_slot(s) for s in (K.S3_QW, K.S3_QX, K.S3_QY, K.S3_QZ)]
+    return np.array([K.euler_angles(*row)[2] for row in zip(*q, strict=True)])
+
+
+def turner(targets: list, duration: float) -> Scenario:
+    """The eagle under course control, started at its cruise speed (energy control's own)."""
+    scn = eagle3d(targets, duration=duration, lateral="course")
+    cruise = EnergyControl(scn).cruise
+    return eagle3d(targets, duration=duration, speed=cruise, lateral="course")
+
+
+@pytest.fixture(scope="module")
+def side_flights():
+    """A target 60 m ahead (toward -X) and 40 m to the right (-Z), and its mirror image."""
+    return {side: fly(turner([(-40.0, 23.0, -40.0 * side)], duration=6.5)) for side in (1, -1)}
+
+
+@pytest.mark.parametrize("side", [1, -1])
+def test_a_target_to_the_side_is_passed_within_2_m(side_flights, side: int) -> None:
+    f = side_flights[side]
+    t = f.targets[0]
+    assert t.reached and t.closest_distance <= 2.0, t
+    phi = side * rolls(f)
+    # It banked into the turn (right wing down, positive, for a target on the right) up to
+    # about the limit: measured 28.1 deg, the servo's overshoot within 5 deg of it.
+    assert phi.max() > math.radians(20.0)
+    assert phi.max() <= turning.BANK_CAP + math.radians(5.0)
+    # ... and went where it was told: to the side of the target, not straight on.
+    assert (-side * f.z).max() > 38.0
+
+
+def test_the_left_turn_is_the_right_turn_mirrored(side_flights) -> None:
+    a, b = side_flights[1], side_flights[-1]
+    n = min(len(a.t), len(b.t))
+    assert np.abs(a.z[:n] + b.z[:n]).max() < 0.05
+    assert np.abs(a.x[:n] - b.x[:n]).max() < 0.05 and np.abs(a.y[:n] - b.y[:n]).max() < 0.05
+
+
+def test_the_turn_is_coordinated(side_flights) -> None:
+    """The yaw damper follows the turn's own yaw rate: the sideslip stays within SIDESLIP."""
+    beta = sideslip(side_flights[1])
+    assert np.abs(beta).max() < SIDESLIP
+
+
+def test_a_course_with_a_90_deg_turn_passes_both_targets() -> None:
+    """100 m straight on, then 100 m to the right: the track turns 45 deg before the corner
+    and 45 deg after it.  Measured: 0.80 and 0.67 m."""
+    f = fly(turner([(-80.0, 23.0, 0.0), (-80.0, 23.0, -100.0)], duration=15.0))
+    assert [t.reached for t in f.targets] == [True, True], f.targets
+    assert max(t.closest_distance for t in f.targets) <= 2.0
+    assert np.abs(sideslip(f)).max() < SIDESLIP
+    # Halfway along the second leg it flew along -Z: its ground track had turned 90 deg.
+    track = f.ground_track
+    k = int(np.flatnonzero(f.z < -50.0)[0])
+    turned = math.degrees(abs(track[k] - track[0]))
+    assert 70.0 < turned < 110.0, turned
+
+
+def test_a_planar_course_flown_in_3d_under_course_control_is_the_planar_flight() -> None:
+    """The hawk's shipped course (all in its plane) in 6dof with course control: the ground
+    track is the line of the plane, no bank is ever asked, and the flight is the planar one
+    (measured to 4e-14 m); every target passed within 2 m."""
+    base = load(SCENARIOS / "harris_hawk.toml")
+    d = base.model_dump()
+    d["simulation"] = {**d["simulation"], "dynamics": "6dof"}
+    d["control"] = {**d["control"], "lateral": "course"}
+    a, b = fly(base), fly(Scenario.model_validate(d))
+    assert all(t.reached and t.closest_distance <= 2.0 for t in b.targets), b.targets
+    assert np.abs(b.z).max() == 0.0
+    assert len(a.t) == len(b.t)
+    assert np.abs(a.x - b.x).max() < 1e-9 and np.abs(a.y - b.y).max() < 1e-9
+
+
+def test_course_control_needs_energy_control_and_3d() -> None:
+    with pytest.raises(ScenarioError, match="control.lateral"):
+        loads('[simulation]\ndynamics = "6dof"\n[control]\nlateral = "course"\nsearch = "line"\n')
+    with pytest.raises(ScenarioError, match="control.lateral"):
+        loads('[control]\nlateral = "course"\nsearch = "energy"\n')
+
+
+def test_the_ground_track_passes_every_target_along_the_bisector() -> None:
+    g = turning.GroundTrack.through(0.0, 0.0, (1.0, 0.0), [(100.0, 0.0), (100.0, 100.0)])
+    for (px, pz), s in zip([(100.0, 0.0), (100.0, 100.0)], g.marks, strict=True):
+        assert g.at(s) == pytest.approx((px, pz), abs=1e-9)
+    # At the corner the track heads 45 deg between the legs.
+    a, b = g.at(g.marks[0] - 0.5), g.at(g.marks[0] + 0.5)
+    assert math.degrees(math.atan2(b[1] - a[1], b[0] - a[0])) == pytest.approx(45.0, abs=1.0)
+
+
+def test_the_bank_limit_comes_from_the_wing() -> None:
+    """Wings level at energy control's floor speed (its angle-of-attack limit carries only the
+    weight there); the load factor (V / v_protect)^2 above it, up to the cap."""
+    e = EnergyControl(eagle3d([(-60.0, 23.0, 0.0)], lateral="course"))
+    assert turning.bank_limit(e, e.v_protect) == 0.0
+    v = 1.05 * e.v_protect
+    assert turning.bank_limit(e, v) == pytest.approx(math.acos(1 / 1.05**2))
+    assert turning.bank_limit(e, 2.0 * e.v_protect) == turning.BANK_CAP
+
+
+def test_eagle_turns_flies_its_square() -> None:
+    """scenarios/eagle_turns.toml: four right turns of 90 deg on a 140 m square, every corner
+    passed within 2 m (measured 1.10, 0.52, 0.78 and 0.13 m), banked right into each turn,
+    at its height and speed."""
+    f = fly(load(SCENARIOS / "eagle_turns.toml"))
+    assert [t.reached for t in f.targets] == [True] * 4, f.targets
+    phi = rolls(f)
+    assert phi.max() > math.radians(20.0) and phi.min() > -math.radians(20.0)
+    # Around the square: from Z = 0 out to the far side and back.
+    assert f.z.min() < -140.0 and f.x.min() < -30.0 and f.x.max() > 110.0
+    assert np.ptp(f.y) < 3.0 and 14.0 < f.speed.min() and f.speed.max() < 16.0
+    assert np.abs(sideslip(f)).max() < SIDESLIP

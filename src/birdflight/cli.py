@@ -129,6 +129,8 @@ def _preflight(path: Path, scn) -> list[str]:
     flight (core.envelope.check_course); the flight is flown all the same."""
     if not scn.targets or scn.control.model == "handcrafted":
         return []
+    if scn.control.lateral == "course":  # the envelope is a model of the vertical plane
+        return []
     from .core.energy import UnflyableError
     from .core.envelope import check_course
 

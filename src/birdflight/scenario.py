@@ -719,7 +719,12 @@ def _problems(err: ValidationError, data: Any, most: int) -> tuple[list[Problem]
     """The first ``most`` problems of ``err`` and how many more there are."""
     out: list[Problem] = []
     more = 0
-    for e in err.errors(include_url=False):
+    errors = err.errors(include_url=False)
+    # A tuple of variable length (a target's 2 or 3 coordinates) whose bad item is left out
+    # is also reported too short: the item's own problem says it all.
+    items = {tuple(e["loc"])[:-1] for e in errors if e["loc"] and isinstance(e["loc"][-1], int)}
+    errors = [e for e in errors if not (e["type"] == "too_short" and tuple(e["loc"]) in items)]
+    for e in errors:
         loc = tuple(e["loc"])
         ctx = e.get("ctx") or {}
         exc = ctx.get("error")

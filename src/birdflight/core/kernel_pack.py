@@ -213,7 +213,7 @@ def pack_given(scn: Scenario) -> KernelModel:
             p[P_DZ_R], p[P_DZ_L] = asy.sweep_right, asy.sweep_left
             p[P_DT_R], p[P_DT_L] = asy.twist_right, asy.twist_left
             p[P_DA_R], p[P_DA_L] = asy.beat_amplitude_right - 1.0, asy.beat_amplitude_left - 1.0
-        if asy.any or c.lateral == "bank":  # (the yaw damper scales the beat too)
+        if asy.any or c.lateral != "off":  # (the yaw damper scales the beat too)
             # Eq. 10: the secondaries' dihedral swings from beta_si to beta_si - 2 A_s, its
             # mean beta_si - A_s; the primaries' follows it, offset by beta_pi (and folds
             # further in the upstroke): their excursion is about that mean plus beta_pi.

@@ -448,8 +448,23 @@ def rates6(
         # Its gains hold for the held wing; a beating wing's sweep yaws it more, so they
         # are scheduled down by the beat weight (docs/model.md, "Roll control").
         sc = 1.0 / (1.0 + wv[W_FLAP] * p[P_YAW_SCHED])
+        # Under course control (P_ROLL_LOOP = 2) the bird banks to turn, and its body yaws
+        # with the path: the level turn at roll phi turns at g tan(phi) / V about the
+        # vertical, r_turn = -g sin(phi) cos(vartheta) / V about body y (docs/model.md,
+        # "Turns").  The damper then takes off the yaw rate beyond it: it damps the nose's
+        # wandering, not the turn.
+        r_turn = 0.0
+        if p[P_ROLL_LOOP] > 1.5:
+            cos_pitch = math.sqrt(r00 * r00 + r20 * r20)
+            r_turn = -p[P_G] * math.sin(roll) * cos_pitch / max(airspeed, 1.0)
         dac = yaw_damper(
-            beta, wy, wx, sc * p[P_K_BETA], sc * p[P_K_YAWRATE], sc * p[P_K_ROLLYAW], p[P_DZ_MAX]
+            beta,
+            wy - r_turn,
+            wx,
+            sc * p[P_K_BETA],
+            sc * p[P_K_YAWRATE],
+            sc * p[P_K_ROLLYAW],
+            p[P_DZ_MAX],
         )
     # The loops leave mirror wings mirror when they command nothing (a state in the plane of
     # symmetry, exactly): so a planar flight flown with them keeps the mirror shortcut below

@@ -203,7 +203,13 @@ PARAMS: tuple[Slot, ...] = (
         "rad",
         "Tail turned about the body axis, right side down positive (3-D only)",
     ),
-    Slot("P_ROLL_LOOP", "roll loop", "1", "Flag: 1 the bank servo holds P_BANK (3-D only)"),
+    Slot(
+        "P_ROLL_LOOP",
+        "roll loop",
+        "1",
+        "Flag: 1 the bank servo holds P_BANK (3-D only); 2 as 1, the yaw damper following "
+        "the turn's yaw rate (course control)",
+    ),
     Slot(
         "P_BANK",
         "bank command",

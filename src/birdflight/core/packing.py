@@ -21,6 +21,6 @@ def pack(scn: Scenario) -> K.KernelModel:
     km = K.pack_given(scn)
     if scn.control.model == "sweep":
         complete(scn, km)
-    if scn.simulation.dynamics == "6dof" and scn.control.lateral == "bank":
+    if scn.simulation.dynamics == "6dof" and scn.control.lateral != "off":
         roll_control.complete(scn, km)  # the bank servo's gains (core/roll_control.py)
     return km

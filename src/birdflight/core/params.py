@@ -799,9 +799,9 @@ class Control(Frozen):
         "line",
         description="How each cycle's desired value is chosen: bisection so the cycle ends on the line to the target (line, the paper's), the trial value whose path over the horizon passes closest to the target (closest), or energy control of speed and path together, with the flapping effort as a second control (energy; docs/model.md, Energy control).  Default: energy for the moment and sweep models, line (unused) for the hand-crafted one",
     )
-    lateral: Literal["off", "bank"] = Field(
+    lateral: Literal["off", "bank", "course"] = Field(
         "off",
-        description='3-D flights (simulation.dynamics = "6dof"), moment or sweep model: bank: a roll servo on the differential twist of the wings holds bank_angle, its gains derived from the bird (docs/model.md, "Roll control"); off: no lateral control',
+        description='3-D flights (simulation.dynamics = "6dof"), moment or sweep model: bank: a roll servo on the differential twist of the wings holds bank_angle, its gains derived from the bird (docs/model.md, "Roll control"); course: the same servo, its bank chosen each cycle to turn the bird along a course through the targets in 3-D (needs search = "energy"; docs/model.md, "Turns"); off: no lateral control',
     )
     bank_angle: Finite = _a(
         0.0,
@@ -1470,7 +1470,17 @@ class Scenario(Frozen):
                     self.bird.tail.twist,
                 )
             )
-        if self.control.lateral == "bank" and (
+        if self.control.lateral == "course" and self.control.search != "energy":
+            rules.append(
+                Rule(
+                    ("control", "lateral"),
+                    "course control turns the bird by its bank within energy control, which "
+                    f"plans the course; here control.search = {self.control.search!r}",
+                    '"bank" or "off", or control.search = "energy"',
+                    self.control.lateral,
+                )
+            )
+        if self.control.lateral != "off" and (
             sim.dynamics == "planar" or self.control.model == "handcrafted"
         ):
             rules.append(

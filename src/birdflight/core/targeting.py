@@ -491,6 +491,11 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         from .energy import EnergyControl
 
         energy = EnergyControl(scn)
+    turn = None
+    if energy is not None and c.lateral == "course":
+        from .turning import TurnControl
+
+        turn = TurnControl(scn, energy)  # bank-to-turn along a course in 3-D
     lander = None
     if scn.landing is not None or any(p.mode == "land" for p in scn.phases):
         from .landing import Lander
@@ -555,11 +560,12 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         )
         aim: tuple[float, float] | None = None
         if k < len(targets) and not steep:
-            aim = targets[k]
+            aim = targets[k] if turn is None else turn.unrolled[k]
         elif k >= len(targets) and (c.after_last_target == "level" or energy is not None):
             if level_y is None:
                 level_y = float(state[0, K.S_Y])
-                level_x = float(state[0, K.S_X]) + h * LEVEL_LOOKAHEAD
+                x_now = float(state[0, K.S_X]) if turn is None else turn.x0 + h * turn.s
+                level_x = x_now + h * LEVEL_LOOKAHEAD
             # Energy control plans one path to a point on the level line and follows it (and
             # the line) on; the searches aim at a point that keeps ahead of the bird.
             x_aim = level_x if energy is not None else float(state[0, K.S_X]) + h * LEVEL_LOOKAHEAD
@@ -570,6 +576,8 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
             if energy is not None:
                 n = min(n, n_land)
                 setpoint, effort = lander.choose_energy(state[0], done * dt)
+                if turn is not None:  # the landing flies wings level
+                    km.p[K.P_BANK] = 0.0
             else:
                 n = min(n, n_land)
                 if c.model == "moment":  # the body angle set directly (core.landing), ...
@@ -577,6 +585,10 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
                     setpoint = min(max(lander.body_setpoint(state[0]), lo), hi)
                 else:  # the sweep model: its search steers to the guidance's aim point
                     setpoint = steer.choose(state[0].copy(), done, n, lander.aim(state[0]), stats)
+        elif aim is not None and turn is not None:
+            ahead = turn.unrolled[k + 1 :] if k < len(targets) else []
+            setpoint, effort, bank = turn.choose(state[0], aim, ahead, n * dt)
+            km.p[K.P_BANK] = bank
         elif aim is not None and energy is not None:
             ahead = targets[k + 1 :] if k < len(targets) else []
             setpoint, effort = energy.choose(state[0], aim, ahead)

@@ -1,0 +1,274 @@
+"""Course control by bank-to-turn: energy control of a 3-D flight (``simulation.dynamics =
+"6dof"``, ``control.search = "energy"``, ``control.lateral = "bank"``; docs/model.md, "Turns").
+
+The course is planned twice.  In the horizontal plane, ``GroundTrack``: one smooth curve
+through every target's (X, Z), each passed along the bisector of the leg before it and the
+leg after it, so the turn at a target is shared between the two legs and begins before it.
+In the vertical, energy control's own ``CoursePlan``, over the distance flown along that
+ground track: the 3-D flight is handed to ``EnergyControl`` as a planar flight along the
+unrolled track (``unrolled``), so speed, path angle and effort are those of the plane.
+
+Each control cycle the lateral guidance is L1 (Park, Deyst & How 2004) in the horizontal
+plane: the carrot is the point of the ground track L1 m from the bird, eta the angle from the
+ground velocity to it, the lateral acceleration a = 2 V^2 sin(eta) / L1 and the bank that
+gives it in a level turn phi = atan(a / g), held within the bank limit the wing carries
+(``bank_limit``).  The wing's normal force then has to carry the weight at that bank: the
+pitch and effort loops are asked for the vertical part of the lift, which is N cos(phi) (their
+trim table's normal force times cos phi), so they give 1 / cos(phi) more.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from . import kernel as K
+from .energy import EnergyControl, TrimTable
+from .params import Scenario
+from .roll_control import REFERENCE_ROLL
+
+#: Spacing (m) of the ground track's points: a tenth of the smallest turn radius of a bird
+#: (about 10 m) keeps its chords within 0.1 % of the arc.
+TRACK_STEP = 0.5
+#: The ground track runs on this far (m) straight past the last target.
+TRACK_RUN_OUT = 5000.0
+#: The steepest bank commanded (rad): the roll servo is designed for rolls of up to 30 deg
+#: from wings level (its twist saturates at that error: roll_control.REFERENCE_ROLL).
+BANK_CAP = REFERENCE_ROLL
+
+
+#: L1 of the lateral guidance in units of V tau_path (``TurnControl``).
+L1_PATH_TIMES = 3.0
+
+
+def _unit(x: float, z: float) -> tuple[float, float]:
+    n = math.hypot(x, z)
+    return (x / n, z / n) if n > 0.0 else (1.0, 0.0)
+
+
+@dataclass(frozen=True)
+class GroundTrack:
+    """The horizontal plan: points (X, Z) every ``TRACK_STEP`` m along the curve, their
+    arc length ``s`` from the start, and ``marks``, the arc length at each target."""
+
+    x: np.ndarray
+    z: np.ndarray
+    s: np.ndarray
+    marks: tuple[float, ...]
+
+    @classmethod
+    def through(
+        cls,
+        x0: float,
+        z0: float,
+        track: tuple[float, float],
+        points: Sequence[tuple[float, float]],
+    ) -> GroundTrack:
+        """From (x0, z0) along the unit direction ``track`` through each of ``points`` (X, Z):
+        cubic Hermite curves (Farin, Curves and Surfaces for CAGD, Ch. 7) between consecutive
+        points, with the tangent at a target the bisector of the chords to it and from it (at
+        the last target, the tangent a circular arc from the one before arrives with: the
+        tangent before mirrored about the chord) and the tangents as long as the chord."""
+        nodes = [(x0, z0), *[(float(a), float(b)) for a, b in points]]
+        tangents = [_unit(*track)]
+        for k in range(1, len(nodes)):
+            into = _unit(nodes[k][0] - nodes[k - 1][0], nodes[k][1] - nodes[k - 1][1])
+            if k + 1 < len(nodes):
+                out = _unit(nodes[k + 1][0] - nodes[k][0], nodes[k + 1][1] - nodes[k][1])
+                tangents.append(_unit(into[0] + out[0], into[1] + out[1]))
+            else:  # the last: as a circular arc arrives, the tangent before it mirrored
+                t = tangents[-1]  # about the chord (no S-bend to arrive along the chord)
+                dot = t[0] * into[0] + t[1] * into[1]
+                tangents.append(_unit(2.0 * dot * into[0] - t[0], 2.0 * dot * into[1] - t[1]))
+        xs, zs = [np.array([x0])], [np.array([z0])]
+        for k in range(len(nodes) - 1):
+            (ax, az), (bx, bz) = nodes[k], nodes[k + 1]
+            chord = math.hypot(bx - ax, bz - az)
+            n = max(2, int(math.ceil(chord / TRACK_STEP)))
+            u = np.linspace(0.0, 1.0, n + 1)[1:]
+            h00, h10 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u
+            h01, h11 = -2 * u**3 + 3 * u**2, u**3 - u**2
+            (tax, taz), (tbx, tbz) = tangents[k], tangents[k + 1]
+            xs.append(h00 * ax + h10 * chord * tax + h01 * bx + h11 * chord * tbx)
+            zs.append(h00 * az + h10 * chord * taz + h01 * bz + h11 * chord * tbz)
+        end = tangents[-1]
+        last = (nodes[-1][0], nodes[-1][1])
+        run = np.arange(1, int(TRACK_RUN_OUT / TRACK_STEP) + 1) * TRACK_STEP
+        xs.append(last[0] + end[0] * run)
+        zs.append(last[1] + end[1] * run)
+        x, z = np.concatenate(xs), np.concatenate(zs)
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(z)))])
+        counts = np.cumsum([1] + [len(a) for a in xs[1:-1]])  # index of each node
+        marks = tuple(float(s[i - 1]) for i in counts[1:])
+        return cls(x, z, s, marks)
+
+    def nearest(self, x: float, z: float, lo: float, hi: float) -> float:
+        """Arc length of the point of the track nearest to (x, z), among its stretch from
+        lo to hi (a window about the last one: a course that crosses itself is not confused),
+        projected onto the chord on either side of the nearest of its points."""
+        i0 = int(np.searchsorted(self.s, lo))
+        i1 = max(int(np.searchsorted(self.s, hi)), i0 + 1)
+        d = (self.x[i0:i1] - x) ** 2 + (self.z[i0:i1] - z) ** 2
+        i = i0 + int(np.argmin(d))
+        best, at = math.inf, float(self.s[i])
+        for j in (i - 1, i):
+            if j < 0 or j + 1 >= len(self.s):
+                continue
+            ax, az = self.x[j], self.z[j]
+            cx, cz = self.x[j + 1] - ax, self.z[j + 1] - az
+            length2 = cx * cx + cz * cz
+            u = min(max(((x - ax) * cx + (z - az) * cz) / length2, 0.0), 1.0)
+            gap = (ax + u * cx - x) ** 2 + (az + u * cz - z) ** 2
+            if gap < best:
+                best, at = gap, float(self.s[j] + u * (self.s[j + 1] - self.s[j]))
+        return at
+
+    def at(self, s: float) -> tuple[float, float]:
+        """The point (X, Z) at arc length ``s``."""
+        return float(np.interp(s, self.s, self.x)), float(np.interp(s, self.s, self.z))
+
+    def carrot(self, x: float, z: float, s: float, reach: float) -> tuple[float, float]:
+        """The first point of the track past arc length ``s`` that lies ``reach`` m from
+        (x, z) (the point at s + reach when the bird is farther than that off the track)."""
+        i0 = int(np.searchsorted(self.s, s))
+        i1 = int(np.searchsorted(self.s, s + 2.0 * reach + 1.0))
+        d = np.hypot(self.x[i0:i1] - x, self.z[i0:i1] - z)
+        past = np.flatnonzero(d >= reach)
+        if len(past) == 0 or d[0] >= reach:
+            return self.at(s + reach)
+        j = i0 + int(past[0])
+        # Between the points j - 1 (inside the circle) and j (outside): linear in the distance.
+        da, db = d[past[0] - 1], d[past[0]]
+        u = (reach - da) / (db - da) if db > da else 1.0
+        return (
+            float(self.x[j - 1] + u * (self.x[j] - self.x[j - 1])),
+            float(self.z[j - 1] + u * (self.z[j] - self.z[j - 1])),
+        )
+
+
+def bank_limit(energy: EnergyControl, v: float) -> float:
+    """The steepest bank (rad) of a level turn at airspeed ``v`` that keeps the wing within
+    energy control's angle-of-attack limit (``alpha_protect``, its level trim at the floor
+    speed ``v_protect``): at a fixed angle of attack the lift grows with V^2 (Anderson,
+    Introduction to Flight, Sect. 5.3), so the load factor there is n = (V / v_protect)^2 and
+    the bank acos(1 / n); no more than BANK_CAP."""
+    n = (v / energy.v_protect) ** 2
+    return min(math.acos(1.0 / n), BANK_CAP) if n > 1.0 else 0.0
+
+
+def banked(tab: TrimTable, bank: float) -> TrimTable:
+    """The trim table of the vertical plane at roll ``bank``: the wing's normal force counts
+    with its vertical part, N cos(bank); thrust and power are the same."""
+    c = math.cos(bank)
+    return replace(tab, normal=tab.normal * c, normal_swing=tab.normal_swing * c)
+
+
+def attitude(state: np.ndarray) -> tuple[float, float, float]:
+    """(yaw, pitch, roll) of a 3-D state (rad; ``kernel.euler_angles``)."""
+    q = state[K.S3_QW], state[K.S3_QX], state[K.S3_QY], state[K.S3_QZ]
+    return K.euler_angles(*q)
+
+
+class TurnControl:
+    """Energy control of a 3-D flight along a ground track, with bank-to-turn (module text).
+
+    ``choose`` returns the pitch set-point, the effort and the bank command for the next
+    cycle; ``unrolled`` holds the targets in the vertical plane it hands energy control."""
+
+    def __init__(self, scn: Scenario, energy: EnergyControl) -> None:
+        self.scn, self.energy = scn, energy
+        self.h = scn.initial.heading
+        pts = scn.target_points
+        x0 = float(scn.initial.position[0])
+        self.track = GroundTrack.through(x0, 0.0, (float(self.h), 0.0), [(p[0], p[2]) for p in pts])
+        self.x0 = x0
+        # The targets in the unrolled vertical plane: X = x0 + h s at each target's mark.
+        self.unrolled = [
+            (x0 + self.h * s, float(p[1])) for s, p in zip(self.track.marks, pts, strict=True)
+        ]
+        self.s = 0.0  # arc length of the bird's nearest track point
+        self.table = energy.table
+        # L1 of the lateral loop: V times three of the vertical loop's path time constant.
+        # The roll servo sits between the guidance and the path, and the bank it flies lags
+        # the command by about half a second (docs/model.md, "Roll control"); measured on a
+        # target 60 m ahead and 40 m aside, one, 1.5, two and three times tau_path passed it
+        # 6.7, 3.9, 2.2 and 1.05 m off (docs/model.md, "Turns"), before the last target's
+        # tangent was the arc's (then two and three times: 1.2 and 0.16 m).
+        self.l1_time = L1_PATH_TIMES * energy.tau_path
+        self.bank = 0.0
+        self.limit = 0.0
+        #: Per cycle: (X, arc length s, bank limit, bank command, eta, L1), SI and radians.
+        self.log: list[tuple[float, ...]] = []
+
+    def airspeed(self, state: np.ndarray) -> float:
+        wx, wy = self.scn.wind.velocity
+        return math.sqrt(
+            (state[K.S_VX] - wx) ** 2 + (state[K.S_VY] - wy) ** 2 + state[K.S3_VZ] ** 2
+        )
+
+    def locate(self, state: np.ndarray, dt: float) -> float:
+        """The bird's arc length along the track (its nearest point within a window ahead of
+        the last one: at most twice what it can fly in ``dt`` on, a little back)."""
+        v = self.airspeed(state) + 1.0
+        self.s = self.track.nearest(
+            float(state[K.S_X]), float(state[K.S3_Z]), self.s - 2.0, self.s + 2.0 * v * dt + 2.0
+        )
+        return self.s
+
+    def unroll(self, state: np.ndarray) -> np.ndarray:
+        """The planar state energy control sees: at X = x0 + h s, moving along the track at
+        the horizontal ground speed."""
+        flat = state.copy()
+        flat[K.S_X] = self.x0 + self.h * self.s
+        wx, _ = self.scn.wind.velocity
+        flat[K.S_VX] = wx + self.h * math.hypot(state[K.S_VX] - wx, state[K.S3_VZ])
+        return flat
+
+    def choose(
+        self,
+        state: np.ndarray,
+        aim: tuple[float, float],
+        ahead: Sequence[tuple[float, float]],
+        dt: float,
+    ) -> tuple[float, float, float]:
+        """(pitch set-point, effort, bank command) for the next cycle from the 3-D ``state``;
+        ``aim`` and ``ahead`` in the unrolled plane (``unrolled``, or the level line after the
+        course)."""
+        e = self.energy
+        self.locate(state, dt)
+        flat = self.unroll(state)
+        _, _, roll = attitude(state)
+        v = self.airspeed(state)
+        # The vertical loops at the bird's bank: they ask for the vertical part of the lift.
+        e.table = banked(self.table, max(min(roll, 0.5 * math.pi - 0.1), -0.5 * math.pi + 0.1))
+        try:
+            body, effort = e.choose(flat, aim, ahead)
+        finally:
+            e.table = self.table
+        gamma = e.measure(flat)[1]
+        # The set-point is a pitch: at bank phi the angle of attack tilts with the lift, so the
+        # nose rises above the path by alpha cos(phi) (for small sideslip and alpha).
+        pitch = body + (body - gamma) * (math.cos(roll) - 1.0)  # exactly ``body`` wings level
+        # Lateral guidance: L1 in the horizontal plane.
+        x, z = float(state[K.S_X]), float(state[K.S3_Z])
+        gx, gz = float(state[K.S_VX]), float(state[K.S3_VZ])
+        vh = math.hypot(gx, gz)
+        g = self.scn.atmosphere.gravity
+        reach = max(vh * self.l1_time, 2.0)
+        dx, dz = _unit(gx, gz)
+        cx, cz = self.track.carrot(x, z, self.s, reach)
+        ex, ez = cx - x, cz - z
+        sin_eta = (ex * -dz + ez * dx) / max(math.hypot(ex, ez), 1e-9)  # > 0: carrot right
+        cos_eta = (ex * dx + ez * dz) / max(math.hypot(ex, ez), 1e-9)
+        eta = math.atan2(sin_eta, cos_eta)
+        a = 2.0 * vh * vh * math.sin(eta) / reach
+        self.limit = bank_limit(e, v)
+        self.bank = min(max(math.atan(a / g), -self.limit), self.limit)
+        self.log.append((float(state[K.S_X]), self.s, self.limit, self.bank, eta, reach))
+        return pitch, effort, self.bank
+
+
+__all__ = ["GroundTrack", "TurnControl", "bank_limit", "banked"]
