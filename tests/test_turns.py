@@ -247,3 +247,18 @@ def test_eagle_turns_flies_its_square() -> None:
     assert f.z.min() < -140.0 and f.x.min() < -30.0 and f.x.max() > 110.0
     assert np.ptp(f.y) < 3.0 and 14.0 < f.speed.min() and f.speed.max() < 16.0
     assert np.abs(sideslip(f)).max() < SIDESLIP
+
+
+def test_level_3d_courses_with_45_deg_turns_work() -> None:
+    """A small version of ``benchmarks/user_courses.py --dims 3 --angles 0 --turn 45`` (100
+    courses measured 96 % working): its first 12 courses, measured 12 of 12, at least 11."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "user_courses.py"
+    spec = importlib.util.spec_from_file_location("user_courses", path)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    rows = [bench.fly_course(("moment", 0.0, s, "energy", [], [], 3, 45.0)) for s in range(12)]
+    assert all(len(r["targets"][0]) == 3 for r in rows)
+    assert sum(r["works"] for r in rows) >= 11, [r["misses_m"] for r in rows]
