@@ -181,3 +181,34 @@ def test_3d_side_view_draws_the_nose_projected(flight3d: Flight) -> None:
     assert (y1 - y0) / (x1 - x0) == pytest.approx(np.tan(pitch) / np.cos(yaw), rel=1e-9)
     assert abs(np.tan(pitch) / np.cos(yaw) - np.tan(pitch)) > 0.01
     plt.close(fig)
+
+
+def test_3d_trajectory_png_shows_the_whole_track_of_a_circuit(
+    root: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """eagle_turns flies a loop about as wide as it is long (about 190 m of Z over 190 m of
+    X): both panels keep one scale, and neither cuts the track or a target off (with a
+    shared X a panel's aspect could only be met by shrinking its vertical limits, and the top
+    view lost 16 m of its track)."""
+    from birdflight.scenario import load
+
+    flight = fly(load(root / "scenarios/eagle_turns.toml"))
+    figures: list[plt.Figure] = []
+    monkeypatch.setattr(plots.plt, "close", figures.append)
+    plots.trajectory_png(flight, tmp_path / "trajectory.png")
+    (fig,) = figures
+    side, top = fig.axes
+    fig.canvas.draw()  # applies the aspect, as savefig did
+    pts = np.array(flight.scenario.target_points)
+    for ax, v, t in ((side, flight.y, pts[:, 1]), (top, flight.z, pts[:, 2])):
+        (x0, x1), (lo, hi) = ax.get_xlim(), sorted(ax.get_ylim())
+        assert x0 <= min(flight.x.min(), pts[:, 0].min())
+        assert x1 >= max(flight.x.max(), pts[:, 0].max())
+        assert lo <= min(v.min(), t.min()) and hi >= max(v.max(), t.max()), (lo, hi)
+    assert np.ptp(flight.z) > 150.0  # a circuit, not a straight line
+    for ax in (side, top):  # one metre is as long across as up the page
+        bb = ax.get_window_extent()
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        assert abs(bb.width / (x1 - x0)) == pytest.approx(abs(bb.height / (y1 - y0)), rel=1e-3)
+    monkeypatch.undo()
+    plt.close(fig)

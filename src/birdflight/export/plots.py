@@ -150,6 +150,13 @@ def _draw_projected(
         draw_targets(ax, [flight], top=axis == 2)
 
 
+def _padded(v: np.ndarray, share: float = 0.05, least: float = 2.0) -> tuple[float, float]:
+    """The range of ``v`` widened on each side by ``share`` of its span, at least ``least`` m."""
+    lo, hi = float(np.min(v)), float(np.max(v))
+    pad = max(share * (hi - lo), least)
+    return lo - pad, hi + pad
+
+
 def _trajectory_3d_png(flight: Flight, path: str | Path) -> None:
     """trajectory.png of a 3-D flight: the side view (X, Y) above the top view (X, Z), both to
     scale over the same X, each panel as tall as its span needs (within 1 : 4 of the other)."""
@@ -166,6 +173,16 @@ def _trajectory_3d_png(flight: Flight, path: str | Path) -> None:
     draw_ground(side, flight)
     draw_top_view(top, flight)
     top.plot(flight.x[0], z[0], "o", color="C0", mfc="white", ms=6, label="start")
+    # Both panels to one scale: with a shared X, "datalim" can only move a panel's vertical
+    # limits, so X must span enough for the top view's track to fit its box (below; a short X
+    # span cut the track of a circuit off).
+    xs = np.concatenate([flight.x, [t[0] for t in flight.scenario.target_points]])
+    ground = flight.scenario.simulation.ground
+    near = flight.y.min() - ground < 5.0  # draw_ground draws the ground then
+    side.set_xlim(*_padded(xs))
+    side.set_ylim(*_padded(np.append(ys, ground) if near else ys))
+    lo, hi = _padded(zs)
+    top.set_ylim(hi, lo)  # Z down the page: the view from above
     for ax, what in ((side, "Y (m, up)"), (top, "Z (m, to the right of +X)")):
         ax.set_ylabel(what)
         ax.set_aspect("equal", adjustable="datalim")
@@ -181,6 +198,12 @@ def _trajectory_3d_png(flight: Flight, path: str | Path) -> None:
         target_legend(side, loc="lower left", fontsize="small")
     top.legend(loc="best", fontsize="small")
     fig.tight_layout()
+    box = top.get_position()
+    need = (hi - lo) * (box.width * w) / (box.height * h)  # the X span at the top's scale
+    x0, x1 = side.get_xlim()
+    if need > x1 - x0:
+        mid = 0.5 * (x0 + x1)
+        side.set_xlim(mid - 0.5 * need, mid + 0.5 * need)
     fig.savefig(path, format="png")
     plt.close(fig)
 
