@@ -100,6 +100,22 @@ def test_a_3d_flight_measures_its_targets_in_3d(offset_flight) -> None:
     assert f.x[k] < -60.0 - f.scenario.control.target_radius + 0.5
 
 
+def test_a_hand_crafted_3d_flight_reports_its_targets_in_3d() -> None:
+    """The hand-crafted model does not steer, but its closest approaches are measured in space
+    as well: eagle_turns with its [control] left out (a case the fuzz test found, where the
+    report took each target as (X, Y) and a three-element target stopped the flight)."""
+    d = load(SCENARIOS / "eagle_turns.toml").model_dump()
+    d["control"] = {}
+    d["simulation"] = {**d["simulation"], "duration": 6.0}
+    f = fly(Scenario.model_validate(d))
+    assert f.scenario.control.model == "handcrafted"
+    for rep, point in zip(f.targets, f.scenario.target_points, strict=True):
+        gap = np.sqrt((f.x - point[0]) ** 2 + (f.y - point[1]) ** 2 + (f.z - point[2]) ** 2)
+        assert rep.closest_distance == pytest.approx(float(gap.min()), abs=1e-9)
+        assert rep.position == point
+    assert f.targets[1].closest_distance > 100.0  # 140 m to the side: not the planar 10 m
+
+
 def test_the_3d_reports_round_trip_through_the_summary(offset_flight, tmp_path: Path) -> None:
     flightdir.write(offset_flight, tmp_path)
     summary = json.loads((tmp_path / "summary.json").read_text())

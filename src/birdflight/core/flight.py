@@ -33,7 +33,7 @@ from .record import (
     run_segment,
     warm_up,
 )
-from .targeting import fly_targeted
+from .targeting import fly_targeted, target_distance
 
 #: What this module gives its users besides ``fly``: the record's types and helpers live in
 #: ``record`` (shared with ``targeting``, which this module imports: not the other way).
@@ -122,13 +122,15 @@ def fly(scn: Scenario, progress: Progress | None = None, chunk: float = 1.0) -> 
 def passive_reports(scn: Scenario, rec: np.ndarray) -> list[TargetReport]:
     """Closest approach to each target of a flight that does not steer (hand-crafted model)."""
     out = []
-    for k, (tx, ty) in enumerate(scn.targets):
+    three = scn.simulation.dynamics == "6dof"
+    for k, (given, point) in enumerate(zip(scn.targets, scn.target_points, strict=True)):
+        at = tuple(float(v) for v in given)
         if len(rec) == 0:  # nothing was flown
-            out.append(TargetReport(k, (tx, ty), False, math.inf, 0.0, "nothing was flown"))
+            out.append(TargetReport(k, at, False, math.inf, 0.0, "nothing was flown"))
             continue
-        d = np.hypot(rec[:, 1 + K.S_X] - tx, rec[:, 1 + K.S_Y] - ty)
+        d = target_distance(rec, point, three)
         i = int(np.argmin(d))
         reached = bool(d[i] <= scn.control.target_radius)
         cause = None if reached else "the hand-crafted model does not steer toward targets"
-        out.append(TargetReport(k, (tx, ty), reached, float(d[i]), float(rec[i, 0]), cause))
+        out.append(TargetReport(k, at, reached, float(d[i]), float(rec[i, 0]), cause))
     return out

@@ -370,6 +370,14 @@ def _distance_3d(rec: np.ndarray, point: tuple[float, float, float]) -> np.ndarr
     )
 
 
+def target_distance(rec: np.ndarray, point: tuple[float, float, float], three: bool) -> np.ndarray:
+    """Distance (m) of each record row from a target ``point`` (X, Y, Z): in space for a 3-D
+    flight (``three``), in the vertical plane (X, Y) for a planar one."""
+    if three:
+        return _distance_3d(rec, point)
+    return np.hypot(rec[:, 1 + K.S_X] - point[0], rec[:, 1 + K.S_Y] - point[1])
+
+
 def _beyond(
     x: np.ndarray | float,
     z: np.ndarray | float,
@@ -653,11 +661,8 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         tgt_parts.append(np.full(len(rows), k if k < len(targets) else -1))
         sp_parts.append(np.full(len(rows), setpoint))
         # Distances to every target (closest approach is reported for all of them).
-        for j, (tx, ty) in enumerate(targets):
-            if three:
-                d = _distance_3d(r0, points[j])
-            else:
-                d = np.hypot(r0[:, 1 + K.S_X] - tx, r0[:, 1 + K.S_Y] - ty)
+        for j, point in enumerate(points):
+            d = target_distance(r0, point, three)
             i = int(np.argmin(d))
             if d[i] < best[j][0]:
                 best[j] = (float(d[i]), float(r0[i, 0]))

@@ -177,12 +177,8 @@ def _trajectory_3d_png(flight: Flight, path: str | Path) -> None:
     # limits, so X must span enough for the top view's track to fit its box (below; a short X
     # span cut the track of a circuit off).
     xs = np.concatenate([flight.x, [t[0] for t in flight.scenario.target_points]])
-    ground = flight.scenario.simulation.ground
-    near = flight.y.min() - ground < 5.0  # draw_ground draws the ground then
     side.set_xlim(*_padded(xs))
-    side.set_ylim(*_padded(np.append(ys, ground) if near else ys))
     lo, hi = _padded(zs)
-    top.set_ylim(hi, lo)  # Z down the page: the view from above
     for ax, what in ((side, "Y (m, up)"), (top, "Z (m, to the right of +X)")):
         ax.set_ylabel(what)
         ax.set_aspect("equal", adjustable="datalim")
