@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from birdflight.core import kernel as K
-from birdflight.core.feet import clearance, feet_heights
+from birdflight.core.feet import clearance, feet_below, feet_heights, reach
 from birdflight.core.flight import fly
 from birdflight.core.landing import max_speed, touchdown_of
 from birdflight.core.params import Scenario
@@ -292,6 +292,20 @@ def test_the_feet_touch_down_not_the_cg(pigeon_flight) -> None:  # type: ignore[
     assert 0.03 < lift < 0.08
     # the cg's offset from the body centre is the difference (a few mm)
     assert abs(y_cg - scn.simulation.ground - lift) < 0.01
+
+
+def test_the_quick_floor_test_is_the_feet_heights_test(pigeon_flight) -> None:  # type: ignore[no-untyped-def]
+    """feet_below skips the rows whose cg is too high for any toe to reach the surface; at
+    every surface height, from under the whole flight to above it, it is the full test of
+    every row, and no toe lies farther than ``reach`` below the body centre."""
+    f = pigeon_flight
+    scn = f.scenario
+    full = feet_heights(scn, f.rec)
+    cg_off = np.hypot(f.rec[:, 1 + K.N_STATE + K.D_XCG], f.rec[:, 1 + K.N_STATE + K.D_YCG])
+    assert np.all(f.y - full <= reach(scn) + cg_off)
+    assert np.max(f.y - full) > 0.5 * reach(scn)  # the bound is not loose by far
+    for surface in np.linspace(full.min() - 0.1, f.y.max() + 0.1, 41):
+        np.testing.assert_array_equal(feet_below(scn, f.rec, surface), full < surface)
 
 
 def test_a_perch_is_met_by_the_feet(pigeon: Scenario) -> None:

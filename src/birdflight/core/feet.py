@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from . import kernel as K
+from .memo import Recent
 from .params import Scenario
 
 #: Hip: fraction of body.rear behind the centre, of body.bottom below it, of half_width out.
@@ -80,18 +81,53 @@ def _turn(v: np.ndarray, angle: np.ndarray) -> np.ndarray:
     return np.concatenate(np.broadcast_arrays(x * c + y * s, -x * s + y * c, z), axis=-1)
 
 
+def _unswung_tips(scn: Scenario) -> np.ndarray:
+    """(4, 3) the right foot's toe tips before the swing, body frame (m): ankle + L d -
+    TOE_CURL L y, L the toe's length, d its direction.  They depend on the body's semi-axes
+    and the leg's length only, so they are computed once for each (``_TIPS``): the floor test
+    asks for them at every control cycle of every trial flight."""
+
+    def make() -> np.ndarray:
+        ankle = lowered_ankle(scn)
+        rows = []
+        for angle, share in TOES:
+            length = TOE_LENGTH * scn.appearance.leg_length * share
+            rows.append(ankle + length * toe_direction(angle) - TOE_CURL * length * np.eye(3)[1])
+        tips = np.array(rows)
+        tips.flags.writeable = False
+        return tips
+
+    return _TIPS.get_or_make(_leg_key(scn), make)
+
+
+def _leg_key(scn: Scenario) -> tuple[float, ...]:
+    """What the lowered legs' geometry depends on: the body's semi-axes and the leg length."""
+    bd = scn.bird.body
+    return (bd.rear, bd.bottom, bd.half_width, scn.appearance.leg_length)
+
+
+#: The unswung toe tips, and their reach, of the birds flown lately.
+_TIPS: Recent[np.ndarray] = Recent(32)
+_REACH: Recent[float] = Recent(32)
+
+
 def toe_tips(scn: Scenario, body_angle: float = 0.0) -> np.ndarray:
     """(8, 3) the toe tips of both lowered feet, body frame (m), the legs swung for
-    ``body_angle`` (``swing``): right foot first, then its mirror image in z.  Tip = ankle +
-    L d - TOE_CURL L y before the swing, L the toe's length, d its direction."""
+    ``body_angle`` (``swing``): right foot first, then its mirror image in z."""
     h = hip(scn)
-    ankle = lowered_ankle(scn)
-    tips = []
-    for angle, share in TOES:
-        length = TOE_LENGTH * scn.appearance.leg_length * share
-        tips.append(ankle + length * toe_direction(angle) - TOE_CURL * length * np.eye(3)[1])
-    right = h + _turn(np.array(tips) - h, swing(body_angle))
+    right = h + _turn(_unswung_tips(scn) - h, swing(body_angle))
     return np.concatenate([right, right * np.array([1.0, 1.0, -1.0])])
+
+
+def reach(scn: Scenario) -> float:
+    """The farthest (m) any toe tip of the lowered feet lies from the body centre, whatever
+    the swing and the attitude (the swing turns each tip about its hip): no toe is lower than
+    the body centre by more than this."""
+    h = hip(scn)
+    return _REACH.get_or_make(
+        _leg_key(scn),
+        lambda: float(np.linalg.norm(h) + np.linalg.norm(_unswung_tips(scn) - h, axis=1).max()),
+    )
 
 
 def _vertical_rows(rows: np.ndarray, sixdof: bool) -> np.ndarray:
@@ -128,6 +164,19 @@ def feet_heights(scn: Scenario, rows: np.ndarray) -> np.ndarray:
     legs = _turn(level[None] - hips[None], swing(rows[:, 1 + K.S_TH])[:, None])  # (n, 8, 3)
     rel = hips[None] + legs - cg[:, None, :]
     return rows[:, 1 + K.S_Y] + np.einsum("nkb,nb->nk", rel, up).min(axis=1)
+
+
+def feet_below(scn: Scenario, rows: np.ndarray, surface: float) -> np.ndarray:
+    """(n,) whether the lowest toe tip is below ``surface`` (m) at each record row: the same
+    answer as ``feet_heights(scn, rows) < surface``, with the toes computed only on the rows
+    whose cg is within ``reach`` (plus the cg's offset from the body centre) of the surface,
+    where they can be below it."""
+    cg_off = np.hypot(rows[:, 1 + K.N_STATE + K.D_XCG], rows[:, 1 + K.N_STATE + K.D_YCG])
+    near = rows[:, 1 + K.S_Y] - reach(scn) - cg_off < surface
+    out = np.zeros(len(rows), dtype=bool)
+    if near.any():
+        out[near] = feet_heights(scn, rows[near]) < surface
+    return out
 
 
 def clearance(scn: Scenario, body_angle: float) -> float:

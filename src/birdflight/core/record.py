@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from . import kernel as K
-from .feet import feet_heights
+from .feet import feet_below
 from .landing import perch_row
 from .params import Scenario
 
@@ -334,7 +334,7 @@ def floor_row(scn: Scenario, rows: np.ndarray) -> int | None:
     ``simulation.ground``, ``feet.feet_heights``) or on the perch of ``scn.landing``
     (``landing.perch_row``); None if none is."""
     sim = scn.simulation
-    low = feet_heights(scn, rows) < sim.ground
+    low = feet_below(scn, rows, sim.ground)
     if sim.min_altitude is not None:
         low |= rows[:, 1 + K.S_Y] < sim.min_altitude
     below = np.flatnonzero(low)
