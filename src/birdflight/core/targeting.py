@@ -269,6 +269,25 @@ class Steering:
         return min(max(u, lo), hi)  # never outside the bracket the user allowed
 
 
+def _steep_cause(
+    steep: bool, elevation: float, dist: float, limit: float, worst: float, best: float
+) -> str | None:
+    """The cause of a miss when the target was too steep (deg, m): given up beyond
+    ``give_up_elevation`` (``steep``), or lying more than 15 deg outside the range of path
+    angles the flight flew; None otherwise."""
+    if steep:
+        return (
+            f"too steep: from where the bird took this target it lay {elevation:.0f} deg above "
+            f"the horizon ({dist:.0f} m away), beyond control.give_up_elevation = {limit:.0f} deg"
+        )
+    if elevation > best + 15 or elevation < worst - 15:
+        return (
+            f"too steep: from where the bird took this target it lay {elevation:.0f} deg above the horizon "
+            f"({dist:.0f} m away), while the path angle of this flight ranged only from {worst:.0f} to {best:.0f} deg"
+        )
+    return None
+
+
 def _miss_cause(
     scn: Scenario,
     rec: np.ndarray,
@@ -304,16 +323,9 @@ def _miss_cause(
             f"{seen:.0f} deg above the horizon, beyond control.give_up_elevation = {limit:.0f} "
             f"deg, so it was given up; the bird's path angle there was {path_then:.0f} deg"
         )
-    if steep:
-        return (
-            f"too steep: from where the bird took this target it lay {elevation:.0f} deg above "
-            f"the horizon ({dist:.0f} m away), beyond control.give_up_elevation = {limit:.0f} deg"
-        )
-    if elevation > best + 15 or elevation < worst - 15:
-        return (
-            f"too steep: from where the bird took this target it lay {elevation:.0f} deg above the horizon "
-            f"({dist:.0f} m away), while the path angle of this flight ranged only from {worst:.0f} to {best:.0f} deg"
-        )
+    too_steep = _steep_cause(steep, elevation, dist, limit, worst, best)
+    if too_steep is not None:
+        return too_steep
     if passed:
         # What the record says of the pass: where the bird came closest, and how it flew there.
         after = rec[rec[:, 0] >= s[0]]
@@ -447,16 +459,9 @@ def _miss_cause_3d(
     climb = np.degrees(np.arctan2(rec[:, 1 + K.S_VY], ground))
     best, worst = float(climb.max()), float(climb.min())
     limit = math.degrees(scn.control.give_up_elevation)
-    if steep:
-        return (
-            f"too steep: from where the bird took this target it lay {elevation:.0f} deg above "
-            f"the horizon ({dist:.0f} m away), beyond control.give_up_elevation = {limit:.0f} deg"
-        )
-    if elevation > best + 15 or elevation < worst - 15:
-        return (
-            f"too steep: from where the bird took this target it lay {elevation:.0f} deg above the horizon "
-            f"({dist:.0f} m away), while the path angle of this flight ranged only from {worst:.0f} to {best:.0f} deg"
-        )
+    too_steep = _steep_cause(steep, elevation, dist, limit, worst, best)
+    if too_steep is not None:
+        return too_steep
     if passed:
         after = rec[rec[:, 0] >= s[0]]
         gap = _distance_3d(after, point)
