@@ -135,3 +135,20 @@ def test_a_planar_scenarios_top_view_has_no_lateral_drag(tab: Page):
     moved = tab.hooks("scenario()")["targets"][0]
     assert len(moved) == 2 and moved[0] > -45.0 + 1.0 and moved[1] == 30.0
     tab.shot("3d_07_planar_top_view.png", "#plots")
+
+
+def test_the_readout_gives_the_track_as_a_direction(tab: Page):
+    """eagle_turns turns right four times: its heading series runs on continuously past -180
+    deg (so that plots do not jump), and the readout brings it back into (-180, 180]."""
+    n = tab.count()
+    tab.page.locator("#file-select").select_option("scenarios/eagle_turns.toml")
+    tab.wait_idle(n)
+    s = tab.flight()["series"]
+    tab.hooks("setTime(30.0)")
+    i = int(np.argmin(np.abs(np.array(s["t"]) - float(tab.hooks("time()")))))
+    heading = float(s["heading_deg"][i])
+    assert heading < -360.0  # past the third corner: three right turns and a bit
+    text = tab.page.locator('#readout [data-item="track"]').inner_text()
+    shown = float(text.split()[-1].rstrip("\u00b0"))
+    assert -180.0 < shown <= 180.0
+    assert abs((heading - shown + 180.0) % 360.0 - 180.0) < 0.06, (heading, shown)

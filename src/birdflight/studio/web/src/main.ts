@@ -14,6 +14,13 @@ const flightUrl = (fid: string, file: "flight.glb" | "bird.glb") => `/api/flight
 
 const $ = <T extends HTMLElement = HTMLElement>(id: string) => document.getElementById(id) as T;
 const STROKES = ["none", "downstroke", "upstroke"];
+
+/** An angle in degrees brought into (-180, 180]: the readout's ground track (the series is
+ * continuous through +-180 deg so that the plots do not jump; a reader wants the direction). */
+function wrapDeg(a: number): number {
+  const w = a - 360 * Math.round(a / 360);
+  return w === -180 ? 180 : w;
+}
 const GLB_DELAY_MS = 50; // after the last edit (benchmarks/studio_roundtrip.py --browser times an edit to its bird)
 /** A change this soon after the one before is a step of a drag (a slider, a target): its new
  * bird waits for the drag to pause instead of being fetched with its flight. */
@@ -733,7 +740,7 @@ class Studio {
       ["body", `${s.body_deg[i].toFixed(1)}\u00b0`],
       ...(s.z ? ([["Z", `${s.z[i].toFixed(2)} m`]] as Array<[string, string]>) : []),
       ...(s.roll_deg ? ([["roll", `${s.roll_deg[i].toFixed(1)}\u00b0`]] as Array<[string, string]>) : []),
-      ...(s.heading_deg ? ([["track", s.heading_deg[i] === null ? "-" : `${s.heading_deg[i]!.toFixed(1)}\u00b0`]] as Array<[string, string]>) : []),
+      ...(s.heading_deg ? ([["track", s.heading_deg[i] === null ? "-" : `${wrapDeg(s.heading_deg[i]!).toFixed(1)}\u00b0`]] as Array<[string, string]>) : []),
       ["stroke", STROKES[s.stroke[i]] ?? "?"],
       ["phase", `${s.phase[i] + 1} ${phase}`],
       ["steering to", target],
