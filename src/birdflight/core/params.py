@@ -814,9 +814,19 @@ class Control(Frozen):
         "line",
         description="How each cycle's desired value is chosen: bisection so the cycle ends on the line to the target (line, the paper's), the trial value whose path over the horizon passes closest to the target (closest), or energy control of speed and path together, with the flapping effort as a second control (energy; docs/model.md, Energy control).  Default: energy for the moment and sweep models, line (unused) for the hand-crafted one",
     )
-    lateral: Literal["off", "bank", "course"] = Field(
+    lateral: Literal["off", "bank", "course", "circle"] = Field(
         "off",
-        description='3-D flights (simulation.dynamics = "6dof"), moment or sweep model: bank: a roll servo on the differential twist of the wings holds bank_angle, its gains derived from the bird (docs/model.md, "Roll control"); course: the same servo, its bank chosen each cycle to turn the bird along a course through the targets in 3-D (needs search = "energy"; docs/model.md, "Turns"); off: no lateral control',
+        description='3-D flights (simulation.dynamics = "6dof"), moment or sweep model: bank: a roll servo on the differential twist of the wings holds bank_angle, its gains derived from the bird (docs/model.md, "Roll control"); course: the same servo, its bank chosen each cycle to turn the bird along a course through the targets in 3-D (needs search = "energy"; docs/model.md, "Turns"); circle: the same servo circling the thermal circle_thermal on held wings at the radius of best climb, speed held by pitch (moment model, glide phases; docs/model.md, "Circling"); off: no lateral control',
+    )
+    circle_thermal: Whole = Field(
+        0,
+        ge=0,
+        le=1000,
+        description="lateral = circle: which of wind.thermals the bird circles (0: the first)",
+        json_schema_extra={"unit": "1"},
+    )
+    circle_direction: Literal["left", "right"] = Field(
+        "right", description="lateral = circle: the turning sense (right: right wing down)"
     )
     bank_angle: Finite = _a(
         0.0,
@@ -1495,6 +1505,8 @@ class Scenario(Frozen):
                     self.control.lateral,
                 )
             )
+        if self.control.lateral == "circle":
+            rules.extend(self._circle_rules())
         if self.control.lateral != "off" and (
             sim.dynamics == "planar" or self.control.model == "handcrafted"
         ):
@@ -1560,6 +1572,52 @@ class Scenario(Frozen):
             )
         _raise(rules)
         return self
+
+    def _circle_rules(self) -> list[Rule]:
+        """What circling a thermal needs (core/circling.py): a thermal to circle, the moment
+        model's pitch servo, and held wings (glide phases) whose polar it plans with."""
+        c = self.control
+        rules: list[Rule] = []
+        n = len(self.wind.thermals)
+        if c.circle_thermal >= n:
+            rules.append(
+                Rule(
+                    ("control", "circle_thermal"),
+                    f"there is no thermal {c.circle_thermal} to circle: wind.thermals lists {n}",
+                    f"0 to {n - 1}, with [[wind.thermals]]" if n else "a [[wind.thermals]] entry",
+                    c.circle_thermal,
+                )
+            )
+        if c.model != "moment":
+            rules.append(
+                Rule(
+                    ("control", "model"),
+                    "circling holds the speed by the pitch servo of the moment model",
+                    '"moment"',
+                    c.model,
+                )
+            )
+        for i, ph in enumerate(self.phases):
+            if ph.mode != "glide":
+                rules.append(
+                    Rule(
+                        ("phases", i, "mode"),
+                        "circling flies on held wings: its circle is planned from the glide "
+                        "pose's polar",
+                        '"glide"',
+                        ph.mode,
+                    )
+                )
+        if self.targets:
+            rules.append(
+                Rule(
+                    ("targets",),
+                    "a circling bird follows its thermal, not targets",
+                    "no targets",
+                    [list(t) for t in self.targets],
+                )
+            )
+        return rules
 
     @property
     def target_points(self) -> list[tuple[float, float, float]]:

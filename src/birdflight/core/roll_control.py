@@ -158,8 +158,9 @@ def complete(scn: Scenario, km: K.KernelModel) -> None:
     """Switch on the bank servo in a ``km`` packed by ``kernel.pack_given`` with its derived
     gains and the scenario's bank command; ``packing.pack`` calls it."""
     d = design(scn)
-    # 2: course control, whose yaw damper follows the turn's own yaw rate (kernel_sixdof).
-    km.p[K.P_ROLL_LOOP] = 2.0 if scn.control.lateral == "course" else 1.0
+    # 2: course control or circling, whose yaw damper follows the turn's own yaw rate
+    # (kernel_sixdof).
+    km.p[K.P_ROLL_LOOP] = 2.0 if scn.control.lateral in ("course", "circle") else 1.0
     km.p[K.P_BANK] = scn.control.bank_angle
     km.p[K.P_K_PHI], km.p[K.P_K_ROLLRATE], km.p[K.P_DT_MAX] = d.k_phi, d.k_p, d.twist_max
     km.p[K.P_K_BETA], km.p[K.P_K_YAWRATE], km.p[K.P_DZ_MAX] = d.k_beta, d.k_r, d.sweep_max

@@ -500,7 +500,12 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         n_cycle = max(1, int(round(0.25 / (scn.beat.frequency * dt))))
     steer = Steering(scn, km)
     energy = None
-    if c.search == "energy":
+    circle = None
+    if c.lateral == "circle":  # circling a thermal on held wings: its own speed loop
+        from .circling import CircleControl
+
+        circle = CircleControl(scn, km)
+    elif c.search == "energy":
         from .energy import EnergyControl
 
         energy = EnergyControl(scn)
@@ -585,7 +590,10 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
             aim = (x_aim, level_y)
         elif k >= len(targets):
             setpoint = free
-        if lander is not None and lander.engaged(done * dt, k >= len(targets)):
+        if circle is not None:
+            setpoint, effort, bank = circle.choose(state[0], done * dt, n * dt)
+            km.p[K.P_BANK] = bank
+        elif lander is not None and lander.engaged(done * dt, k >= len(targets)):
             if energy is not None:
                 n = min(n, n_land)
                 setpoint, effort = lander.choose_energy(state[0], done * dt)
