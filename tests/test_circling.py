@@ -163,3 +163,20 @@ def test_circling_is_validated_at_load(tmp_path: Path) -> None:
     )
     with pytest.raises(ValueError, match="not targets"):
         S.loads(bad)
+
+
+def test_the_left_circle_is_the_right_circle_mirrored(scn, circling) -> None:
+    """circle_direction = "left", the thermal and the roll mirrored: the same flight with Z and
+    roll of opposite sign (measured to round-off)."""
+    text = SCENARIO.read_text()
+    text = text.replace('circle_direction = "right"', 'circle_direction = "left"')
+    text = text.replace("roll_angle_deg = 25.0", "roll_angle_deg = -25.0")
+    text = text.replace("position = [0.0, 36.0]", "position = [0.0, -36.0]")
+    left = S.loads(text)
+    assert left.control.circle_direction == "left"
+    g = fly(left)
+    f = circling
+    assert len(g.t) == len(f.t)
+    assert np.abs(g.y - f.y).max() < 1e-6
+    assert np.abs(g.z + f.z).max() < 1e-6
+    assert np.abs(f.z).max() > 60.0
