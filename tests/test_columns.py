@@ -22,6 +22,8 @@ from birdflight.studio.api import SERIES_3D, SeriesOut
 from .conftest import SCENARIOS
 
 SHIPPED = sorted(p.stem for p in SCENARIOS.glob("*.toml"))
+#: The planar ones: the old writer knew no 3-D columns.
+PLANAR = [n for n in SHIPPED if load(SCENARIOS / f"{n}.toml").simulation.dynamics == "planar"]
 
 
 @pytest.fixture(scope="module")
@@ -157,7 +159,7 @@ def test_angle_columns_are_degrees_of_the_radian_record(flights: dict[str, Fligh
 # --- trajectory.csv -----------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", [n for n in SHIPPED if n != "eagle_turns"])  # planar ones
+@pytest.mark.parametrize("name", PLANAR)
 def test_csv_is_byte_identical_to_the_old_writer(
     name: str, flights: dict[str, Flight], tmp_path: Path
 ):

@@ -76,8 +76,8 @@ ROLL_RATE_SHARE = 0.5
 #: (roll_control) hold the held wing's turn at 25 deg up to about it and not far beyond.
 #: Measured on the eagle started in the turn (docs/model.md, "Circling"): circles at 14 and
 #: 13 m/s (alpha 6.8 and 8.5 deg) steady, at 12 m/s (10.7 deg) the roll swinging 25-41 deg,
-#: at 11 m/s (13.5 deg) rolled over at 2.6 s.  A measured limit of today's lateral loops, not
-#: of the bird.
+#: at 11 m/s (13.5 deg) rolled over at 2.6 s (before the speed integral).  A measured limit of
+#: today's lateral loops, not of the bird.
 ALPHA_LATERAL = math.radians(9.0)
 #: The speed loop's integral time in units of tau_V: the loop tau_V e' = -(e + int(e) / T_i)
 #: has the damping ratio sqrt(T_i / tau_V) / 2, 0.7 (roll_control.DAMPING) at T_i = 1.96 tau_V.
