@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+from typing import Any
 
 CORE = Path(__file__).resolve().parent
 
@@ -70,3 +71,68 @@ def use_keyed_cache() -> Path:
 #: either: measured with Numba 0.6x/LLVM, nsz together with reassoc also folds the isfinite
 #: test away (tests/test_failure.py shows the guard firing, compiled).
 FASTMATH = {"arcp", "contract", "afn", "reassoc"}  # a set: Numba takes no frozenset
+
+
+def _borrow_typer():  # pragma: no cover - built once below
+    """The ``borrow`` intrinsic (a function so its imports stay out of the module's top)."""
+    from numba.core import cgutils, types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def borrow(typingctx, arr):
+        """A view of ``arr`` that carries no reference count (meminfo and parent null).
+
+        Every array a compiled function binds anew (an inlined callee's argument, a row of a
+        table) costs Numba an atomic increment and decrement of its reference count, which
+        its pruning pass removes only where they meet within simple control flow.  In the
+        kernel's step loop most of them are left: about 97 atomic operations a planar
+        bird-step, half its time (docs/model.md, "Cost").  A view without a meminfo makes
+        them tests of a null pointer.  The caller must keep ``arr`` itself alive for as
+        long as the view is used (a function's arguments are, for its whole call)."""
+        if not isinstance(arr, types.Array):
+            return None
+
+        def codegen(context, builder, signature, args):
+            src = context.make_array(arr)(context, builder, value=args[0])
+            out = context.make_array(arr)(context, builder)
+            out.meminfo = cgutils.get_null_value(out.meminfo.type)
+            out.parent = cgutils.get_null_value(out.parent.type)
+            out.nitems = src.nitems
+            out.itemsize = src.itemsize
+            out.data = src.data
+            out.shape = src.shape
+            out.strides = src.strides
+            return out._getvalue()
+
+        return arr(arr), codegen
+
+    return borrow
+
+
+def _borrow_python(arr: Any) -> Any:
+    """``borrow`` without the compiler (``NUMBA_DISABLE_JIT``): the array itself."""
+    return arr
+
+
+def _jit_disabled() -> bool:
+    from numba.core import config
+
+    return bool(config.DISABLE_JIT)  # type: ignore[attr-defined]
+
+
+borrow = _borrow_python if _jit_disabled() else _borrow_typer()
+
+
+def _keep():  # pragma: no cover - built once below
+    from numba import njit
+
+    @njit(cache=True, inline="never")
+    def keep(arr):
+        """A use of ``arr`` that does nothing: placed after the last use of a ``borrow``ed
+        view of a scratch array, it keeps Numba from freeing the array before that."""
+        return arr.shape[0]
+
+    return keep
+
+
+keep = _keep()

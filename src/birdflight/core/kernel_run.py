@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit, prange
 
 from .control import MODEL_HANDCRAFTED, MODEL_SWEEP, keyframe_eval
-from .jit import FASTMATH
+from .jit import FASTMATH, borrow, keep
 from .kernel_air import air_impulse
 from .kernel_body import add_added_mass, bird_impulse, bird_rates, derivatives
 from .kernel_pack import KernelModel, pack_given
@@ -121,16 +121,24 @@ def simulate_bird(
     n_rows = rec.shape[0]
     ns = s.shape[0]  # N_STATE, then the unsteady model's lag states and N_AM memory
     am = ns - N_AM  # the added mass's memory (M_*)
-    k1 = np.empty(N_STATE)
-    tmp = np.empty(ns)
-    lagw = np.empty((n_st, 2))
-    imp1 = np.zeros(3)
-    imp2 = np.zeros(3)
-    impx = np.zeros(3)
-    impy = np.zeros(3)
-    ang, work, twist, pose, wv = wing_scratch(n_st)
-    diag = np.empty(N_DIAG)
-    diag2 = np.empty(N_DIAG)
+    # Every array as a view without a reference count (``jit.borrow``): the caller holds the
+    # arguments, and ``keep`` after the loop the scratch arrays.
+    km_p, beat, stations, phases = borrow(km_p), borrow(beat), borrow(stations), borrow(phases)
+    keys, turb, shoulder = borrow(keys), borrow(turb), borrow(shoulder)
+    ang_tab, pose_tab, wv_tab = borrow(ang_tab), borrow(pose_tab), borrow(wv_tab)
+    s, rec = borrow(s), borrow(rec)
+    scratch = np.zeros(2 * N_STATE + 2 * ns + 2 * n_st + 12 + 2 * N_DIAG)
+    k1 = borrow(scratch[:N_STATE])
+    tmp = borrow(scratch[N_STATE : N_STATE + ns])
+    lagw = borrow(scratch[N_STATE + ns : N_STATE + ns + 2 * n_st].reshape((n_st, 2)))
+    o = N_STATE + ns + 2 * n_st
+    imp1, imp2 = borrow(scratch[o : o + 3]), borrow(scratch[o + 3 : o + 6])
+    impx, impy = borrow(scratch[o + 6 : o + 9]), borrow(scratch[o + 9 : o + 12])
+    o += 12
+    diag, diag2 = borrow(scratch[o : o + N_DIAG]), borrow(scratch[o + N_DIAG : o + 2 * N_DIAG])
+    wing_own = wing_scratch(n_st)
+    ang, work = borrow(wing_own[0]), borrow(wing_own[1])
+    twist, pose, wv = borrow(wing_own[2]), borrow(wing_own[3]), borrow(wing_own[4])
     row = 0
     for i in range(n_steps + 1):
         t = (i0 + i) * dt
@@ -272,6 +280,12 @@ def simulate_bird(
             off = (off + math.pi) % (2.0 * math.pi) - math.pi
             if abs(off) > TUMBLE_ANGLE:
                 return STATUS_TUMBLE, i + 1
+    keep(scratch)
+    keep(wing_own[0])
+    keep(wing_own[1])
+    keep(wing_own[2])
+    keep(wing_own[3])
+    keep(wing_own[4])
     return STATUS_OK, 0
 
 

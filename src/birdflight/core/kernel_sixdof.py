@@ -24,7 +24,7 @@ from .aero import angle_of_attack, section_coefficients, section_loads
 from .atmosphere import density
 from .control import MODEL_HANDCRAFTED, MODEL_MOMENT, MODEL_SWEEP, cg_shift, keyframe_eval, pd_servo
 from .geometry import ST_MASS, ST_WEIGHT, wing_pose
-from .jit import FASTMATH
+from .jit import FASTMATH, borrow, keep
 from .kernel_air import air_wind
 from .kernel_wing import (
     W_CD0,
@@ -664,13 +664,24 @@ def simulate_bird6(
     shared = model != MODEL_SWEEP and km_p[P_EFFORT] < 0.5
     n_rows = rec.shape[0]
     ns = s.shape[0]
-    k1 = np.empty(ns)
-    k2 = np.empty(ns)
-    tmp = np.empty(ns)
-    f3 = np.empty(N_F3)
-    ang, work, twist, pose, wv = wing_scratch(n_st)
-    diag = np.empty(N_DIAG)
-    diag2 = np.empty(N_DIAG)
+    # Every array as a view without a reference count (``jit.borrow``, as in
+    # ``kernel_run.simulate_bird``): the caller holds the arguments, ``keep`` the scratch.
+    km_p, beat, stations, phases = borrow(km_p), borrow(beat), borrow(stations), borrow(phases)
+    keys, turb, shoulder = borrow(keys), borrow(turb), borrow(shoulder)
+    ang_tab, pose_tab, wv_tab = borrow(ang_tab), borrow(pose_tab), borrow(wv_tab)
+    s, rec = borrow(s), borrow(rec)
+    scratch = np.zeros(3 * ns + N_F3 + 2 * N_DIAG)
+    k1, k2, tmp = (
+        borrow(scratch[:ns]),
+        borrow(scratch[ns : 2 * ns]),
+        borrow(scratch[2 * ns : 3 * ns]),
+    )
+    o = 3 * ns + N_F3
+    f3 = borrow(scratch[3 * ns : o])
+    diag, diag2 = borrow(scratch[o : o + N_DIAG]), borrow(scratch[o + N_DIAG : o + 2 * N_DIAG])
+    wing_own = wing_scratch(n_st)
+    ang, work = borrow(wing_own[0]), borrow(wing_own[1])
+    twist, pose, wv = borrow(wing_own[2]), borrow(wing_own[3]), borrow(wing_own[4])
     row = 0
     if handcrafted:
         set_keyed_attitude(km_p, keys, s, i0 * dt)
@@ -756,6 +767,12 @@ def simulate_bird6(
             r00, _, _, r10, _, _, r20, _, _ = rotation(s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ])
             if r00 * vx + r10 * vy + r20 * vz < 0.0:
                 return STATUS_TUMBLE, i + 1
+    keep(scratch)
+    keep(wing_own[0])
+    keep(wing_own[1])
+    keep(wing_own[2])
+    keep(wing_own[3])
+    keep(wing_own[4])
     return STATUS_OK, 0
 
 

@@ -16,7 +16,7 @@ from numba import njit
 
 from .control import MODEL_SWEEP
 from .geometry import ST_MASS, ST_R, ST_SEG, wing_pose
-from .jit import FASTMATH
+from .jit import FASTMATH, borrow, keep
 from .kinematics import PH_CD0, blended, phase_index, wing_accelerations, wing_angles
 from .layout import (
     P_EFFORT,
@@ -217,10 +217,16 @@ def wing_table(km_p, beat, stations, phases, shoulder, i0, dt, n_steps):
     n_t = n_steps + 1
     n_st = stations.shape[0]
     ang_tab = np.zeros((n_t, N_ANG))
-    pose_tab = np.zeros((n_t, n_st, N_POSE))
+    pose_tab = np.empty((n_t, n_st, N_POSE))  # wing() writes every column
     wv_tab = np.zeros((n_t, N_WING))
-    work = np.zeros(N_ANG)
-    twist = np.empty((n_st, 2))
+    scratch = np.zeros(N_ANG + 2 * n_st)
+    # Views without reference counts (``jit.borrow``): the calls below bind each array anew,
+    # an atomic increment and decrement each; the tables and ``scratch`` outlive the loop.
+    km_p, beat, stations, phases = borrow(km_p), borrow(beat), borrow(stations), borrow(phases)
+    shoulder = borrow(shoulder)
+    ang_b, pose_b, wv_b = borrow(ang_tab), borrow(pose_tab), borrow(wv_tab)
+    work = borrow(scratch[:N_ANG])
+    twist = borrow(scratch[N_ANG:].reshape((n_st, 2)))
     for i in range(n_t):
         wing(
             km_p,
@@ -233,12 +239,13 @@ def wing_table(km_p, beat, stations, phases, shoulder, i0, dt, n_steps):
             0.0,
             1.0,
             0.0,
-            ang_tab[i],
+            ang_b[i],
             work,
             twist,
-            pose_tab[i],
-            wv_tab[i],
+            pose_b[i],
+            wv_b[i],
         )
+    keep(scratch)
     return ang_tab, pose_tab, wv_tab
 
 
@@ -254,19 +261,30 @@ def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
     ang_tab = np.zeros((n_t, N_ANG))
     tw_tab = np.zeros((n_t, n_st, 2))
     wv_tab = np.zeros((n_t, N_WING))
-    work = np.zeros(N_ANG)
-    pose = np.empty((n_st, N_POSE))
+    scratch = np.zeros(N_ANG + n_st * N_POSE)
+    # Views without reference counts, as in ``wing_table``.
+    beat, phases, stations, shoulder = (
+        borrow(beat),
+        borrow(phases),
+        borrow(stations),
+        borrow(shoulder),
+    )
+    ang_b, tw_b, wv_b = borrow(ang_tab), borrow(tw_tab), borrow(wv_tab)
+    work = borrow(scratch[:N_ANG])
+    pose = borrow(scratch[N_ANG:].reshape((n_st, N_POSE)))
     feather = feathering_on(beat)
     for i in range(n_t):
         t = (i0 + i) * dt
-        flap, stroke = wing_angles(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_tab[i], work)
+        ang_i = ang_b[i]
+        flap, stroke = wing_angles(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_i, work)
         if feather:  # the accelerations with zc = 0: a bird's w' zc' term is left out
-            wing_accelerations(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_tab[i], work)
-        wing_pose(ang_tab[i], stations, shoulder, pose)
-        twist_trig(pose, tw_tab[i])
+            wing_accelerations(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_i, work)
+        wing_pose(ang_i, stations, shoulder, pose)
+        twist_trig(pose, tw_b[i])
         cd0, _ = blended(phases, t, PH_CD0)
-        wv_tab[i, W_FLAP], wv_tab[i, W_STROKE] = flap, stroke
-        wv_tab[i, W_CD0], wv_tab[i, W_PHASE] = cd0, phase_index(phases, t)
+        wv_b[i, W_FLAP], wv_b[i, W_STROKE] = flap, stroke
+        wv_b[i, W_CD0], wv_b[i, W_PHASE] = cd0, phase_index(phases, t)
+    keep(scratch)
     return ang_tab, tw_tab, wv_tab
 
 
