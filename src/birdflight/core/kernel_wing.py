@@ -206,8 +206,12 @@ def wing_body(km_p, stations, shoulder, ang, pose, wv, twist, own_twist):
         mj = 2.0 * stations[j, ST_MASS]
         inertia += mj * ((pose[j, 17] - xcg) ** 2 + (pose[j, 18] - ycg) ** 2)
     wv[W_XCG], wv[W_YCG], wv[W_INERTIA] = xcg, ycg, inertia
-    wv[W_CBS], wv[W_CBP] = math.cos(ang[0]), math.cos(ang[1])
-    wv[W_CZS], wv[W_CZP] = math.cos(ang[2]), math.cos(ang[3])
+    # The segments' cos beta and cos zeta (Eqs 7, 8): wing_pose's frames hold them already, the
+    # normal's y and the chord's x (``geometry.segment_frame``), the same cosines of the same
+    # angles; a primaries' station is the last.  (Four cosines less an instant: in the sweep
+    # model each bird's wing is computed twice a step.)
+    wv[W_CBS], wv[W_CBP] = pose[0, 10], pose[n_st - 1, 10]
+    wv[W_CZS], wv[W_CZP] = pose[0, 12], pose[n_st - 1, 12]
 
 
 @njit(cache=True, fastmath=FASTMATH)
