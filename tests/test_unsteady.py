@@ -207,6 +207,57 @@ def test_separated_flow_past_stall_is_the_flat_plates_normal_force():
     assert mu == pytest.approx(-q * cn * math.sin(alpha))
 
 
+def _loads(alpha, alpha_lag, stall=True, cd0=0.02):
+    """A section's (n, mu, q) at Eq. 9 angle ``alpha``, the flight path along the chord
+    direction of zero angle: the air meets the chord at ``alpha`` (the inflow from behind
+    past 90 deg), lagged angle ``alpha_lag``."""
+    vb, vc = -U * math.sin(alpha), U * math.cos(alpha)  # chord angle 0: alpha = -atan2(vb, vc)
+    n, mu, _ = A.unsteady_loads(
+        RHO, CHORD, vb, vc, 0.0, alpha_lag, 0.0, 4.75, math.radians(-4.0), cd0, stall, 1.2,
+        0.05, 1.0, 1.98,
+    )  # fmt: skip
+    return n, mu, 0.5 * RHO * U**2 * CHORD
+
+
+@pytest.mark.parametrize("stall", [True, False])
+@pytest.mark.parametrize("deg", [95.0, 120.0, 179.0, -100.0, -150.0])
+def test_reversed_flow_is_the_flat_plates_separated_force(stall, deg):
+    # The air meets the chord from behind: whatever the lag states and the stall switch, no
+    # circulation and no suction, C_dcf sin(alpha) normal to the chord and the profile drag
+    # along it toward the leading edge (the way the air runs).
+    alpha = math.radians(deg)
+    n, mu, q = _loads(alpha, alpha_lag=math.radians(8.0), stall=stall)
+    assert n == pytest.approx(q * 1.98 * math.sin(alpha), rel=1e-12)  # chord angle 0: n = N
+    assert mu == pytest.approx(q * 0.02, rel=1e-12)  # T forward along the chord
+    # The lag states' input there is the zero-lift angle: no circulation to follow.
+    assert A.lag_input(alpha, 0.3, -0.07) == -0.07
+    assert A.lag_input(math.radians(89.0), 0.3, -0.07) == 0.3
+
+
+def test_reversed_flow_turns_on_continuously():
+    # Across the 90 deg switch (and the blend below it) the loads change by no more than
+    # their slope allows: no jump between angles 1.7e-5 rad apart, steady lag (alpha_lag = alpha).
+    grid = np.radians(np.linspace(70.0, 110.0, 40001))
+    step = grid[1] - grid[0]
+    for sign in (1.0, -1.0):
+        loads = np.array([_loads(sign * a, sign * a)[:2] for a in grid])
+        jumps = np.abs(np.diff(loads, axis=0)).max(axis=0)
+        q = 0.5 * RHO * U**2 * CHORD
+        # The blend's slope is bounded by 1.5/sin(10 deg) times the branches' difference
+        # (<= 2.1 q): each sample step may move the loads by at most ~18 q step.
+        assert jumps.max() < 20.0 * q * step, jumps
+        # Past 90 deg it is the separated force exactly; below 80 deg the forward flow's.
+        i90 = np.searchsorted(grid, math.radians(90.0) + 1e-9)
+        n90, mu90 = loads[i90]
+        assert n90 == pytest.approx(q * 1.98 * math.sin(sign * grid[i90]), rel=1e-9)
+        assert mu90 == pytest.approx(q * 0.02, rel=1e-9)
+    # Below the band: stalled forward flow, the profile drag toward the trailing edge.
+    a79 = math.radians(79.0)
+    n79, mu79, q = _loads(a79, a79)
+    assert n79 == pytest.approx(q * 1.98 * math.sin(a79), rel=1e-12)
+    assert mu79 == pytest.approx(-q * 0.02, rel=1e-12)
+
+
 # --- The whole bird, through the kernel -----------------------------------------------------
 
 
@@ -586,3 +637,25 @@ def test_feathering_is_planar_only():
     data["beat"]["feathering_tip"] = 0.5
     with pytest.raises(ValueError, match="feathering_tip: the dynamic twist"):
         type(scn).model_validate(data)
+
+
+def test_lag_states_stay_within_the_chords_quarter_plane_through_reversed_flow():
+    # The feathered eagle at 10 m/s: its tips meet the air from behind in the upstroke and
+    # their local speed passes near zero at the turn.  The lagged angle follows the
+    # three-quarter-chord angle of forward flow (within 90 deg of the chord) or relaxes toward
+    # the zero-lift angle in reversed flow, so it never leaves +-90 deg (before: 705 deg).
+    from birdflight.core.tunnel import tunnel
+    from birdflight.scenario import load
+
+    from .conftest import ROOT
+
+    scn = load(ROOT / "scenarios" / "eagle_handcrafted.toml")
+    scn = scn.model_copy(
+        update={
+            "aero": scn.aero.model_copy(update={"model": "unsteady"}),
+            "beat": scn.beat.model_copy(update={"feathering_root": 0.33, "feathering_tip": 1.0}),
+        }
+    )
+    res = tunnel(scn, 10.0, math.radians(5.0), cycles=2, warmup=2)
+    assert res.station_alpha is not None
+    assert np.abs(res.station_alpha).max() <= 0.5 * math.pi

@@ -102,12 +102,17 @@ def three_quarter_chord(
     the section travels its semichords.
 
     The chord's nose-up rotation at ``pitch_rate`` about the quarter chord moves the air's
-    normal velocity at three quarters of the chord by c q / 2: alpha_3/4 = alpha + c q / (2U)
-    (Theodorsen 1935, pivot at a = -1/2)."""
+    normal velocity at three quarters of the chord by c q / 2 (Theodorsen 1935, pivot at
+    a = -1/2): the air there meets the chord at alpha_3/4 = atan2(U sin alpha + c q / 2,
+    U cos alpha), alpha + c q / (2U) for small angles.  The angle of that velocity, not the
+    small-angle sum, keeps alpha_3/4 within 90 deg of the chord while the air runs along it
+    from the leading edge: where the local speed U falls near zero (a tip at the upstroke's
+    turn) the sum grew to hundreds of degrees, and the lag states with it."""
     u = math.sqrt(v_beta * v_beta + v_chord * v_chord)
     if u < 1e-9:
         return alpha, 0.0
-    return alpha + 0.5 * chord * pitch_rate / u, 2.0 * u / chord
+    a34 = math.atan2(u * math.sin(alpha) + 0.5 * chord * pitch_rate, u * math.cos(alpha))
+    return a34, 2.0 * u / chord
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -131,6 +136,25 @@ def lag_update(y: float, a_start: float, a_end: float, rate: float, dt: float) -
         return y + h * (a_start - y) + 0.5 * h * (a_end - a_start)
     e = math.exp(-h)
     return a_end + (y - a_start) * e - (a_end - a_start) * (1.0 - e) / h
+
+
+#: The band of angle of attack below 90 deg over which a section's loads turn to those of
+#: reversed flow (``unsteady_loads``), and the cosine of its lower end.
+REVERSE_BAND = math.radians(10.0)
+REVERSE_BLEND_COS = math.sin(REVERSE_BAND)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def lag_input(alpha: float, a34: float, zero_lift: float) -> float:
+    """The angle the lag states follow: the three-quarter-chord angle ``a34`` in forward flow;
+    in reversed flow (|alpha| > 90 deg, Eq. 9's angle within 90 deg of +-180) the zero-lift
+    angle, since the section carries no attached circulation there: the states relax toward
+    none at their own rates, and when the flow turns forward again the circulation builds from
+    what is left as Wagner's indicial function says (``unsteady_loads``)."""
+    a = abs(alpha)
+    if a >= 0.5 * math.pi and a <= 1.5 * math.pi:
+        return zero_lift
+    return a34
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -170,6 +194,14 @@ def unsteady_loads(
     sigma alpha sqrt(1 + alpha^2), 45 % too large at the 60 deg a fast beat's tips meet:
     docs/validation.md.)  Past stall (|C_n,att| > C_L,max) the attached share falls smoothly
     to 0 over the next 10 % of C_L,max, and with it the suction.
+
+    Reversed flow (the air meets the chord from behind, |alpha| > 90 deg with alpha Eq. 9's
+    angle, chord_angle - atan2(v_beta, v_chord)): no attached circulation and no suction, the
+    flat plate's separated normal force N = q C_dcf sin(alpha) at the instantaneous angle
+    (Hoerner 1965: a plate's force stands normal to it whichever edge meets the air), and the
+    profile drag along the chord toward the leading edge, the way the air runs.  Between
+    |alpha| = 90 - REVERSE_BAND and 90 deg the forward-flow loads give way to these smoothly
+    (a cubic blend in cos alpha), so the force is continuous as the flow turns round.
     """
     u2 = v_beta * v_beta + v_chord * v_chord
     q = 0.5 * rho * u2 * chord
@@ -191,6 +223,15 @@ def unsteady_loads(
     cn = att * f_att * math.cos(a_s) + (1.0 - att) * crossflow * math.sin(alpha_lag)
     ct = att * suction * f_att * math.sin(a_s) - profile_drag
     c_, s_ = math.cos(chord_angle), math.sin(chord_angle)
+    if u > 1e-9:
+        # Reversed flow: cos and sin of Eq. 9's alpha from the chord's angle and the inflow's.
+        cos_a = (c_ * v_chord + s_ * v_beta) / u
+        x = cos_a / REVERSE_BLEND_COS
+        if x < 1.0:
+            r = 1.0 if x <= 0.0 else 1.0 - x * x * (3.0 - 2.0 * x)  # the reversed share
+            sin_a = (s_ * v_chord - c_ * v_beta) / u
+            cn += r * (crossflow * sin_a - cn)
+            ct += r * (profile_drag - ct)
     return q * (ct * s_ + cn * c_), q * (ct * c_ - cn * s_), cn
 
 

@@ -14,6 +14,7 @@ from numba import njit
 
 from .aero import (
     angle_of_attack,
+    lag_input,
     lag_update,
     lagged_angle,
     section_coefficients,
@@ -181,6 +182,7 @@ def derivatives(
             chord = pose[j, 16]
             q_c = chord_rate(stations, j, ang, pose, dth) + q_d
             a34, rate = three_quarter_chord(alpha, chord, q_c, v_beta, v_chord)
+            a34 = lag_input(alpha, a34, p[P_ALPHA0])  # reversed flow: no circulation
             base = N_STATE + N_LAG * j
             if stage == 2:
                 r_mid = 0.5 * (lagw[j, 1] + rate)

@@ -11,6 +11,7 @@ from numba import njit, prange
 
 from .aero import (
     angle_of_attack,
+    lag_input,
     lagged_angle,
     section_coefficients,
     three_quarter_chord,
@@ -90,6 +91,7 @@ def station_diagnostics(km_p, beat, stations, phases, keys, turb, shoulder, rec,
             if unsteady:
                 q_c = chord_rate(stations, j, ang, pose, dth) + q_d
                 a34, _ = three_quarter_chord(alpha, chord, q_c, v_beta, v_chord)
+                a34 = lag_input(alpha, a34, p[P_ALPHA0])
                 k = N_STATE + N_LAG * j
                 a_lag = lagged_angle(a34, s[k], s[k + 1], s[k + 2], p[P_LA1], p[P_LA2], p[P_LA3])
                 n_load, mu, _ = unsteady_loads(
