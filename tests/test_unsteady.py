@@ -659,3 +659,94 @@ def test_lag_states_stay_within_the_chords_quarter_plane_through_reversed_flow()
     res = tunnel(scn, 10.0, math.radians(5.0), cycles=2, warmup=2)
     assert res.station_alpha is not None
     assert np.abs(res.station_alpha).max() <= 0.5 * math.pi
+
+
+# --- In three dimensions (kernel_sixdof: each wing's lag states, the feathering) ------------
+
+
+def _moment_eagle_3d_ready(dynamics: str = "planar", **initial: float):
+    """The moment eagle, unsteady and feathered (0.33-1.0), without the added mass (planar
+    only), 2 s."""
+    from birdflight.scenario import load
+
+    from .conftest import ROOT, with_
+
+    base = load(ROOT / "scenarios" / "eagle_moment.toml")
+    return with_(
+        base,
+        aero={"model": "unsteady", "added_mass": False},
+        beat={"feathering_root": 0.33, "feathering_tip": 1.0},
+        simulation={"duration": 2.0, "dynamics": dynamics},
+        initial=initial,
+    )
+
+
+def test_unsteady_feathered_flight_in_3d_stays_in_its_plane_and_reproduces_the_planar():
+    # The same sections summed in another order (the 3-D kernel's body-frame vectors): the
+    # flights differ by round-off only (measured 7e-15 m, 5e-16 rad), so tests/test_sixdof.py's
+    # reproduction bounds apply; a wrong chord rate, lag slot or mirror copy moves them by mm.
+    from birdflight.core import kernel as K
+    from birdflight.core.flight import fly
+
+    from .conftest import with_
+    from .test_sixdof import DRIFT, REPRO_M, REPRO_RAD, euler, extra
+
+    scn = _moment_eagle_3d_ready()
+    flat = fly(scn).rec
+    rec = fly(with_(scn, simulation={"dynamics": "6dof"})).rec
+    assert rec.shape[0] == flat.shape[0]
+    for slot in (K.S_X, K.S_Y, K.S_VX, K.S_VY):
+        assert np.max(np.abs(rec[:, 1 + slot] - flat[:, 1 + slot])) < REPRO_M, slot
+    assert np.max(np.abs(rec[:, 1 + K.S_TH] - flat[:, 1 + K.S_TH])) < REPRO_RAD
+    assert np.max(np.abs(extra(rec, K.S3_Z))) < DRIFT
+    assert np.max(np.abs(euler(rec)[:, 2])) < DRIFT  # no roll
+    # Each wing's lag states are the planar flight's (right, then left: the same).
+    n_lag = K.N_LAG * packing_stations(scn)
+    lag3 = rec[:, K.N_REC + K.N_SIXDOF :]
+    lag2 = flat[:, K.N_REC : K.N_REC + n_lag]
+    assert np.max(np.abs(lag3[:, :n_lag] - lag2)) < REPRO_RAD
+    assert np.max(np.abs(lag3[:, n_lag:] - lag2)) < REPRO_RAD
+
+
+def packing_stations(scn) -> int:
+    from birdflight.core import packing
+
+    return int(packing.pack(scn).stations.shape[0])
+
+
+def test_unsteady_rolled_starts_fly_mirror_images_with_each_wings_own_lag():
+    # Rolled 6 deg right and left: the wings differ (the banked body sideslips), each with its
+    # own lag states; the two flights are mirror images (Z and the left/right states swap).
+    from birdflight.core import kernel as K
+    from birdflight.core.flight import fly
+
+    from .test_sixdof import REPRO_M, extra
+
+    right = fly(_moment_eagle_3d_ready("6dof", roll_angle=0.1))
+    left = fly(_moment_eagle_3d_ready("6dof", roll_angle=-0.1))
+    zr, zl = extra(right.rec, K.S3_Z), extra(left.rec, K.S3_Z)
+    assert np.max(np.abs(zr)) > 0.05  # it does turn away from its plane
+    assert np.max(np.abs(zr + zl)) < REPRO_M
+    for slot in (K.S_X, K.S_Y):
+        assert np.max(np.abs(right.rec[:, 1 + slot] - left.rec[:, 1 + slot])) < REPRO_M
+    n_lag = K.N_LAG * packing_stations(right.scenario)
+    lr = right.rec[:, K.N_REC + K.N_SIXDOF :]
+    ll = left.rec[:, K.N_REC + K.N_SIXDOF :]
+    assert np.max(np.abs(lr[:, :n_lag] - lr[:, n_lag:])) > 1e-4  # the wings' lags differ
+    assert np.max(np.abs(lr[:, :n_lag] - ll[:, n_lag:])) < 1e-9  # and mirror
+    assert np.max(np.abs(lr[:, n_lag:] - ll[:, :n_lag])) < 1e-9
+
+
+def test_three_d_refuses_the_added_mass_and_feathering_with_unequal_wings():
+    from birdflight.core.params import Scenario
+
+    with pytest.raises(ValueError, match="added mass"):
+        Scenario(simulation={"dynamics": "6dof"}, aero={"model": "unsteady"})
+    Scenario(simulation={"dynamics": "6dof"}, aero={"model": "unsteady", "added_mass": False})
+    Scenario(simulation={"dynamics": "6dof"}, beat={"feathering_tip": 1.0})
+    with pytest.raises(ValueError, match="asymmetry"):
+        Scenario(
+            simulation={"dynamics": "6dof"},
+            beat={"feathering_tip": 1.0},
+            asymmetry={"twist_right": 0.01},
+        )

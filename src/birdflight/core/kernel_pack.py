@@ -203,6 +203,9 @@ def pack_given(scn: Scenario) -> KernelModel:
         # state after the planar slots, the body and head's inertia tensor, and the attitude
         # the hand-crafted model holds.
         p[P_SIXDOF], p[P_NEXTRA] = 1.0, float(N_SIXDOF)
+        if a.model == "unsteady":  # each wing's lag states after the 3-D slots; no added mass
+            p[P_NEXTRA] += 2 * N_LAG * stations.shape[0]
+            p[P_AMASS] = 0.0
         p[P_IXX], p[P_IYY], _, p[P_IXY] = bird_body_inertia(b)
         p[P_ROLL0], p[P_YAW0] = scn.initial.roll_angle, scn.initial.yaw_angle
         p[P_TAIL_TWIST] = tl.twist

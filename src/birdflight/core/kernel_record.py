@@ -24,6 +24,7 @@ from .kernel_wing import W_CD0, W_YCG, held_wing, wing_scratch
 from .layout import (
     N_LAG,
     N_REC,
+    N_SIXDOF,
     N_STATE,
     P_ALPHA0,
     P_CDCF,
@@ -39,6 +40,7 @@ from .layout import (
     P_RGAS,
     P_RHO0,
     P_SIGMA,
+    P_SIXDOF,
     P_STALL,
     P_T0,
     P_UNSTEADY,
@@ -63,6 +65,7 @@ def station_diagnostics(km_p, beat, stations, phases, keys, turb, shoulder, rec,
     n_st = stations.shape[0]
     unsteady = p[P_UNSTEADY] > 0.5
     n_extra = int(p[P_NEXTRA])
+    lag0 = N_STATE + (N_SIXDOF if p[P_SIXDOF] > 0.5 else 0)  # the lag states' first slot
     for b in prange(rec.shape[0]):
         s = np.zeros(N_STATE + n_extra)
         for q in range(N_STATE):
@@ -92,7 +95,7 @@ def station_diagnostics(km_p, beat, stations, phases, keys, turb, shoulder, rec,
                 q_c = chord_rate(stations, j, ang, pose, dth) + q_d
                 a34, _ = three_quarter_chord(alpha, chord, q_c, v_beta, v_chord)
                 a34 = lag_input(alpha, a34, p[P_ALPHA0])
-                k = N_STATE + N_LAG * j
+                k = lag0 + N_LAG * j  # the right wing's (the 3-D left wing's follow)
                 a_lag = lagged_angle(a34, s[k], s[k + 1], s[k + 2], p[P_LA1], p[P_LA2], p[P_LA3])
                 n_load, mu, _ = unsteady_loads(
                     rho, chord, v_beta, v_chord, pose[j, 15] + th_d + geo, a_lag, q_c, p[P_SIGMA],

@@ -20,7 +20,7 @@ from .jit import FASTMATH
 from .kernel_air import air_impulse
 from .kernel_body import add_added_mass, bird_impulse, bird_rates, derivatives
 from .kernel_pack import KernelModel, pack_given
-from .kernel_sixdof import initial_state6, simulate6_parallel, simulate6_serial
+from .kernel_sixdof import initial_state6, settle6, simulate6_parallel, simulate6_serial
 from .kernel_wing import angle_table, held_wing, wing, wing_scratch, wing_table
 from .layout import (
     D_INERTIA,
@@ -560,11 +560,18 @@ def initial_state(scn: Scenario, n: int = 1) -> np.ndarray:
         body = ini.body_angle
         if scn.control.model == "handcrafted":
             body = scn.control.body_angle[0][1] if len(scn.control.body_angle) else 0.0
-        return initial_state6(
+        s6 = initial_state6(
             ini.heading, (ini.position[0], ini.position[1], 0.0), ini.speed, ini.climb_angle,
             body, ini.roll_angle, ini.yaw_angle, ini.sideslip_angle,
             scn.beat.sweep_secondaries_init, n,
         )  # fmt: skip
+        if scn.aero.model != "unsteady":
+            return s6
+        km6 = pack_given(scn)  # each wing's lag states, started steady
+        s = np.zeros((n, N_STATE + int(km6.p[P_NEXTRA])))
+        s[:, : s6.shape[1]] = s6
+        settle6(*km6, s, 0.0, np.zeros(n))
+        return s
     unsteady = scn.aero.model == "unsteady"
     km = pack_given(scn) if unsteady else None  # its lag states' count
     s = np.zeros((n, N_STATE + (int(km.p[P_NEXTRA]) if km is not None else 0)))

@@ -9,7 +9,9 @@ are its batch runners (``kernel_run.simulate`` picks them when ``P_SIXDOF`` is s
 
 The attitude q turns body vectors into world ones.  The planar state's slots keep their
 meaning (``S_DTH`` is the body rate about body z, ``S_TH`` the pitch read from q after each
-step); ``layout.SIXDOF`` holds the rest.  The unsteady model (O7) stays planar.
+step); ``layout.SIXDOF`` holds the rest.  The unsteady model (O7) runs per wing: each wing's
+N_LAG lag states a station follow after them (right wing, then left; its added mass is planar
+only), and both models feather the sections.
 """
 
 from __future__ import annotations
@@ -20,13 +22,24 @@ import types
 import numpy as np
 from numba import njit, prange
 
-from .aero import angle_of_attack, section_coefficients, section_loads
+from .aero import (
+    angle_of_attack,
+    lag_input,
+    lag_update,
+    lagged_angle,
+    section_coefficients,
+    section_loads,
+    three_quarter_chord,
+    unsteady_loads,
+)
 from .atmosphere import density
 from .control import MODEL_HANDCRAFTED, MODEL_MOMENT, MODEL_SWEEP, cg_shift, keyframe_eval, pd_servo
-from .geometry import ST_MASS, ST_WEIGHT, wing_pose
+from .geometry import ST_FRAC, ST_MASS, ST_WEIGHT, wing_pose
 from .jit import FASTMATH
-from .kernel_air import air_wind
+from .kernel_air import air_wind, feathering
 from .kernel_wing import (
+    PO_DEY,
+    PO_KAPPA,
     W_CD0,
     W_FLAP,
     W_INERTIA,
@@ -34,6 +47,7 @@ from .kernel_wing import (
     W_STROKE,
     W_XCG,
     W_YCG,
+    held_wing,
     own_wing,
     wing,
     wing_scratch,
@@ -61,6 +75,7 @@ from .layout import (
     D_XCG,
     D_YCG,
     N_DIAG,
+    N_LAG,
     N_REC,
     N_STATE,
     P_ALPHA0,
@@ -71,6 +86,7 @@ from .layout import (
     P_BMEANP,
     P_BRAKE_DCD,
     P_CDA,
+    P_CDCF,
     P_CLMAX,
     P_DA_L,
     P_DA_R,
@@ -85,6 +101,7 @@ from .layout import (
     P_E,
     P_EFFORT,
     P_EOMEGA,
+    P_ETA,
     P_F,
     P_G,
     P_G14,
@@ -105,6 +122,12 @@ from .layout import (
     P_KPS,
     P_KQ,
     P_L,
+    P_LA1,
+    P_LA2,
+    P_LA3,
+    P_LB1,
+    P_LB2,
+    P_LB3,
     P_MASS,
     P_MBH,
     P_MODEL,
@@ -127,6 +150,7 @@ from .layout import (
     P_TAIL_TWIST,
     P_TAIL_X,
     P_TAIL_Y,
+    P_UNSTEADY,
     P_XBH,
     P_YAW0,
     P_YAW_SCHED,
@@ -272,15 +296,24 @@ def inertia_tensor(km_p, stations, pose, wv):
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def wing_loads(
-    km_p, stations, pose, sd, times, planar, ubx, uby, ubz, wx, wy, wz, x_ref, ycg, zref, geo,
-    cg_, sg_, rho, cd0,
+    km_p, stations, ang, pose, sd, times, planar, ubx, uby, ubz, wx, wy, wz, x_ref, ycg, zref,
+    geo, cg_, sg_, rho, cd0, airspeed, s, lag0, lagw, lrow, stage, s0, dt,
 ):  # fmt: skip
     """One wing's loads in the body frame, ``times`` over: force (3), moment about the moment
     reference (3), and the planar sums of Eqs 4-5 and the beat's power.  ``sd`` is +1 for the
     right wing (``pose``), -1 for the left, its mirror (z -> -z).  ``planar``: the lateral
-    parts are left out (the mirror wing cancels them)."""
+    parts are left out (the mirror wing cancels them).
+
+    Both models feather the sections (O7 item 7, ``kernel_air.feathering``).  The unsteady
+    model (O7) reads this wing's lag states from ``s[lag0:]`` (N_LAG a station) and keeps its
+    three-quarter-chord angles and rates 2U/c in ``lagw[lrow:lrow + J]``, as
+    ``kernel_body.derivatives`` does: at ``stage`` 2 it advances the states of ``s0`` over
+    ``dt`` into ``s``.  The chord's nose-up rotation rate is its twist rate and the body's
+    rotation about the span axis e, omega . e on the right wing; on the left, the mirror
+    image, (-omega_x, -omega_y, omega_z) . e in the right wing's coordinates."""
     p = km_p
     stall = p[P_STALL] > 0.5
+    unsteady = p[P_UNSTEADY] > 0.5
     fx = fy = fz = 0.0
     mx = my = mz = 0.0
     thrust = normal = power = 0.0
@@ -300,11 +333,37 @@ def wing_loads(
         v_zeta = vx * pose[j, 12] + vy * pose[j, 13] + vz * cz_  # V_zeta, along the chord
         v_beta = vx * pose[j, 9] + vy * pose[j, 10] + vz * nz_  # V_beta, up positive
         v_chord = v_free + v_zeta
-        alpha = angle_of_attack(pose[j, 15], geo, v_beta, v_chord)  # Eq. 9
-        cl, cd = section_coefficients(
-            alpha, p[P_SIGMA], p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND]
-        )
-        n_load, mu = section_loads(rho, pose[j, 16], v_beta, v_chord, cl, cd)  # Eqs 7-8
+        th_d, q_d = feathering(pose, j, v_zeta, v_chord, ubx, uby, airspeed)  # O7 item 7
+        twist_j = pose[j, 15] + th_d
+        alpha = angle_of_attack(twist_j, geo, v_beta, v_chord)  # Eq. 9
+        if unsteady:  # O7, as kernel_body.derivatives
+            chord = pose[j, 16]
+            fr = stations[j, ST_FRAC]
+            q_c = fr * ang[10] if stations[j, 0] == 0.0 else ang[10] + fr * ang[11]
+            q_c += sd * (wx * pose[j, 6] + wy * pose[j, 7]) + wz * pose[j, 8] + q_d
+            a34, rate = three_quarter_chord(alpha, chord, q_c, v_beta, v_chord)
+            a34 = lag_input(alpha, a34, p[P_ALPHA0])  # reversed flow: no circulation
+            base = lag0 + N_LAG * j
+            row = lrow + j
+            if stage == 2:
+                r_mid = 0.5 * (lagw[row, 1] + rate)
+                y1 = lag_update(s0[base], lagw[row, 0], a34, p[P_LB1] * r_mid, dt)
+                y2 = lag_update(s0[base + 1], lagw[row, 0], a34, p[P_LB2] * r_mid, dt)
+                y3 = lag_update(s0[base + 2], lagw[row, 0], a34, p[P_LB3] * r_mid, dt)
+                s[base], s[base + 1], s[base + 2] = y1, y2, y3
+            else:
+                y1, y2, y3 = s[base], s[base + 1], s[base + 2]
+                lagw[row, 0], lagw[row, 1] = a34, rate
+            a_lag = lagged_angle(a34, y1, y2, y3, p[P_LA1], p[P_LA2], p[P_LA3])
+            n_load, mu, _ = unsteady_loads(
+                rho, chord, v_beta, v_chord, twist_j + geo, a_lag, q_c, p[P_SIGMA],
+                p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND], p[P_ETA], p[P_CDCF],
+            )  # fmt: skip
+        else:
+            cl, cd = section_coefficients(
+                alpha, p[P_SIGMA], p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND]
+            )
+            n_load, mu = section_loads(rho, pose[j, 16], v_beta, v_chord, cl, cd)  # Eqs 7-8
         ft = mu * cz_j * wgt  # Eq. 4: along the flight path
         fn = n_load * cb_j * wgt  # Eq. 5: normal to it
         fxb = ft * cg_ + fn * sg_
@@ -408,14 +467,18 @@ def asym_wings(km_p, stations, shoulder, ang, flap, pose_r, pose_l, ang_s, dtw_c
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def rates6(
-    km_p, stations, shoulder, keys, turb, s, setpoint, effort, t, ang, pose, wv, diag, f3, out
-):
+    km_p, stations, shoulder, keys, turb, s, setpoint, effort, t, ang, pose, wv, diag, f3, out,
+    lagw, stage, s0, dt,
+):  # fmt: skip
     """Rates of the 3-D state ``s`` (N_STATE6,) at time t into ``out``; fills ``diag`` (the
     planar diagnostics, forces resolved in the plane-of-symmetry wind frame) and ``f3``.
 
     The quaternion's slots of ``out`` are left 0: ``simulate_bird6`` turns the attitude by the
     body rates itself.  ``ang``, ``pose`` and ``wv`` are the right wing's at the same instant
-    (``wing``); the left wing is its mirror image."""
+    (``wing``); the left wing is its mirror image.  The unsteady model's lag states (after
+    N_STATE6: the right wing's, then the left's) are handled as ``kernel_body.derivatives``
+    handles the planar ones, with ``lagw`` (2 J, 2) and ``stage``, ``s0``, ``dt``; with mirror
+    wings the left wing's are the right's, copied."""
     p = km_p
     model = int(p[P_MODEL])
     qw, qx, qy, qz, wx, wy, wz, dwx_k, dwy_k, dwz_k = pose_of(km_p, keys, s, t)
@@ -470,12 +533,18 @@ def rates6(
     # symmetry, exactly): so a planar flight flown with them keeps the mirror shortcut below
     # and stays in its plane exactly, as without them.
     asym = p[P_ASYM] > 0.5 or dtw_c != 0.0 or dac != 0.0
+    pose_in = pose
     if asym:  # the wings differ: each its own pose, the cg off the mid-plane
         pose_r, pose_l = np.empty_like(pose), np.empty_like(pose)
         xcg, ycg, zcg, ixx, iyy, izz, ixy, ixz, iyz = asym_wings(
             km_p, stations, shoulder, ang, wv[W_FLAP], pose_r, pose_l, np.empty(12), dtw_c, dac
         )
         pose = pose_r
+        # The feathering's inputs (O7 item 7): the shared wing's heave columns, for both.
+        for j in range(stations.shape[0]):
+            for c in range(PO_KAPPA, PO_DEY + 1):
+                pose_r[j, c] = pose_in[j, c]
+                pose_l[j, c] = pose_in[j, c]
     else:
         xcg, ycg, zcg = wv[W_XCG], wv[W_YCG], 0.0
         ixx, iyy, izz, ixy = inertia_tensor(km_p, stations, pose, wv)
@@ -493,14 +562,25 @@ def rates6(
     # are the right wing's mirrored bit for bit, so the right wing's are counted twice (the
     # same sums, without computing them again) and its lateral parts cancel.
     symmetric = ubz == 0.0 and wx == 0.0 and wy == 0.0 and not asym
+    n_st = stations.shape[0]
+    lag_r = N_STATE6  # the unsteady model's lag states: the right wing's, then the left's
+    lag_l = N_STATE6 + N_LAG * n_st
     fx, fy, fz, mx, my, mz, thrust, normal, power = wing_loads(
-        km_p, stations, pose, 1.0, 2.0 if symmetric else 1.0, symmetric, ubx, uby, ubz,
-        wx, wy, wz, x_ref, ycg, zcg, geo, cg_, sg_, rho, cd0,
+        km_p, stations, ang, pose, 1.0, 2.0 if symmetric else 1.0, symmetric, ubx, uby, ubz,
+        wx, wy, wz, x_ref, ycg, zcg, geo, cg_, sg_, rho, cd0, airspeed, s, lag_r, lagw, 0,
+        stage, s0, dt,
     )  # fmt: skip
+    if symmetric and p[P_UNSTEADY] > 0.5:  # the mirror wing's lag is the right wing's
+        if stage == 2:
+            for q in range(N_LAG * n_st):
+                s[lag_l + q] = s[lag_r + q]
+        else:
+            for j in range(n_st):
+                lagw[n_st + j, 0], lagw[n_st + j, 1] = lagw[j, 0], lagw[j, 1]
     if not symmetric:
         fx2, fy2, fz2, mx2, my2, mz2, th2, nm2, pw2 = wing_loads(
-            km_p, stations, pose_l, -1.0, 1.0, False, ubx, uby, ubz, wx, wy, wz, x_ref, ycg,
-            zcg, geo, cg_, sg_, rho, cd0,
+            km_p, stations, ang, pose_l, -1.0, 1.0, False, ubx, uby, ubz, wx, wy, wz, x_ref,
+            ycg, zcg, geo, cg_, sg_, rho, cd0, airspeed, s, lag_l, lagw, n_st, stage, s0, dt,
         )  # fmt: skip
         fx, fy, fz, mx, my, mz = fx + fx2, fy + fy2, fz + fz2, mx + mx2, my + my2, mz + mz2
         thrust, normal, power = thrust + th2, normal + nm2, power + pw2
@@ -671,6 +751,8 @@ def simulate_bird6(
     ang, work, twist, pose, wv = wing_scratch(n_st)
     diag = np.empty(N_DIAG)
     diag2 = np.empty(N_DIAG)
+    unsteady = km_p[P_UNSTEADY] > 0.5
+    lagw = np.empty((2 * n_st, 2))
     row = 0
     if handcrafted:
         set_keyed_attitude(km_p, keys, s, i0 * dt)
@@ -682,8 +764,9 @@ def simulate_bird6(
             ang, work, twist, pose, wv,
         )  # fmt: skip
         rates6(
-            km_p, stations, shoulder, keys, turb, s, setpoint, effort, t, a_, p_, w_, diag, f3, k1
-        )
+            km_p, stations, shoulder, keys, turb, s, setpoint, effort, t, a_, p_, w_, diag, f3, k1,
+            lagw, 1, s, dt,
+        )  # fmt: skip
         if (i % rec_every == 0 or i == n_steps) and row < n_rows:
             if i == n_steps:
                 row = n_rows - 1
@@ -709,7 +792,7 @@ def simulate_bird6(
         )  # fmt: skip
         rates6(
             km_p, stations, shoulder, keys, turb, tmp, setpoint, effort, t_next, a_, p_, w_,
-            diag2, f3, k2,
+            diag2, f3, k2, lagw, 2, s, dt,
         )  # fmt: skip
         qw, qx, qy, qz = s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ]
         if not handcrafted:
@@ -719,6 +802,9 @@ def simulate_bird6(
             qw, qx, qy, qz = quat_step(qw, qx, qy, qz, hx, hy, hz, dt)
         for q in range(ns):
             s[q] += 0.5 * dt * (k1[q] + k2[q])
+        if unsteady:  # the lag states the corrector advanced (exponential integration)
+            for q in range(N_STATE6, ns):
+                s[q] = tmp[q]
         s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ] = qw, qx, qy, qz
         if handcrafted:  # the attitude is given, not integrated
             set_keyed_attitude(km_p, keys, s, t_next)
@@ -794,14 +880,38 @@ def evaluate6(km_p, beat, stations, phases, keys, turb, shoulder, states, times,
         s = states[b]
         rate = np.empty(s.shape[0])
         diag = np.empty(N_DIAG)
+        lagw = np.empty((2 * n_st, 2))
         wing(
             km_p, beat, stations, phases, shoulder, times[b], s[S_ZC], s[S_DZC], 1.0, 0.0,
             ang, work, twist, pose, wv,
         )  # fmt: skip
         rates6(
             km_p, stations, shoulder, keys, turb, s, setpoints[b], 1.0, times[b], ang, pose, wv, diag,
-            out[b], rate,
+            out[b], rate, lagw, 1, s, 0.0,
         )  # fmt: skip
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def settle6(km_p, beat, stations, phases, keys, turb, shoulder, states, t, setpoints):
+    """The unsteady model's lag states of each 3-D state ``states[b]`` set steady at time t
+    (``kernel_run.settle_lag``'s twin): each wing's lagged angles equal to its
+    three-quarter-chord angles of that instant."""
+    n_st = stations.shape[0]
+    lagw = np.empty((2 * n_st, 2))
+    ang, work, twist, pose, wv = wing_scratch(n_st)
+    diag = np.empty(N_DIAG)
+    f3 = np.empty(N_F3)
+    for b in range(states.shape[0]):
+        s = states[b]
+        rate = np.empty(s.shape[0])
+        held_wing(km_p, beat, stations, phases, shoulder, s, t, ang, work, twist, pose, wv)
+        rates6(
+            km_p, stations, shoulder, keys, turb, s, setpoints[b], s[S_EFF], t, ang, pose, wv,
+            diag, f3, rate, lagw, 1, s, 0.0,
+        )  # fmt: skip
+        for j in range(2 * n_st):
+            for q in range(N_LAG):
+                s[N_STATE6 + N_LAG * j + q] = lagw[j, 0]
 
 
 def initial_state6(
@@ -854,6 +964,7 @@ __all__ = [
     "quat_step",
     "rates6",
     "rotation",
+    "settle6",
     "simulate6_parallel",
     "simulate6_serial",
     "simulate_bird6",

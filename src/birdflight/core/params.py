@@ -1526,25 +1526,26 @@ class Scenario(Frozen):
                             getattr(ini, key),
                         )
                     )
-        elif self.aero.model == "unsteady":
+        elif self.aero.model == "unsteady" and self.aero.added_mass:
             rules.append(
                 Rule(
-                    ("aero", "model"),
-                    "the unsteady model (O7) is planar only: its lag states and added mass "
-                    "are not written for a body in 3-D",
-                    '"quasi_steady", or simulation.dynamics = "planar"',
-                    self.aero.model,
+                    ("aero", "added_mass"),
+                    "the unsteady model's added mass (O7 item 5) is planar only: its impulse "
+                    "and the momentum exchange are not written for a body in 3-D (its lag "
+                    "states, suction and separated flow are, per wing)",
+                    'false in 3-D, or simulation.dynamics = "planar"',
+                    self.aero.added_mass,
                 )
             )
-        if sim.dynamics == "6dof":
+        if sim.dynamics == "6dof" and self.asymmetry.any:
             for key in ("feathering_root", "feathering_tip"):
                 if getattr(self.beat, key) != 0.0:
                     rules.append(
                         Rule(
                             ("beat", key),
-                            "the dynamic twist (O7) is planar only: the 3-D wing loads do "
-                            "not feather the sections",
-                            '0, or simulation.dynamics = "planar"',
+                            "the dynamic twist (O7 item 7) feathers both wings by the shared "
+                            "beat's heave: with [asymmetry] offsets the wings beat differently",
+                            "0, or no [asymmetry] offsets",
                             getattr(self.beat, key),
                         )
                     )
