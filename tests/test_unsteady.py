@@ -630,11 +630,15 @@ def test_vanishing_feathering_is_the_papers_flight_bit_for_bit(model):
     assert not np.array_equal(flight(0.5), ref)  # a real share does change it
 
 
-def test_feathering_is_planar_only():
+def test_feathering_in_3d_is_refused_only_with_unequal_wings():
+    # In 3-D both wings feather by the shared beat's heave (kernel_sixdof): with mirror wings
+    # it flies (the 3-D tests below), with [asymmetry] offsets it is refused.
     scn = _feathered("eagle_handcrafted.toml", "quasi_steady", 0.0, 0.0)
     data = scn.model_dump()
     data["simulation"]["dynamics"] = "6dof"
     data["beat"]["feathering_tip"] = 0.5
+    type(scn).model_validate(data)
+    data["asymmetry"]["twist_right"] = 0.01
     with pytest.raises(ValueError, match="feathering_tip: the dynamic twist"):
         type(scn).model_validate(data)
 
