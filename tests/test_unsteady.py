@@ -207,6 +207,57 @@ def test_separated_flow_past_stall_is_the_flat_plates_normal_force():
     assert mu == pytest.approx(-q * cn * math.sin(alpha))
 
 
+def _loads(alpha, alpha_lag, stall=True, cd0=0.02):
+    """A section's (n, mu, q) at Eq. 9 angle ``alpha``, the flight path along the chord
+    direction of zero angle: the air meets the chord at ``alpha`` (the inflow from behind
+    past 90 deg), lagged angle ``alpha_lag``."""
+    vb, vc = -U * math.sin(alpha), U * math.cos(alpha)  # chord angle 0: alpha = -atan2(vb, vc)
+    n, mu, _ = A.unsteady_loads(
+        RHO, CHORD, vb, vc, 0.0, alpha_lag, 0.0, 4.75, math.radians(-4.0), cd0, stall, 1.2,
+        0.05, 1.0, 1.98,
+    )  # fmt: skip
+    return n, mu, 0.5 * RHO * U**2 * CHORD
+
+
+@pytest.mark.parametrize("stall", [True, False])
+@pytest.mark.parametrize("deg", [95.0, 120.0, 179.0, -100.0, -150.0])
+def test_reversed_flow_is_the_flat_plates_separated_force(stall, deg):
+    # The air meets the chord from behind: whatever the lag states and the stall switch, no
+    # circulation and no suction, C_dcf sin(alpha) normal to the chord and the profile drag
+    # along it toward the leading edge (the way the air runs).
+    alpha = math.radians(deg)
+    n, mu, q = _loads(alpha, alpha_lag=math.radians(8.0), stall=stall)
+    assert n == pytest.approx(q * 1.98 * math.sin(alpha), rel=1e-12)  # chord angle 0: n = N
+    assert mu == pytest.approx(q * 0.02, rel=1e-12)  # T forward along the chord
+    # The lag states' input there is the zero-lift angle: no circulation to follow.
+    assert A.lag_input(alpha, 0.3, -0.07) == -0.07
+    assert A.lag_input(math.radians(89.0), 0.3, -0.07) == 0.3
+
+
+def test_reversed_flow_turns_on_continuously():
+    # Across the 90 deg switch (and the blend below it) the loads change by no more than
+    # their slope allows: no jump between angles 1.7e-5 rad apart, steady lag (alpha_lag = alpha).
+    grid = np.radians(np.linspace(70.0, 110.0, 40001))
+    step = grid[1] - grid[0]
+    for sign in (1.0, -1.0):
+        loads = np.array([_loads(sign * a, sign * a)[:2] for a in grid])
+        jumps = np.abs(np.diff(loads, axis=0)).max(axis=0)
+        q = 0.5 * RHO * U**2 * CHORD
+        # The blend's slope is bounded by 1.5/sin(10 deg) times the branches' difference
+        # (<= 2.1 q): each sample step may move the loads by at most ~18 q step.
+        assert jumps.max() < 20.0 * q * step, jumps
+        # Past 90 deg it is the separated force exactly; below 80 deg the forward flow's.
+        i90 = np.searchsorted(grid, math.radians(90.0) + 1e-9)
+        n90, mu90 = loads[i90]
+        assert n90 == pytest.approx(q * 1.98 * math.sin(sign * grid[i90]), rel=1e-9)
+        assert mu90 == pytest.approx(q * 0.02, rel=1e-9)
+    # Below the band: stalled forward flow, the profile drag toward the trailing edge.
+    a79 = math.radians(79.0)
+    n79, mu79, q = _loads(a79, a79)
+    assert n79 == pytest.approx(q * 1.98 * math.sin(a79), rel=1e-12)
+    assert mu79 == pytest.approx(-q * 0.02, rel=1e-12)
+
+
 # --- The whole bird, through the kernel -----------------------------------------------------
 
 
@@ -579,10 +630,127 @@ def test_vanishing_feathering_is_the_papers_flight_bit_for_bit(model):
     assert not np.array_equal(flight(0.5), ref)  # a real share does change it
 
 
-def test_feathering_is_planar_only():
+def test_feathering_in_3d_is_refused_only_with_unequal_wings():
+    # In 3-D both wings feather by the shared beat's heave (kernel_sixdof): with mirror wings
+    # it flies (the 3-D tests below), with [asymmetry] offsets it is refused.
     scn = _feathered("eagle_handcrafted.toml", "quasi_steady", 0.0, 0.0)
     data = scn.model_dump()
     data["simulation"]["dynamics"] = "6dof"
     data["beat"]["feathering_tip"] = 0.5
+    type(scn).model_validate(data)
+    data["asymmetry"]["twist_right"] = 0.01
     with pytest.raises(ValueError, match="feathering_tip: the dynamic twist"):
         type(scn).model_validate(data)
+
+
+def test_lag_states_stay_within_the_chords_quarter_plane_through_reversed_flow():
+    # The feathered eagle at 10 m/s: its tips meet the air from behind in the upstroke and
+    # their local speed passes near zero at the turn.  The lagged angle follows the
+    # three-quarter-chord angle of forward flow (within 90 deg of the chord) or relaxes toward
+    # the zero-lift angle in reversed flow, so it never leaves +-90 deg (before: 705 deg).
+    from birdflight.core.tunnel import tunnel
+    from birdflight.scenario import load
+
+    from .conftest import ROOT
+
+    scn = load(ROOT / "scenarios" / "eagle_handcrafted.toml")
+    scn = scn.model_copy(
+        update={
+            "aero": scn.aero.model_copy(update={"model": "unsteady"}),
+            "beat": scn.beat.model_copy(update={"feathering_root": 0.33, "feathering_tip": 1.0}),
+        }
+    )
+    res = tunnel(scn, 10.0, math.radians(5.0), cycles=2, warmup=2)
+    assert res.station_alpha is not None
+    assert np.abs(res.station_alpha).max() <= 0.5 * math.pi
+
+
+# --- In three dimensions (kernel_sixdof: each wing's lag states, the feathering) ------------
+
+
+def _moment_eagle_3d_ready(dynamics: str = "planar", **initial: float):
+    """The moment eagle, unsteady and feathered (0.33-1.0), without the added mass (planar
+    only), 2 s."""
+    from birdflight.scenario import load
+
+    from .conftest import ROOT, with_
+
+    base = load(ROOT / "scenarios" / "eagle_moment.toml")
+    return with_(
+        base,
+        aero={"model": "unsteady", "added_mass": False},
+        beat={"feathering_root": 0.33, "feathering_tip": 1.0},
+        simulation={"duration": 2.0, "dynamics": dynamics},
+        initial=initial,
+    )
+
+
+def test_unsteady_feathered_flight_in_3d_stays_in_its_plane_and_reproduces_the_planar():
+    # The same sections summed in another order (the 3-D kernel's body-frame vectors): the
+    # flights differ by round-off only (measured 7e-15 m, 5e-16 rad), so tests/test_sixdof.py's
+    # reproduction bounds apply; a wrong chord rate, lag slot or mirror copy moves them by mm.
+    from birdflight.core import kernel as K
+    from birdflight.core.flight import fly
+
+    from .conftest import with_
+    from .test_sixdof import DRIFT, REPRO_M, REPRO_RAD, euler, extra
+
+    scn = _moment_eagle_3d_ready()
+    flat = fly(scn).rec
+    rec = fly(with_(scn, simulation={"dynamics": "6dof"})).rec
+    assert rec.shape[0] == flat.shape[0]
+    for slot in (K.S_X, K.S_Y, K.S_VX, K.S_VY):
+        assert np.max(np.abs(rec[:, 1 + slot] - flat[:, 1 + slot])) < REPRO_M, slot
+    assert np.max(np.abs(rec[:, 1 + K.S_TH] - flat[:, 1 + K.S_TH])) < REPRO_RAD
+    assert np.max(np.abs(extra(rec, K.S3_Z))) < DRIFT
+    assert np.max(np.abs(euler(rec)[:, 2])) < DRIFT  # no roll
+    # Each wing's lag states are the planar flight's (right, then left: the same).
+    n_lag = K.N_LAG * packing_stations(scn)
+    lag3 = rec[:, K.N_REC + K.N_SIXDOF :]
+    lag2 = flat[:, K.N_REC : K.N_REC + n_lag]
+    assert np.max(np.abs(lag3[:, :n_lag] - lag2)) < REPRO_RAD
+    assert np.max(np.abs(lag3[:, n_lag:] - lag2)) < REPRO_RAD
+
+
+def packing_stations(scn) -> int:
+    from birdflight.core import packing
+
+    return int(packing.pack(scn).stations.shape[0])
+
+
+def test_unsteady_rolled_starts_fly_mirror_images_with_each_wings_own_lag():
+    # Rolled 6 deg right and left: the wings differ (the banked body sideslips), each with its
+    # own lag states; the two flights are mirror images (Z and the left/right states swap).
+    from birdflight.core import kernel as K
+    from birdflight.core.flight import fly
+
+    from .test_sixdof import REPRO_M, extra
+
+    right = fly(_moment_eagle_3d_ready("6dof", roll_angle=0.1))
+    left = fly(_moment_eagle_3d_ready("6dof", roll_angle=-0.1))
+    zr, zl = extra(right.rec, K.S3_Z), extra(left.rec, K.S3_Z)
+    assert np.max(np.abs(zr)) > 0.05  # it does turn away from its plane
+    assert np.max(np.abs(zr + zl)) < REPRO_M
+    for slot in (K.S_X, K.S_Y):
+        assert np.max(np.abs(right.rec[:, 1 + slot] - left.rec[:, 1 + slot])) < REPRO_M
+    n_lag = K.N_LAG * packing_stations(right.scenario)
+    lr = right.rec[:, K.N_REC + K.N_SIXDOF :]
+    ll = left.rec[:, K.N_REC + K.N_SIXDOF :]
+    assert np.max(np.abs(lr[:, :n_lag] - lr[:, n_lag:])) > 1e-4  # the wings' lags differ
+    assert np.max(np.abs(lr[:, :n_lag] - ll[:, n_lag:])) < 1e-9  # and mirror
+    assert np.max(np.abs(lr[:, n_lag:] - ll[:, :n_lag])) < 1e-9
+
+
+def test_three_d_refuses_the_added_mass_and_feathering_with_unequal_wings():
+    from birdflight.core.params import Scenario
+
+    with pytest.raises(ValueError, match="added mass"):
+        Scenario(simulation={"dynamics": "6dof"}, aero={"model": "unsteady"})
+    Scenario(simulation={"dynamics": "6dof"}, aero={"model": "unsteady", "added_mass": False})
+    Scenario(simulation={"dynamics": "6dof"}, beat={"feathering_tip": 1.0})
+    with pytest.raises(ValueError, match="asymmetry"):
+        Scenario(
+            simulation={"dynamics": "6dof"},
+            beat={"feathering_tip": 1.0},
+            asymmetry={"twist_right": 0.01},
+        )
