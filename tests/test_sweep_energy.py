@@ -119,14 +119,15 @@ def test_a_body_angle_step_settles_in_the_kernel(eagle: Scenario) -> None:
 def test_random_courses_at_10_deg_fly(eagle: Scenario) -> None:
     """A small version of benchmarks/user_courses.py for the sweep model under energy control
     (30 of its courses at +-10 deg, the eagle's L derived): no blow-ups, and the share that
-    works does not drop below the 26 of 30 measured (the benchmark's 200: 68.3 %; 17 of 30 and
-    52.8 % before the attitude loop's anti-wind-up, reversal guard and set-point rate limit)."""
+    works does not drop below the 27 of 30 measured with the pitch floor (26 of 30 without it;
+    17 of 30 before the attitude loop's anti-wind-up, reversal guard and set-point rate limit;
+    the benchmark's 200: docs/model.md)."""
     rows = [
         user_courses.fly_course(("sweep", 10.0, i, "energy", [], ["control.cg_shift_limit"]))
         for i in range(30)
     ]
     assert all(r["blew_up"] is None for r in rows)
-    assert sum(r["works"] for r in rows) >= 26
+    assert sum(r["works"] for r in rows) >= 27
 
 
 def test_the_pigeon_switched_to_the_sweep_model_flies_its_course() -> None:
@@ -223,3 +224,77 @@ def test_the_integral_does_not_wind_up_on_a_limit(eagle: Scenario) -> None:
     loop.command(sp, d.speed, 0.0, d.effort, 0.1)
     assert loop.integral > before
     assert loop.command(sp, d.speed, 0.0, d.effort, 0.1) > low
+
+
+def test_the_pitch_floor_leaves_the_damper_its_share(eagle: Scenario) -> None:
+    """At each effort's floor the trim sweep plus DAMPER_SHARE of the damper's swing meets the
+    back stop (measured again from the kernel at three speeds and the beating efforts), and the
+    floor rises with the effort: the beat pitches the nose up, so the more effort, the less the
+    sweep can push the nose down."""
+    d = SA.design(eagle)
+    ts = SA.trim_sweeps(eagle, d)
+    tab = SA.held_table(eagle)
+    assert tab.alpha_floor is not None
+    km = SA._packed(eagle, None)
+    km.p[K.P_L] = d.cg_shift
+    hi = d.limits[1]
+    beating = tab.efforts > 0.0
+    for v in (0.9 * d.speed, d.speed, 1.3 * d.speed):
+        floor = tab.floor_at(v)
+        assert floor is not None
+        assert (np.diff(floor[beating]) > 0.0).all(), np.degrees(floor)
+        for e, a in zip(tab.efforts[beating], floor[beating], strict=True):
+            alpha = float(np.interp(e, tab.efforts, tab.forces(v, tab.weight)[0]))
+            z_level = ts.at(v, alpha, float(e))
+            need = SA.DAMPER_SHARE * SA.damper_swing(km, eagle, d, [(v, alpha, z_level, e)])[0]
+            # the floor is interpolated on the trim table's speeds: within a degree of sweep
+            assert ts.at(v, float(a), float(e)) + need == pytest.approx(hi, abs=math.radians(1.5))
+
+
+def test_energy_control_asks_only_for_what_the_sweep_holds(eagle: Scenario) -> None:
+    """Every (angle of attack, effort) the sweep model's table gives energy control lies at or
+    above that effort's floor, for normal forces from a push-over to a pull-up and thrusts from
+    the brake to more than the beat gives; and the full beat's thrust at speed is less than the
+    unlimited table's (the thrust the plan and the envelope count on)."""
+    from birdflight.core.energy import EnergyControl, trim_table
+
+    tab = EnergyControl(eagle).table
+    raw = trim_table(eagle)
+    assert tab.alpha_floor is not None and raw.alpha_floor is None
+    w = tab.weight
+    for v in (12.0, 14.0, 17.0, 20.0, 23.0):
+        floor = tab.floor_at(v)
+        assert floor is not None
+        for normal in (0.2 * w, 0.6 * w, w, 1.5 * w):
+            for thrust in (-40.0, -5.0, 0.0, 5.0, 10.0, 30.0):
+                alpha, effort, _ = tab.solve(v, normal, thrust)
+                least = float(np.interp(effort, tab.efforts, floor))
+                assert alpha >= least - 1e-9, (v, normal, thrust, math.degrees(alpha))
+    assert tab.thrust_range(20.0, w)[1] < raw.thrust_range(20.0, w)[1]
+    assert tab.thrust_range(20.0, w)[0] == pytest.approx(raw.thrust_range(20.0, w)[0])
+
+
+#: Courses of benchmarks/user_courses.py at +-25 deg whose first leg, a climb, the eagle passed
+#: 11.2, 8.0 and 7.5 m above before the pitch floor (seeds 30, 3 and 9: the body ran 14-30 deg
+#: above its set-point at full effort, docs/model.md "Effort and pitch authority").
+RAN_AWAY = {
+    "25-30": [[-56.6, 36.14], [-82.11, 37.91], [-119.32, 49.03], [-154.07, 37.13]],
+    "25-3": [[-46.51, 36.78], [-84.21, 30.81], [-110.78, 37.85], [-140.68, 27.91]],
+    "25-9": [[-50.54, 34.22], [-80.63, 34.67], [-112.92, 43.9], [-138.49, 38.15]],
+}
+
+
+@pytest.mark.parametrize("course", sorted(RAN_AWAY))
+def test_a_first_climb_no_longer_runs_away_upward(course: str) -> None:
+    """With the pitch floor the eagle passes P1 within 2 m (measured 0.7, 0.4 and 0.4 m), its
+    speed above 5 m/s and its body within 60 deg of its path up to there."""
+    d = tomllib.loads((ROOT / "scenarios/eagle_sweep.toml").read_text())
+    d["control"]["search"] = "energy"
+    d["control"].pop("cg_shift_limit")
+    d["targets"] = RAN_AWAY[course]
+    f = fly(from_dict(d))
+    p1 = f.targets[0]
+    assert p1.closest_distance <= 2.0
+    upto = f.t <= p1.closest_time
+    assert f.speed[upto].min() >= 5.0
+    assert np.degrees(np.abs(f.body_angle - f.climb_angle))[upto].max() < 60.0

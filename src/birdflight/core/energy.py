@@ -99,6 +99,11 @@ class TrimTable:
     normal_swing: np.ndarray
     weight: float
     mass: float
+    #: (nv, ne) rad or None: the least angle of attack at each speed and effort at which the
+    #: bird's pitch control holds it (the sweep model's: ``sweep_attitude.pitch_floor``).  Where
+    #: it is given, ``forces`` and everything built on it see only the efforts that can carry
+    #: the asked normal force at or above it (``_held``).
+    alpha_floor: np.ndarray | None = None
     #: The last speed asked of ``_at_speed`` and its answer, as one tuple in a one-item list
     #: (a control cycle asks several times at one speed; the studio's threads share a table,
     #: and reading or replacing the tuple is one step for each of them).
@@ -121,14 +126,65 @@ class TrimTable:
         self._memo[0] = (v, out)
         return out
 
-    def forces(self, v: float, normal: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """For each effort of the table: the angle of attack that gives the beat-mean normal
-        force ``normal`` at speed ``v`` (the highest-lift angle when none does), and the thrust
-        and power there.  Returns (alpha, thrust, power), each (ne,)."""
+    def floor_at(self, v: float) -> np.ndarray | None:
+        """The (ne,) least angles of attack (rad) the pitch control holds at speed ``v``
+        (``alpha_floor``, linear in speed), or None."""
+        if self.alpha_floor is None:
+            return None
+        sp = self.speeds
+        x = min(max(v, sp[0]), sp[-1])
+        i = max(min(int(np.searchsorted(sp, x)) - 1, len(sp) - 2), 0)
+        u = (x - sp[i]) / (sp[i + 1] - sp[i])
+        return np.asarray((1 - u) * self.alpha_floor[i] + u * self.alpha_floor[i + 1])
+
+    def held(
+        self, v: float, normal: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``forces`` with the effort of each column: (alpha, thrust, power, effort), each
+        (ne,).  Without ``alpha_floor`` the efforts are the table's.  With it, the efforts whose
+        angle of attack for ``normal`` lies below their floor are out of the pitch control's
+        reach: each such column is replaced by the edge of the efforts that reach it (the
+        effort where angle and floor meet, linear between columns), so the efforts run up to
+        that edge and no further.  When no effort reaches it, every column is the effort that
+        comes nearest, its angle raised to its floor (the wing then gives more than
+        ``normal``)."""
         th, no, pw = self._at_speed(v)
         ne = len(self.efforts)
         alpha, thrust, power = np.empty(ne), np.empty(ne), np.empty(ne)
         _invert(th, no, pw, self.alphas, normal, alpha, thrust, power)
+        effort = self.efforts.copy()
+        floor = self.floor_at(v)
+        if floor is None:
+            return alpha, thrust, power, effort
+        gap = alpha - floor  # >= 0: the pitch control holds this effort at this normal force
+        best = int(np.argmax(gap))
+        if gap[best] < 0.0:
+            a = float(floor[best])
+            t = float(np.interp(a, self.alphas, th[:, best]))
+            q = float(np.interp(a, self.alphas, pw[:, best]))
+            e = float(effort[best])
+            return np.full(ne, a), np.full(ne, t), np.full(ne, q), np.full(ne, e)
+        lo, hi = best, best
+        while lo > 0 and gap[lo - 1] >= 0.0:
+            lo -= 1
+        while hi < ne - 1 and gap[hi + 1] >= 0.0:
+            hi += 1
+        cols = (alpha, thrust, power, effort)
+        for inner, outer, rng in ((hi, hi + 1, range(hi + 1, ne)), (lo, lo - 1, range(lo))):
+            if 0 <= outer < ne:
+                u = gap[inner] / (gap[inner] - gap[outer])
+                edge = [(1 - u) * c[inner] + u * c[outer] for c in cols]
+                for k in rng:
+                    for c, x in zip(cols, edge, strict=True):
+                        c[k] = x
+        return alpha, thrust, power, effort
+
+    def forces(self, v: float, normal: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For each effort of the table: the angle of attack that gives the beat-mean normal
+        force ``normal`` at speed ``v`` (the highest-lift angle when none does), and the thrust
+        and power there.  Returns (alpha, thrust, power), each (ne,); with ``alpha_floor``,
+        those of ``held``."""
+        alpha, thrust, power, _ = self.held(v, normal)
         return alpha, thrust, power
 
     def solve(self, v: float, normal: float, thrust: float) -> tuple[float, float, float]:
@@ -136,8 +192,7 @@ class TrimTable:
         speed ``v``, the effort held within the table's (-1 to 1); returns (alpha, effort,
         thrust left over: what the effort could not give, positive when more was asked than the
         beat gives)."""
-        alpha, t_e, _ = self.forces(v, normal)
-        e = self.efforts
+        alpha, t_e, _, e = self.held(v, normal)
         if thrust <= t_e[0]:
             return float(alpha[0]), float(e[0]), float(thrust - t_e[0])
         if thrust >= t_e[-1]:
@@ -153,15 +208,15 @@ class TrimTable:
     def level(self, v: float) -> tuple[float, float, float] | None:
         """Level, steady flight at ``v``: (alpha, effort, beat-mean power W), None when the full
         beat cannot hold it (or the lift cannot carry the weight)."""
-        alpha, t_e, p_e = self.forces(v, self.weight)
+        alpha, t_e, p_e, eff = self.held(v, self.weight)
         _, no, _ = self._at_speed(v)
         if no.max(axis=0)[-1] < self.weight or t_e[-1] < 0.0:
             return None
         if t_e[0] >= 0.0:  # braking still leaves a net forward force: never in level flight
-            return float(alpha[0]), float(self.efforts[0]), float(p_e[0])
+            return float(alpha[0]), float(eff[0]), float(p_e[0])
         k = int(np.flatnonzero(t_e >= 0.0)[0]) - 1
         u = -t_e[k] / (t_e[k + 1] - t_e[k])
-        e = self.efforts[k] + u * (self.efforts[k + 1] - self.efforts[k])
+        e = eff[k] + u * (eff[k + 1] - eff[k])
         return (
             float((1 - u) * alpha[k] + u * alpha[k + 1]),
             float(e),
@@ -568,10 +623,18 @@ class UnflyableError(ValueError):
 class EnergyControl:
     """Chooses each cycle's body-angle set-point and flapping effort (see the module text)."""
 
-    def __init__(self, scn: Scenario) -> None:
+    def __init__(self, scn: Scenario, pitch_limited: bool = True) -> None:
         self.scn = scn
         self.table = trim_table(scn)
         c = scn.control
+        if pitch_limited and c.model == "sweep" and c.search == "energy":
+            # The sweep model holds the body only where its sweep has the authority: the
+            # table's angles of attack and efforts within it (docs/model.md, "Sweep model
+            # under energy control", "Effort and pitch authority"), so every plan, limit and
+            # inversion below asks only for what the sweep can hold.
+            from .sweep_attitude import held_table
+
+            self.table = held_table(scn)
         tab = self.table
         # Speeds (docs/model.md, "Energy control"): below the least level speed the beat cannot
         # hold the bird up; like an aircraft's approach speed of 1.23-1.3 times its stall speed
@@ -767,9 +830,14 @@ class EnergyControl:
         if v < self.v_protect:
             hi_a = min(hi_a, self.alpha_protect)
         k = int(np.argmin(np.abs(tab.efforts - effort)))
+        least = float(no[0, k])
+        floor = tab.floor_at(v)
+        if floor is not None:  # the least angle the pitch control holds at this effort
+            lo_a = max(lo_a, min(float(np.interp(effort, tab.efforts, floor)), hi_a))
+            least = float(np.interp(lo_a, tab.alphas, no[:, k]))
         w_n = tab.weight * math.cos(gamma)
         rate = min(
-            max(gamma_rate, (float(no[0, k]) - w_n) / (m * v)),
+            max(gamma_rate, (least - w_n) / (m * v)),
             (float(no[:, k].max()) - w_n) / (m * v),
         )
         if self.lead_past_limit:

@@ -46,7 +46,6 @@ from .energy import (
     needed_speed,
     phugoid_time,
     speed_priority,
-    trim_table,
 )
 from .memo import Recent
 from .params import Scenario
@@ -105,7 +104,12 @@ def normal_range(tab: TrimTable, v: float) -> tuple[float, float]:
     """Smallest and largest beat-mean normal force (N) of the table at ``v``: the least and the
     greatest angle of attack of the table, any effort."""
     _, no, _ = tab._at_speed(v)
-    return float(no.min()), float(no.max())
+    floor = tab.floor_at(v)
+    if floor is None:
+        return float(no.min()), float(no.max())
+    # The sweep model: the least normal force its pitch control holds, at each effort's floor.
+    least = min(float(np.interp(a, tab.alphas, no[:, k])) for k, a in enumerate(floor))
+    return least, float(no.max())
 
 
 def pull_up_radius(tab: TrimTable, v: float, gamma: float = 0.0) -> float:
@@ -192,8 +196,8 @@ _ENVELOPES: Recent[Envelope] = Recent(32)
 
 def envelope(scn: Scenario) -> Envelope:
     """The envelope of the scenario's bird (built once per trim table and controller speeds)."""
-    tab = trim_table(scn)
     ctrl = EnergyControl(scn)
+    tab = ctrl.table  # the sweep model's: within its pitch authority (energy.TrimTable)
     floor = float(ctrl.v_protect)
     cruise, top = float(ctrl.cruise), float(ctrl.v_top)
     # The loop's own delays (the servo's lag and half a control cycle): half the path time

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernel as K
-from .energy import UnflyableError
+from .energy import TrimTable, UnflyableError
 from .memo import Recent
 from .params import Scenario
 
@@ -158,7 +158,7 @@ def _design(scn: Scenario) -> SweepDesign:
     c = scn.control
     energy = c.search == "energy"
     try:
-        ec = EnergyControl(scn)
+        ec = EnergyControl(scn, pitch_limited=False)
     except UnflyableError as err:
         raise SweepDesignError(
             f"the sweep model's cg shift and gains come from the bird's cruise, and {err}"
@@ -497,3 +497,108 @@ class AttitudeLoop:
                 self.integral += step
             self.integral = min(max(self.integral, lo - hi), hi - lo)
         return min(max(ff + self.integral, low), hi)
+
+
+#: The share of the pitch damper's swing toward the back stop the trim sweep leaves room for
+#: (``pitch_floor``).  A sinusoid clipped at half its amplitude keeps its mean within 11 % of
+#: the amplitude (the clipped cap, (2 cos 30 deg - 2 pi / 6) / (2 pi) = 0.109 of it), so the
+#: beat-mean sweep the attitude loop commands is still flown; the damper loses only the tips
+#: of its nose-down swings.  A project choice, from that figure.
+DAMPER_SHARE = 0.5
+#: Harmonics of the beat whose moment the damper answers (``damper_swing``): the first two
+#: carry the beat-mean model's rocking (the eagle: 2-18 and 4-13 N m at 11-23 m/s, the third
+#: under a third of the first).
+SWING_HARMONICS = 2
+
+
+def damper_swing(
+    km: K.KernelModel, scn: Scenario, d: SweepDesign, rows: Sequence[tuple[float, ...]]
+) -> np.ndarray:
+    """The pitch damper's sweep swing (rad, half peak-to-peak bound) at each held state
+    (speed, angle of attack, sweep, effort): K_q times the body rate the beat's pitching moment
+    drives on the closed inner loop.  The beat's moment about the shifted cg, harmonic h of
+    amplitude M_h at the beat's angular frequency omega, drives I theta'' + c theta' + k theta
+    = M_h sin(h omega t) with k = -M_alpha, c = -M_q - M_zeta K_q (the derivatives of the
+    design point scaled to the speed: M_alpha and M_zeta as V^2, M_q as V), so the body rate
+    swings by h omega M_h / |k - I (h omega)^2 + j h omega c| (Den Hartog, *Mechanical
+    Vibrations*, the forced damped oscillator); the harmonics' swings are summed (their peaks
+    may meet)."""
+    n = len(rows)
+    st = np.zeros((n, K.N_STATE))
+    st[:, K.S_Y] = round(scn.initial.position[1], -2)
+    for b, (v, a, z, e) in enumerate(rows):
+        st[b, K.S_VX] = scn.initial.heading * v
+        st[b, K.S_TH] = a
+        st[b, K.S_ZC], st[b, K.S_EFF] = z, e
+    ns = BEAT_SAMPLES
+    out = np.zeros((n, ns, K.N_DIAG))
+    K.march_held(*km, st, st[:, K.S_TH].copy(), 1.0 / (scn.beat.frequency * ns), 2 * ns, out)
+    spectrum = np.abs(np.fft.rfft(out[:, :, K.D_MOMENT], axis=1)) * 2.0 / ns
+    inertia = out[:, :, K.D_INERTIA].mean(axis=1)
+    omega = 2.0 * math.pi * scn.beat.frequency
+    swing = np.zeros(n)
+    for b, (v, *_) in enumerate(rows):
+        r = v / d.speed
+        k = -d.m_alpha * r * r
+        c = -d.m_rate * r - d.m_sweep * r * r * d.k_q
+        for h in range(1, SWING_HARMONICS + 1):
+            w = h * omega
+            swing[b] += d.k_q * w * spectrum[b, h] / abs(complex(k - inertia[b] * w * w, w * c))
+    return swing
+
+
+def pitch_floor(scn: Scenario, tab: TrimTable) -> np.ndarray:
+    """(nv, ne) rad over the trim table's speeds and efforts: the least angle of attack at
+    which the sweep holds the bird with room for its damper (docs/model.md, "Effort and pitch
+    authority").  The trim sweep falls as the angle of attack grows (``TrimSweeps``); the
+    floor is the angle where the trim sweep plus DAMPER_SHARE of the damper's swing
+    (``damper_swing``, at the angle that carries the weight at that speed and effort) meets
+    the back stop, linear between the trim-sweep table's angles; the table's least angle when
+    it never does, its greatest when even that one leaves too little room."""
+    d = design(scn)
+    ts = trim_sweeps(scn, d)
+    km = _packed(scn, None)
+    km.p[K.P_L] = d.cg_shift
+    hi = d.limits[1]
+    speeds, efforts = tab.speeds, tab.efforts
+    rows = []
+    for v in speeds:
+        alpha = tab.forces(float(v), tab.weight)[0]
+        for e, a in zip(efforts, alpha, strict=True):
+            rows.append((float(v), float(a), ts.at(float(v), float(a), float(e)), float(e)))
+    need = DAMPER_SHARE * damper_swing(km, scn, d, rows).reshape(len(speeds), len(efforts))
+    fine = np.linspace(ts.alphas[0], ts.alphas[-1], 8 * (len(ts.alphas) - 1) + 1)
+    floor = np.empty((len(speeds), len(efforts)))
+    for iv, v in enumerate(speeds):
+        for ie, e in enumerate(efforts):
+            room = hi - need[iv, ie] - np.array([ts.at(float(v), a, float(e)) for a in fine])
+            # The trim is non-increasing: the last angle short of room (none at the back stop
+            # itself, where the table holds the stop when no sweep trims the bird).
+            ok = np.flatnonzero(room <= 0.0)
+            if len(ok) == 0:
+                floor[iv, ie] = fine[0]
+            elif ok[-1] == len(fine) - 1:
+                floor[iv, ie] = fine[-1]
+            else:
+                j = int(ok[-1])
+                u = room[j] / (room[j] - room[j + 1])
+                floor[iv, ie] = fine[j] + u * (fine[j + 1] - fine[j])
+    return floor
+
+
+_HELD: Recent[TrimTable] = Recent(32)
+
+
+def held_table(scn: Scenario) -> TrimTable:
+    """The bird's trim table (``energy.trim_table``) with the sweep's pitch floor
+    (``TrimTable.alpha_floor``): what energy control of the sweep model plans and inverts
+    with (cached per bird, beat, air and control)."""
+    from dataclasses import replace
+
+    from .energy import trim_table
+
+    def make() -> TrimTable:
+        tab = trim_table(scn)
+        return replace(tab, alpha_floor=pitch_floor(scn, tab))
+
+    return _HELD.get_or_make(_key(scn), make)
