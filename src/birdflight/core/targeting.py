@@ -527,13 +527,14 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
             # its path time constant take that lag instead of the moment servo's.
             energy.servo_lag = attitude.d.integral_time
             energy.tau_path = 2.0 * (energy.servo_lag + 0.125 / scn.beat.frequency)
-            # The half-beat look-ahead of the path guidance and the servo's lead on top of the
-            # angle-of-attack limit are the moment model's: measured on the sweep model the
-            # look-ahead lowered the +-25 deg courses that work from 17.0 % to 11.3 %, and the
-            # lead past the limit tumbled a course after its last target (docs/model.md, "The
-            # course plan").
+            # The half-beat look-ahead of the path guidance is the moment model's: measured on
+            # the sweep model it lowered the +-25 deg courses that work from 17.0 % to 11.3 %
+            # (docs/model.md, "The course plan").  The servo's lead on top of the angle-of-attack
+            # limit is kept: before the pitch floor it tumbled a course after its last target;
+            # with the floor (the limit is the least angle the sweep holds) it flies 0
+            # blow-ups on the benchmark's 400 courses and lets the body lead the path's turn
+            # ("Effort and pitch authority").
             energy.lead_time = 0.0
-            energy.lead_past_limit = False
     effort = 1.0
     state = K.initial_state(scn)
     free = c.free_setpoint
