@@ -573,8 +573,10 @@ def pitch_floor(scn: Scenario, tab: TrimTable) -> np.ndarray:
         for ie, e in enumerate(efforts):
             room = hi - need[iv, ie] - np.array([ts.at(float(v), a, float(e)) for a in fine])
             # The trim is non-increasing: the last angle short of room (none at the back stop
-            # itself, where the table holds the stop when no sweep trims the bird).
-            ok = np.flatnonzero(room <= 0.0)
+            # itself, where the table holds the stop when no sweep trims the bird; 1e-9 rad
+            # for the rounding of the interpolation between speeds, which read 40 deg there as
+            # a hair less and put the floor at the table's least angle: measured at 14.8 m/s).
+            ok = np.flatnonzero(room <= 1e-9)
             if len(ok) == 0:
                 floor[iv, ie] = fine[0]
             elif ok[-1] == len(fine) - 1:
