@@ -119,15 +119,34 @@ def test_a_body_angle_step_settles_in_the_kernel(eagle: Scenario) -> None:
 def test_random_courses_at_10_deg_fly(eagle: Scenario) -> None:
     """A small version of benchmarks/user_courses.py for the sweep model under energy control
     (30 of its courses at +-10 deg, the eagle's L derived): no blow-ups, and the share that
-    works does not drop below the 27 of 30 measured with the pitch floor (26 of 30 without it;
-    17 of 30 before the attitude loop's anti-wind-up, reversal guard and set-point rate limit;
-    the benchmark's 200: docs/model.md)."""
+    works does not drop below the 30 of 30 measured with the pitch floor and the servo's lead
+    past the limit (27 of 30 with the floor alone, 26 before it; 17 of 30 before the attitude
+    loop's anti-wind-up, reversal guard and set-point rate limit; the benchmark's 200:
+    docs/model.md)."""
     rows = [
         user_courses.fly_course(("sweep", 10.0, i, "energy", [], ["control.cg_shift_limit"]))
         for i in range(30)
     ]
     assert all(r["blew_up"] is None for r in rows)
-    assert sum(r["works"] for r in rows) >= 27
+    assert sum(r["works"] for r in rows) >= 30
+
+
+def test_random_courses_at_25_deg_fly() -> None:
+    """The same at +-25 deg (the first 30 courses; 5 have a target below the ground): the
+    envelope, which reads the sweep's pitch floor, sets 7 of the 25 flown apart, and of the 18
+    within it at least the 11 measured work (before the floor: 3 of 25, all within it), with no
+    blow-up and none set apart that passes every target."""
+    rows = [
+        user_courses.fly_course(("sweep", 25.0, i, "energy", [], ["control.cg_shift_limit"]))
+        for i in range(30)
+    ]
+    flown = [r for r in rows if "outside" not in r]
+    within = [r for r in flown if "out of reach" not in r["verdicts"]]
+    apart = [r for r in flown if "out of reach" in r["verdicts"]]
+    assert all(r["blew_up"] is None for r in flown)
+    assert len(within) >= 18
+    assert sum(r["works"] for r in within) >= 11
+    assert not any(all(d <= 2.0 for d in r["misses_m"]) for r in apart)
 
 
 def test_the_pigeon_switched_to_the_sweep_model_flies_its_course() -> None:
