@@ -275,9 +275,9 @@ def test_energy_control_asks_only_for_what_the_sweep_holds(eagle: Scenario) -> N
     above that effort's floor, for normal forces from a push-over to a pull-up and thrusts from
     the brake to more than the beat gives; and the full beat's thrust at speed is less than the
     unlimited table's (the thrust the plan and the envelope count on)."""
-    from birdflight.core.energy import EnergyControl, trim_table
+    from birdflight.core.energy import trim_table
 
-    tab = EnergyControl(eagle).table
+    tab = SA.energy_control(eagle).table
     raw = trim_table(eagle)
     assert tab.alpha_floor is not None and raw.alpha_floor is None
     w = tab.weight

@@ -623,18 +623,14 @@ class UnflyableError(ValueError):
 class EnergyControl:
     """Chooses each cycle's body-angle set-point and flapping effort (see the module text)."""
 
-    def __init__(self, scn: Scenario, pitch_limited: bool = True) -> None:
+    def __init__(self, scn: Scenario, table: TrimTable | None = None) -> None:
+        """``table``: the trim table to plan and invert with, else the bird's own
+        (``trim_table``); the sweep model's comes with its pitch floor
+        (``sweep_attitude.energy_control``), so every plan, limit and inversion below asks
+        only for what the sweep can hold."""
         self.scn = scn
-        self.table = trim_table(scn)
+        self.table = trim_table(scn) if table is None else table
         c = scn.control
-        if pitch_limited and c.model == "sweep" and c.search == "energy":
-            # The sweep model holds the body only where its sweep has the authority: the
-            # table's angles of attack and efforts within it (docs/model.md, "Sweep model
-            # under energy control", "Effort and pitch authority"), so every plan, limit and
-            # inversion below asks only for what the sweep can hold.
-            from .sweep_attitude import held_table
-
-            self.table = held_table(scn)
         tab = self.table
         # Speeds (docs/model.md, "Energy control"): below the least level speed the beat cannot
         # hold the bird up; like an aircraft's approach speed of 1.23-1.3 times its stall speed

@@ -49,6 +49,7 @@ from .energy import (
 )
 from .memo import Recent
 from .params import Scenario
+from .sweep_attitude import energy_control
 
 #: Largest step of the path integration along a leg, m (a tenth of the eagle's tightest turn
 #: radius; halving it changes no verdict of the tests).
@@ -196,7 +197,7 @@ _ENVELOPES: Recent[Envelope] = Recent(32)
 
 def envelope(scn: Scenario) -> Envelope:
     """The envelope of the scenario's bird (built once per trim table and controller speeds)."""
-    ctrl = EnergyControl(scn)
+    ctrl = energy_control(scn)
     tab = ctrl.table  # the sweep model's: within its pitch authority (energy.TrimTable)
     floor = float(ctrl.v_protect)
     cruise, top = float(ctrl.cruise), float(ctrl.v_top)

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernel as K
-from .energy import TrimTable, UnflyableError
+from .energy import EnergyControl, TrimTable, UnflyableError
 from .memo import Recent
 from .params import Scenario
 
@@ -153,12 +153,10 @@ def design(scn: Scenario) -> SweepDesign:
 
 
 def _design(scn: Scenario) -> SweepDesign:
-    from .energy import EnergyControl
-
     c = scn.control
     energy = c.search == "energy"
     try:
-        ec = EnergyControl(scn, pitch_limited=False)
+        ec = EnergyControl(scn)
     except UnflyableError as err:
         raise SweepDesignError(
             f"the sweep model's cg shift and gains come from the bird's cruise, and {err}"
@@ -589,6 +587,16 @@ def pitch_floor(scn: Scenario, tab: TrimTable) -> np.ndarray:
 
 
 _HELD: Recent[TrimTable] = Recent(32)
+
+
+def energy_control(scn: Scenario) -> EnergyControl:
+    """Energy control of the scenario as targeting and the envelope use it: for the sweep
+    model under energy control with ``held_table`` (the sweep's pitch floor), else with the
+    bird's own trim table."""
+    c = scn.control
+    if c.model == "sweep" and c.search == "energy":
+        return EnergyControl(scn, held_table(scn))
+    return EnergyControl(scn)
 
 
 def held_table(scn: Scenario) -> TrimTable:

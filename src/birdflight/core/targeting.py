@@ -501,9 +501,9 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
     steer = Steering(scn, km)
     energy = None
     if c.search == "energy":
-        from .energy import EnergyControl
+        from .sweep_attitude import energy_control
 
-        energy = EnergyControl(scn)
+        energy = energy_control(scn)
     turn = None
     if energy is not None and c.lateral == "course":
         from .turning import TurnControl
