@@ -23,6 +23,12 @@ within half that of the heading) and climbing at up to +-ANGLE deg.  A corner is
 turn radius" when the track can round it at the bird's cruise speed and 30 deg of bank
 (radius R = V^2 / (g tan 30 deg)) in half of each leg beside it: R tan(turn / 2) at most half
 the shorter leg.  Rates are printed for all courses and for those whose every corner is.
+Each 3-D course is judged before its flight by ``envelope.course_3d`` (the vertical plan
+along the unrolled ground track, and the tightest level turn at any speed of the band):
+courses with a target out of reach are set apart, as in the plane (all flown courses are
+counted too).  ``--classify`` then prints each failing 3-D course with its largest roll and
+sideslip and its class (``lateral_class``: a blow-up by sideslip build-up or roll-over, the
+first missed target passed above, below, outside or inside its turn, speed or body angle).
 """
 
 from __future__ import annotations
@@ -102,7 +108,8 @@ def fly_course(job: tuple) -> dict[str, Any]:
     from birdflight.scenario import from_dict
 
     model, angle, seed, search, sets, unsets = job[:6]
-    dims, turn = job[6:] if len(job) > 6 else (2, 0.0)
+    dims, turn = job[6:8] if len(job) > 6 else (2, 0.0)
+    skip_outside = bool(job[8]) if len(job) > 8 else False
     data = tomllib.loads((ROOT / f"scenarios/eagle_{model}.toml").read_text())
     data["control"]["search"] = search
     for kv in sets:
@@ -156,12 +163,24 @@ def fly_course(job: tuple) -> dict[str, Any]:
     scn = from_dict(data)
     from birdflight.core.envelope import course as plan
 
-    if dims == 3:  # the envelope is a model of the vertical plane: not judged
-        verdicts, outside = ["reachable"] * len(data["targets"]), []
+    if dims == 3:  # judged in 3-D: along the ground track and its turns
+        from birdflight.core.envelope import course_3d as plan_3d
+
+        legs = plan_3d(scn)
     else:
         legs = plan(scn)
-        verdicts = [leg.verdict for leg in legs]
-        outside = [leg.cause for leg in legs if leg.verdict == "out of reach"]
+    verdicts = [leg.verdict for leg in legs]
+    outside = [leg.cause for leg in legs if leg.verdict == "out of reach"]
+    if skip_outside and outside:  # set apart before the flight, and not flown
+        return {
+            "model": model,
+            "angle": angle,
+            "seed": seed,
+            "targets": data["targets"],
+            "verdicts": verdicts,
+            "envelope_causes": outside,
+            "skipped": True,
+        }
     blew = None
     try:
         f = fly(scn)
@@ -179,6 +198,7 @@ def fly_course(job: tuple) -> dict[str, Any]:
     misses = [t.closest_distance for t in f.targets]
     # (in the vertical plane: a 3-D course's details are those of its X and Y)
     detail = target_detail([t[:2] for t in data["targets"]], ini, f, t_land)
+    lateral = lateral_detail(data["targets"], ini, f) if dims == 3 else None
     works = (
         blew is None
         and all(t.closest_distance <= RADIUS for t in f.targets)
@@ -206,6 +226,73 @@ def fly_course(job: tuple) -> dict[str, Any]:
         "envelope_causes": outside,
         "detail": detail,
         "corners_within": within,
+        "lateral": lateral,
+    }
+
+
+def lateral_detail(targets: list, ini: dict[str, Any], f: Any) -> dict[str, Any]:
+    """A 3-D flight's lateral figures (``--classify``): the largest roll, sideslip and yaw
+    rate (deg, deg/s) and when, the speed range, and per target the closest approach in 3-D
+    split into its height (+ above) and its horizontal offset (+ outside the turn at it)."""
+    import numpy as np
+
+    from birdflight.core import kernel as K
+    from birdflight.core.kernel_sixdof import rotation
+
+    rec = f.rec
+    q = [f.sixdof_slot(i) for i in (K.S3_QW, K.S3_QX, K.S3_QY, K.S3_QZ)]
+    roll = np.degrees([K.euler_angles(*row)[2] for row in zip(*q, strict=True)])
+    wx, wy = (f.scenario.wind.velocity[0], f.scenario.wind.velocity[1])
+    u = wx - f.vx, wy - f.vy, -f.vz
+    beta = []
+    for i in range(len(rec)):
+        r = rotation(*(c[i] for c in q))
+        ubx = r[0] * u[0][i] + r[3] * u[1][i] + r[6] * u[2][i]
+        uby = r[1] * u[0][i] + r[4] * u[1][i] + r[7] * u[2][i]
+        ubz = r[2] * u[0][i] + r[5] * u[1][i] + r[8] * u[2][i]
+        beta.append(math.degrees(math.atan2(-ubz, math.hypot(ubx, uby))))
+    beta_a = np.array(beta)
+    yaw_rate = np.degrees(f.sixdof_slot(K.S3_R))
+    t = rec[:, 0]
+    pts = [(ini["position"][0], 0.0), *[(p[0], p[2]) for p in targets]]
+    per = []
+    for k, (tx, ty, tz) in enumerate(targets):
+        d = np.sqrt((f.x - tx) ** 2 + (f.y - ty) ** 2 + (f.z - tz) ** 2)
+        i = int(np.argmin(d))
+        hx, hz = f.x[i] - tx, f.z[i] - tz
+        outside = None
+        if k + 2 <= len(pts) - 1:  # the turn at this target: outside = away from its centre
+            (ax, az), (bx, bz), (cx, cz) = pts[k], pts[k + 1], pts[k + 2]
+            turn = (bx - ax) * (cz - bz) - (bz - az) * (cx - bx)  # > 0: turns toward +Z
+            # the turn's inside lies toward the bisector of the two legs' directions
+            ix, iz = (
+                (cx - bx) / math.hypot(cx - bx, cz - bz),
+                (cz - bz) / math.hypot(cx - bx, cz - bz),
+            )
+            jx, jz = (
+                (ax - bx) / math.hypot(ax - bx, az - bz),
+                (az - bz) / math.hypot(ax - bx, az - bz),
+            )
+            mx, mz = ix + jx, iz + jz
+            outside = float(-(hx * mx + hz * mz) / max(math.hypot(mx, mz), 1e-9)) if turn else 0.0
+        per.append(
+            {
+                "miss_m": float(d[i]),
+                "above_m": float(f.y[i] - ty),
+                "aside_m": float(math.hypot(hx, hz)),
+                "outside_m": outside,
+                "t": float(t[i]),
+            }
+        )
+    j = int(np.argmax(np.abs(beta_a)))
+    k = int(np.argmax(np.abs(roll)))
+    return {
+        "roll_max_deg": float(roll[k]),
+        "roll_max_t": float(t[k]),
+        "sideslip_max_deg": float(beta_a[j]),
+        "sideslip_max_t": float(t[j]),
+        "yaw_rate_max_deg_s": float(np.max(np.abs(yaw_rate))),
+        "targets": per,
     }
 
 
@@ -265,6 +352,51 @@ def miss_class(r: dict[str, Any]) -> tuple[int, str] | None:
     return None
 
 
+#: The sideslip (deg) beyond which a 3-D blow-up counts as a sideslip build-up: 20 deg, the
+#: yaw damper's reference sideslip (5 deg) four times over, past its sweep authority.
+SIDESLIP_BUILT = 20.0
+
+
+def lateral_class(r: dict[str, Any]) -> str:
+    """A failing 3-D course's class: a blow-up by sideslip build-up or by roll-over, the first
+    missed target passed above, below, outside or inside its turn, or speed or body angle."""
+    lat = r["lateral"]
+    if r["blew_up"]:
+        if abs(lat["sideslip_max_deg"]) > SIDESLIP_BUILT:
+            return "blow-up: sideslip build-up"
+        return "blow-up: roll-over" if abs(lat["roll_max_deg"]) > 60.0 else "blow-up: other"
+    for d in lat["targets"]:
+        if d["miss_m"] > RADIUS:
+            if abs(d["above_m"]) >= d["aside_m"]:
+                return f"miss, passed {'above' if d['above_m'] > 0 else 'below'}"
+            if d["outside_m"] is None:
+                return "miss, passed aside (last target)"
+            return f"miss, passed {'outside' if d['outside_m'] > 0 else 'inside'} the turn"
+    lo, hi = r["speed"]
+    if not (SPEED_BAND[0] <= lo and hi <= SPEED_BAND[1]):
+        return "speed out of the band"
+    return "body off its path"
+
+
+def classify_3d(failed: list[dict[str, Any]]) -> None:
+    """Print the failing 3-D courses (``--classify``) and a count by ``lateral_class``."""
+    print("     seed  verdicts  roll max (t)      sideslip max (t)  speed m/s    class")
+    counts: dict[str, int] = {}
+    for r in failed:
+        what = lateral_class(r)
+        counts[what] = counts.get(what, 0) + 1
+        lat = r["lateral"]
+        print(
+            f"    {r['seed']:5d}  {''.join(v[0] for v in r['verdicts']):8s}  "
+            f"{lat['roll_max_deg']:6.1f} ({lat['roll_max_t']:5.1f} s)  "
+            f"{lat['sideslip_max_deg']:6.1f} ({lat['sideslip_max_t']:5.1f} s)  "
+            f"{r['speed'][0]:4.1f}-{r['speed'][1]:4.1f}  {what}; misses "
+            f"{[round(d, 1) for d in r['misses_m']]}"
+        )
+    for what, n in sorted(counts.items(), key=lambda kv: -kv[1]):
+        print(f"    {n:3d}  {what}")
+
+
 def classify(failed: list[dict[str, Any]]) -> None:
     """Print the failing courses (``--classify``) and a count by ``miss_class``."""
     print(
@@ -318,6 +450,11 @@ def main() -> None:
     ap.add_argument("--turn", type=float, default=120.0, help="3-D: largest turn between legs, deg")
     ap.add_argument("--list", action="store_true", help="print every course")
     ap.add_argument(
+        "--skip-outside",
+        action="store_true",
+        help="do not fly the courses the envelope sets apart (a target out of reach)",
+    )
+    ap.add_argument(
         "--classify",
         action="store_true",
         help="print each failing course within the envelope: its first missed target and the "
@@ -325,7 +462,17 @@ def main() -> None:
     )
     args = ap.parse_args()
     jobs = [
-        (m, a, args.seed * 100_000 + i, args.search, args.set, args.unset, args.dims, args.turn)
+        (
+            m,
+            a,
+            args.seed * 100_000 + i,
+            args.search,
+            args.set,
+            args.unset,
+            args.dims,
+            args.turn,
+            args.skip_outside,
+        )
         for m in args.models
         for a in args.angles
         for i in range(args.courses)
@@ -373,13 +520,28 @@ def main() -> None:
                 f"{'':8s} {'':6s} ends: " + ", ".join(f"{k} {v}" for k, v in sorted(ends.items()))
             )
             if args.dims == 3:
+                done = [r for r in flown if not r.get("skipped")]
+                print(
+                    f"{'':8s} {'':6s} of all {len(done)} flown ({len(flown) - len(done)} set "
+                    f"apart not flown): works "
+                    f"{sum(r['works'] for r in done) / max(len(done), 1):.1%}, blow-ups "
+                    f"{sum(r['blew_up'] is not None for r in done)}"
+                )
+                if args.classify:
+                    causes: dict[str, int] = {}
+                    for r in flown:
+                        for c in r["envelope_causes"]:
+                            what = "turn" if "tightest level turn" in c else c.split(";")[0][:40]
+                            causes[what] = causes.get(what, 0) + 1
+                    print(f"{'':8s} {'':6s} out-of-reach targets by cause: {causes}")
                 inside = [r for r in rs if r["corners_within"]]
                 print(
                     f"{'':8s} {'':6s} every corner within the turn radius: {len(inside)} of {n}, "
                     f"works {sum(r['works'] for r in inside) / max(len(inside), 1):.1%}"
                 )
             if args.classify:
-                classify([r for r in rs if not r["works"]])
+                bad = [r for r in rs if not r["works"]]
+                classify_3d(bad) if args.dims == 3 else classify(bad)
             if args.list:
                 for r in rs:
                     print(

@@ -266,3 +266,61 @@ def test_a_climb_the_controller_cannot_zoom_is_marginal(eagle) -> None:
     assert "not as its controller flies" in cause
     assert "it passes" in cause and "below it" in cause
     assert E.check_course(scn) == [f"target P3 (-81.23, 55.3) m {cause}"]
+
+
+# --- courses in 3-D (course control) ------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def turns() -> Scenario:
+    return load(SCENARIOS / "eagle_turns.toml")
+
+
+def test_the_tightest_turn_is_v2_over_g_tan_of_the_bank_limit(turns) -> None:
+    """R = V^2 / (g tan phi_max): none at the floor speed, then falling to its least just
+    above it (where the bank limit reaches 30 deg) and growing with V^2 beyond."""
+    from birdflight.core.turning import bank_limit
+
+    env = E.envelope(turns)
+    g = env.gravity
+    assert E.turn_radius(env, env.floor_speed) == math.inf
+    for v in (14.6, 20.0):
+        phi = bank_limit(env.control, v)
+        assert E.turn_radius(env, v) == pytest.approx(v * v / (g * math.tan(phi)))
+    r_min, v_min = E.tightest_turn(env)
+    assert env.floor_speed < v_min < 20.0
+    assert r_min <= E.turn_radius(env, 14.6) < E.turn_radius(env, 20.0)
+
+
+def test_a_3d_target_inside_the_tightest_turn_is_out_of_reach(turns) -> None:
+    """From the start, 20 m ahead and 20 m aside: inside the tightest level turn's circle on
+    its side (radius about 34 m), so out of reach, with the radius in the cause; 60 m ahead
+    and 40 m aside lies outside it and is within reach (the turn test flies it 0.16 m off)."""
+    x, y = turns.initial.position
+    h = turns.initial.heading
+    env = E.envelope(turns)
+    r_min, _ = E.tightest_turn(env)
+    for side in (1.0, -1.0):
+        near = turns.model_copy(update={"targets": [(x + h * 20.0, y, 20.0 * side)]})
+        (leg,) = E.course_3d(near, env)
+        assert leg.verdict == "out of reach", leg
+        assert f"{r_min:.0f} m in radius" in leg.cause
+        far = turns.model_copy(update={"targets": [(x + h * 60.0, y, 40.0 * side)]})
+        (leg,) = E.course_3d(far, env)
+        assert leg.verdict != "out of reach", leg.cause
+    warnings = E.check_course(near)
+    assert len(warnings) == 1 and "P1" in warnings[0] and "inside" in warnings[0]
+
+
+def test_a_3d_climb_is_judged_along_the_ground_track(turns) -> None:
+    """A climb too steep for the planar envelope over the ground track's length is out of reach
+    in 3-D as in the plane: 40 m up over a 60 m leg that turns 30 deg."""
+    x, y = turns.initial.position
+    h = turns.initial.heading
+    leg_x, leg_z = 60.0 * math.cos(math.radians(30.0)), 60.0 * math.sin(math.radians(30.0))
+    scn = turns.model_copy(update={"targets": [(x + h * leg_x, y + 40.0, leg_z)]})
+    (leg,) = E.course_3d(scn)
+    assert leg.verdict == "out of reach" and "climb" in leg.cause, leg
+    level = turns.model_copy(update={"targets": [(x + h * leg_x, y, leg_z)]})
+    (leg,) = E.course_3d(level)
+    assert leg.verdict != "out of reach", leg.cause

@@ -278,3 +278,44 @@ def test_level_3d_courses_with_45_deg_turns_work() -> None:
     rows = [bench.fly_course(("moment", 0.0, s, "energy", [], [], 3, 45.0)) for s in range(12)]
     assert all(len(r["targets"][0]) == 3 for r in rows)
     assert sum(r["works"] for r in rows) >= 11, [r["misses_m"] for r in rows]
+
+
+def test_the_yaw_dampers_authority_grows_with_the_beat_and_the_dynamic_pressure() -> None:
+    """``turning.yaw_authority``: the held wing's sweep yaw N_s s_max, times 1 + w (beat ratio)
+    at beat weight w, times (V / V_design)^2; the sideslip it holds against N_beta does not
+    depend on the speed; the bank rate is half of it over N_p + I_yy g / V."""
+    scn = turner([(-40.0, 23.0, -40.0)], duration=1.0)
+    from birdflight.core.roll_control import design
+
+    d = design(scn)
+    v0 = d.speed
+    held = turning.yaw_authority(scn, v0, -0.5)
+    assert held == turning.yaw_authority(scn, v0, 0.0)  # braking: the wing is held
+    assert held.moment == pytest.approx(d.n_sweep * d.sweep_max)
+    assert held.hold == pytest.approx(d.n_sweep * d.sweep_max / d.n_beta)
+    g = scn.atmosphere.gravity
+    assert held.bank_rate == pytest.approx(0.5 * held.moment / (d.n_p + d.i_yy * g / v0))
+    full = turning.yaw_authority(scn, v0, 1.0)
+    assert full.moment == pytest.approx(held.moment * (1.0 + d.beat_ratio))
+    assert full.bank_rate > held.bank_rate
+    fast = turning.yaw_authority(scn, 2.0 * v0, 0.0)
+    assert fast.moment == pytest.approx(4.0 * held.moment)
+    assert fast.hold == pytest.approx(held.hold)
+
+
+def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> None:
+    """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 4: descending
+    into its first turn energy control brakes and the wing is held, where the sweep holds
+    16 deg of sideslip.  Without the authority limits it built 40 deg of sideslip and tumbled
+    at 12.4 s; with them the sideslip stayed within 10.7 deg (measured), no blow-up."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "user_courses.py"
+    spec = importlib.util.spec_from_file_location("user_courses", path)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    r = bench.fly_course(("moment", 10.0, 4, "energy", [], [], 3, 45.0))
+    assert r["blew_up"] is None, r["blew_up"]
+    hold = math.degrees(turning.yaw_authority(turner([(-40.0, 23.0, 0.0)], 1.0), 14.6, 0.0).hold)
+    assert abs(r["lateral"]["sideslip_max_deg"]) < 0.8 * hold, r["lateral"]

@@ -129,8 +129,6 @@ def _preflight(path: Path, scn) -> list[str]:
     flight (core.envelope.check_course); the flight is flown all the same."""
     if not scn.targets or scn.control.model == "handcrafted":
         return []
-    if scn.control.lateral == "course":  # the envelope is a model of the vertical plane
-        return []
     from .core.energy import UnflyableError
     from .core.envelope import check_course
 
@@ -398,7 +396,8 @@ def reach_cmd(
         env = E.envelope(scn)
     except ValueError as err:  # a bird that cannot hold level flight at any speed
         _fail(f"{scenario}: {err}", code=1)
-    legs = E.course(scn, env)
+    three = scn.control.lateral == "course"  # judged in 3-D along the ground track
+    legs = E.course_3d(scn, env) if three else E.course(scn, env)
     deg = math.degrees
     cell = lambda x, f: "-" if not math.isfinite(x) else f.format(x)  # noqa: E731
     table = Table(title=escape(f"flight envelope: {scn.name} (model, still air; angles in deg)"))
@@ -451,7 +450,8 @@ def reach_cmd(
     )
     for leg in legs:
         x, y = leg.target
-        head = f"P{leg.index + 1} ({x:g}, {y:g}) m: "
+        at = scn.target_points[leg.index] if three else (x, y)
+        head = f"P{leg.index + 1} ({', '.join(f'{c:g}' for c in at)}) m: "
         if leg.reachable:
             shown.print(
                 escape(

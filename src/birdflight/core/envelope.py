@@ -791,10 +791,125 @@ def reach_region(scn: Scenario, env: Envelope | None = None, rays: int = 35) -> 
 def check_course(scn: Scenario) -> list[str]:
     """Warnings, in the user's terms, for the targets of ``scn`` the controller cannot be
     expected to reach: outside the bird's envelope, or inside it only with speed the
-    controller's cruise schedule does not bring (empty when every target is within reach)."""
+    controller's cruise schedule does not bring (empty when every target is within reach).
+    Under course control the course is judged in 3-D (``course_3d``)."""
     out = []
-    for leg in course(scn):
+    three = scn.control.lateral == "course"
+    for leg in course_3d(scn) if three else course(scn):
         if not leg.reachable:
+            where = ", ".join(f"{c:g}" for c in scn.target_points[leg.index]) if three else None
             x, y = leg.target
-            out.append(f"target P{leg.index + 1} ({x:g}, {y:g}) m {leg.cause}")
+            out.append(f"target P{leg.index + 1} ({where or f'{x:g}, {y:g}'}) m {leg.cause}")
+    return out
+
+
+# --- courses in 3-D (course control) ------------------------------------------------------
+
+
+def turn_radius(env: Envelope, v: float) -> float:
+    """The bird's tightest level turn (m) at airspeed ``v``: R = V^2 / (g tan phi) at the
+    steepest bank course control flies there (``turning.bank_limit``: the wing within energy
+    control's angle-of-attack limit, at most the roll servo's 30 deg); inf where it cannot
+    bank at all (at or below the floor speed)."""
+    from .turning import bank_limit
+
+    phi = bank_limit(env.control, v)
+    return v * v / (env.gravity * math.tan(phi)) if phi > 0.0 else math.inf
+
+
+def tightest_turn(env: Envelope) -> tuple[float, float]:
+    """(radius m, speed m/s) of the bird's tightest level turn over the controller's speed band
+    (floor to top speed): the speeds of the trim table within the band and a fine grid."""
+    grid = np.linspace(env.floor_speed, env.top_speed, 401)
+    radii = [turn_radius(env, float(v)) for v in grid]
+    i = int(np.argmin(radii))
+    return float(radii[i]), float(grid[i])
+
+
+def _track_radius(track, lo: float, hi: float) -> tuple[float, float]:
+    """(smallest radius of curvature m, arc length where it lies) of the ground track between
+    arc lengths lo and hi, from the curvature of its points (central differences)."""
+    i0 = max(int(np.searchsorted(track.s, lo)), 1)
+    i1 = min(int(np.searchsorted(track.s, hi)), len(track.s) - 2)
+    if i1 <= i0:
+        return math.inf, lo
+    x, z, s = track.x[i0 - 1 : i1 + 2], track.z[i0 - 1 : i1 + 2], track.s[i0 - 1 : i1 + 2]
+    # The turn of the chord from one point to the next, over the arc length between them.
+    heading = np.unwrap(np.arctan2(np.diff(z), np.diff(x)))
+    ds = 0.5 * (np.diff(s)[1:] + np.diff(s)[:-1])
+    kappa = np.abs(np.diff(heading)) / np.maximum(ds, 1e-9)
+    j = int(np.argmax(kappa))
+    return (1.0 / kappa[j] if kappa[j] > 0.0 else math.inf), float(s[j + 1])
+
+
+def course_3d(scn: Scenario, env: Envelope | None = None) -> list[Leg]:
+    """Every target's leg of a course flown under course control (``control.lateral =
+    "course"``), judged in both planes (docs/model.md, "Flight envelope", "In 3-D").
+
+    Vertical: ``course`` on the course unrolled along the ground track that course control
+    flies (``turning.GroundTrack``), each target at X0 + h s of its arc length s, as energy
+    control itself sees it.  Horizontal, from the tightest level turn the bank limit gives
+    at any speed of the band (``tightest_turn``): a target inside that turn's circle on its
+    side of the heading the track passes the target before with (at the start: the initial
+    heading) is out of reach, as a target inside the tightest pull-up is in the vertical
+    plane (a Dubins turn that does not loop); a target within reach whose stretch of the
+    track curves tighter than the bird turns at the speeds the vertical plan flies it with is
+    marginal.  The legs' targets are the (X, Y) of the targets, their paths in the unrolled
+    plane."""
+    from dataclasses import replace
+
+    from .turning import GroundTrack
+
+    env = envelope(scn) if env is None else env
+    h = scn.initial.heading
+    x0 = float(scn.initial.position[0])
+    pts = scn.target_points
+    track = GroundTrack.through(x0, 0.0, (float(h), 0.0), [(p[0], p[2]) for p in pts])
+    flat = scn.model_copy(
+        update={
+            "targets": [[x0 + h * s, float(p[1])] for s, p in zip(track.marks, pts, strict=True)]
+        }
+    )
+    legs = course(flat, env)
+    r_min, v_min = tightest_turn(env)
+    out = []
+    nodes = [(x0, 0.0), *[(float(p[0]), float(p[2])) for p in pts]]
+    marks = (0.0, *track.marks)
+    for k, leg in enumerate(legs):
+        verdict, cause = leg.verdict, leg.cause
+        where = "the start" if k == 0 else f"P{k}"
+        # The heading the track passes the leg's start with: its chord just after it.
+        ax, az = track.at(marks[k])
+        bx, bz = track.at(marks[k] + 1.0)
+        tx, tz = bx - ax, bz - az
+        n = math.hypot(tx, tz)
+        tx, tz = tx / n, tz / n
+        dx, dz = nodes[k + 1][0] - nodes[k][0], nodes[k + 1][1] - nodes[k][1]
+        side = 1.0 if tx * dz - tz * dx > 0.0 else -1.0  # +1: the target lies toward +Z
+        # The centre of the tightest turn toward the target's side, and the target's
+        # distance from it.
+        cx, cz = -side * tz * r_min, side * tx * r_min
+        inside = math.hypot(dx - cx, dz - cz) < r_min
+        bend = math.degrees(math.atan2(abs(tx * dz - tz * dx), tx * dx + tz * dz))
+        if inside and verdict != "out of reach":
+            verdict = "out of reach"
+            cause = (
+                f"lies {math.hypot(dx, dz):.0f} m from {where} across the ground and "
+                f"{bend:.0f} deg off the heading the course passes {where} with: inside this "
+                f"bird's tightest level turn, {r_min:.0f} m in radius (at {v_min:.1f} m/s and "
+                f"the bank limit there)"
+            )
+        elif verdict == "reachable":
+            rho, at = _track_radius(track, marks[k], marks[k + 1])
+            v = max(leg.speed_start, leg.speed_end)
+            r_v = turn_radius(env, v)
+            if rho < r_v:
+                verdict = "marginal"
+                cause = (
+                    f"the course's track curves on a {rho:.0f} m radius {at - marks[k]:.0f} m "
+                    f"after {where}, tighter than the {r_v:.0f} m this bird turns at "
+                    f"{v:.1f} m/s, its speed there as energy control flies"
+                )
+        target = (float(pts[k][0]), float(pts[k][1]))
+        out.append(replace(leg, target=target, verdict=verdict, cause=cause))
     return out

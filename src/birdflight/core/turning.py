@@ -28,7 +28,7 @@ import numpy as np
 from . import kernel as K
 from .energy import EnergyControl, TrimTable
 from .params import Scenario
-from .roll_control import REFERENCE_ROLL
+from .roll_control import REFERENCE_ROLL, RollDesign, design
 
 #: Spacing (m) of the ground track's points: a tenth of the smallest turn radius of a bird
 #: (about 10 m) keeps its chords within 0.1 % of the arc.
@@ -172,6 +172,57 @@ def attitude(state: np.ndarray) -> tuple[float, float, float]:
     return K.euler_angles(*q)
 
 
+def sideslip(state: np.ndarray, wind: tuple[float, float]) -> float:
+    """The sideslip of a 3-D state (rad, air from the right positive: atan2(-u_z, |u_plane|)
+    of the body's air, as the yaw damper measures it in the kernel)."""
+    from .kernel_sixdof import rotation
+
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(
+        state[K.S3_QW], state[K.S3_QX], state[K.S3_QY], state[K.S3_QZ]
+    )
+    ux, uy, uz = wind[0] - state[K.S_VX], wind[1] - state[K.S_VY], -state[K.S3_VZ]
+    ubx = r00 * ux + r10 * uy + r20 * uz
+    uby = r01 * ux + r11 * uy + r21 * uz
+    ubz = r02 * ux + r12 * uy + r22 * uz
+    return math.atan2(-ubz, math.hypot(ubx, uby))
+
+
+@dataclass(frozen=True)
+class YawAuthority:
+    """What the yaw damper's differential sweep can do at one airspeed and beat weight
+    (docs/model.md, "Turns", "The yaw damper's authority"): every moment derivative of the
+    3-D tunnel grows with the dynamic pressure, V^2, the rate derivatives with V (Etkin &
+    Reid, Dynamics of Flight, Ch. 5: their coefficients are taken per p b / 2V), from the
+    design's values at its speed."""
+
+    moment: float  # N m, the sweep authority's yaw, N_s s_max
+    hold: (
+        float  # rad, the sideslip it holds against the weathercock instability, N_s s_max / N_beta
+    )
+    bank_rate: float  # rad/s, the steepest roll rate whose adverse yaw and turn it covers by half
+
+
+def yaw_authority(
+    scn: Scenario, v: float, effort: float, d: RollDesign | None = None
+) -> YawAuthority:
+    """The yaw damper's authority at airspeed ``v`` and effort ``effort`` (``YawAuthority``).
+    Its sweep derivative is the held wing's times 1 + w (N_s,beat / N_s,held - 1) at the beat
+    weight w (the effort, 0 while energy control brakes or the phase holds the wing), as the
+    kernel schedules its gains.  The roll rate p costs N_p p of it (the adverse yaw the damper
+    cancels) and the turn's own yaw rate, g sin(phi) / V, costs I_yy g cos(phi) phi' / V to
+    follow: the bank may change no faster than half the authority covers, the other half kept
+    for the sideslip."""
+    d = design(scn) if d is None else d
+    flapping = scn.phases[0].mode == "flap"
+    w = min(max(effort, 0.0), 1.0) if flapping else 0.0
+    q = (v / d.speed) ** 2  # dynamic pressure over the design's
+    moment = d.n_sweep * (1.0 + w * d.beat_ratio) * d.sweep_max * q
+    hold = moment / (d.n_beta * q) if d.n_beta > 0.0 else math.inf
+    g = scn.atmosphere.gravity
+    cost = abs(d.n_p) * (v / d.speed) + d.i_yy * g / max(v, 1.0)
+    return YawAuthority(moment, hold, 0.5 * moment / cost)
+
+
 class TurnControl:
     """Energy control of a 3-D flight along a ground track, with bank-to-turn (module text).
 
@@ -200,7 +251,9 @@ class TurnControl:
         self.l1_time = L1_PATH_TIMES * energy.tau_path
         self.bank = 0.0
         self.limit = 0.0
-        #: Per cycle: (X, arc length s, bank limit, bank command, eta, L1), SI and radians.
+        self.servo = design(scn)  # the bank servo's and yaw damper's derivatives and gains
+        #: Per cycle: (X, arc length s, bank limit, bank command, eta, L1, sideslip, the bank
+        #: L1 asked), SI and radians.
         self.log: list[tuple[float, ...]] = []
 
     def airspeed(self, state: np.ndarray) -> float:
@@ -266,9 +319,32 @@ class TurnControl:
         eta = math.atan2(sin_eta, cos_eta)
         a = 2.0 * vh * vh * math.sin(eta) / reach
         self.limit = bank_limit(e, v)
-        self.bank = min(max(math.atan(a / g), -self.limit), self.limit)
-        self.log.append((float(state[K.S_X]), self.s, self.limit, self.bank, eta, reach))
+        asked = min(max(math.atan(a / g), -self.limit), self.limit)
+        # The yaw damper's authority bounds the turn (docs/model.md, "Turns"): while the nose
+        # lags the path (the sideslip on the side of the bank: air from the right in a right
+        # turn), the bank falls in proportion to the sideslip, to none at half the sideslip
+        # the sweep can hold, so the path turns no faster than the nose follows; and the bank
+        # changes no faster than the damper covers the roll rate's adverse yaw and the turn's
+        # yaw rate with half its authority.
+        auth = yaw_authority(self.scn, v, effort, self.servo)
+        beta = sideslip(state, self.scn.wind.velocity)
+        lag = beta if asked >= 0.0 else -beta
+        if lag > 0.0:
+            asked *= max(0.0, 1.0 - lag / (0.5 * auth.hold))
+        step = auth.bank_rate * dt
+        self.bank = min(max(asked, self.bank - step), self.bank + step)
+        self.log.append(
+            (float(state[K.S_X]), self.s, self.limit, self.bank, eta, reach, beta, asked)
+        )
         return pitch, effort, self.bank
 
 
-__all__ = ["GroundTrack", "TurnControl", "bank_limit", "banked"]
+__all__ = [
+    "GroundTrack",
+    "TurnControl",
+    "YawAuthority",
+    "bank_limit",
+    "banked",
+    "sideslip",
+    "yaw_authority",
+]
