@@ -253,7 +253,7 @@ def test_the_bank_limit_comes_from_the_wing() -> None:
 
 def test_eagle_turns_flies_its_square() -> None:
     """scenarios/eagle_turns.toml: four right turns of 90 deg on a 140 m square, every corner
-    passed within 2 m (measured 1.10, 0.52, 0.78 and 0.13 m), banked right into each turn,
+    passed within 2 m (measured 1.07, 0.53, 0.79 and 0.11 m), banked right into each turn,
     at its height and speed."""
     f = fly(load(SCENARIOS / "eagle_turns.toml"))
     assert [t.reached for t in f.targets] == [True] * 4, f.targets
@@ -267,7 +267,9 @@ def test_eagle_turns_flies_its_square() -> None:
 
 def test_level_3d_courses_with_45_deg_turns_work() -> None:
     """A small version of ``benchmarks/user_courses.py --dims 3 --angles 0 --turn 45`` (100
-    courses measured 96 % working): its first 12 courses, measured 12 of 12, at least 11."""
+    courses measured 96 % working): its first 12 courses, measured 11 of 12 (12 of 12 before the
+    yaw-authority limits of TurnControl; course 2 now passes its first target 2.2 m off), at least
+    11."""
     import importlib.util
 
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "user_courses.py"
@@ -307,7 +309,7 @@ def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> 
     """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 4: descending
     into its first turn energy control brakes and the wing is held, where the sweep holds
     16 deg of sideslip.  Without the authority limits it built 40 deg of sideslip and tumbled
-    at 12.4 s; with them the sideslip stayed within 10.7 deg (measured), no blow-up."""
+    at 12.4 s; with them the sideslip stayed within 11.8 deg (measured), no blow-up."""
     import importlib.util
 
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "user_courses.py"

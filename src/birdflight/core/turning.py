@@ -14,7 +14,10 @@ ground velocity to it, the lateral acceleration a = 2 V^2 sin(eta) / L1 and the 
 gives it in a level turn phi = atan(a / g), held within the bank limit the wing carries
 (``bank_limit``).  The wing's normal force then has to carry the weight at that bank: the
 pitch and effort loops are asked for the vertical part of the lift, which is N cos(phi) (their
-trim table's normal force times cos phi), so they give 1 / cos(phi) more.
+trim table's normal force times cos phi), so they give 1 / cos(phi) more.  The yaw damper's
+authority bounds the turn (``yaw_authority``): while the nose lags the path by more than the
+sideslip that saturates the damper the bank falls, and the bank changes no faster than half
+the authority covers.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import numpy as np
 from . import kernel as K
 from .energy import EnergyControl, TrimTable
 from .params import Scenario
-from .roll_control import REFERENCE_ROLL, RollDesign, design
+from .roll_control import REFERENCE_ROLL, REFERENCE_SIDESLIP, RollDesign, design
 
 #: Spacing (m) of the ground track's points: a tenth of the smallest turn radius of a bird
 #: (about 10 m) keeps its chords within 0.1 % of the arc.
@@ -200,6 +203,7 @@ class YawAuthority:
         float  # rad, the sideslip it holds against the weathercock instability, N_s s_max / N_beta
     )
     bank_rate: float  # rad/s, the steepest roll rate whose adverse yaw and turn it covers by half
+    saturates: float  # rad, the sideslip at which the damper's sweep reaches its authority
 
 
 def yaw_authority(
@@ -220,7 +224,10 @@ def yaw_authority(
     hold = moment / (d.n_beta * q) if d.n_beta > 0.0 else math.inf
     g = scn.atmosphere.gravity
     cost = abs(d.n_p) * (v / d.speed) + d.i_yy * g / max(v, 1.0)
-    return YawAuthority(moment, hold, 0.5 * moment / cost)
+    # The damper's sideslip gain puts its authority at REFERENCE_SIDESLIP on the held wing;
+    # the kernel divides it by 1 + w (beat ratio), so the beating wing saturates later.
+    saturates = REFERENCE_SIDESLIP * (1.0 + w * d.beat_ratio)
+    return YawAuthority(moment, hold, 0.5 * moment / cost, saturates)
 
 
 class TurnControl:
@@ -320,17 +327,18 @@ class TurnControl:
         a = 2.0 * vh * vh * math.sin(eta) / reach
         self.limit = bank_limit(e, v)
         asked = min(max(math.atan(a / g), -self.limit), self.limit)
-        # The yaw damper's authority bounds the turn (docs/model.md, "Turns"): while the nose
-        # lags the path (the sideslip on the side of the bank: air from the right in a right
-        # turn), the bank falls in proportion to the sideslip, to none at half the sideslip
-        # the sweep can hold, so the path turns no faster than the nose follows; and the bank
-        # changes no faster than the damper covers the roll rate's adverse yaw and the turn's
-        # yaw rate with half its authority.
+        # The yaw damper's authority bounds the turn (docs/model.md, "Turns").  While the
+        # nose lags the path (the sideslip on the bank's side: air from the right in a right
+        # turn) by more than the sideslip at which the damper's sweep saturates, the bank falls
+        # with it, to wings level at half the sideslip the sweep holds: the path then turns no
+        # faster than the nose follows.  And the bank changes no faster than the damper covers
+        # the roll rate's adverse yaw and the turn's yaw rate with half its authority.
         auth = yaw_authority(self.scn, v, effort, self.servo)
         beta = sideslip(state, self.scn.wind.velocity)
         lag = beta if asked >= 0.0 else -beta
-        if lag > 0.0:
-            asked *= max(0.0, 1.0 - lag / (0.5 * auth.hold))
+        if lag > auth.saturates:
+            span = max(0.5 * auth.hold - auth.saturates, 1e-6)
+            asked *= max(0.0, 1.0 - (lag - auth.saturates) / span)
         step = auth.bank_rate * dt
         self.bank = min(max(asked, self.bank - step), self.bank + step)
         self.log.append(
