@@ -703,6 +703,22 @@ def test_envelope_answers_the_region_and_the_cores_verdicts(client: httpx.Client
     assert e3["ok"] and e3["region_key"] != e["region_key"] and e3["region"] != e["region"]
 
 
+def test_envelope_judges_a_course_control_flight_in_3d(client: httpx.Client, root: Path):
+    """eagle_turns flies a square under course control: the verdicts are the 3-D ones
+    (``course_3d``), which find every corner within reach, where the planar ``course`` calls
+    the third "behind the bird's direction of flight"; no leg draws a path in the side view
+    (its path lies in the plane unrolled along the ground track)."""
+    from birdflight.core import envelope as E
+
+    scn = load(root / "scenarios/eagle_turns.toml")
+    e = client.post("/api/envelope", json={"scenario": to_dict(scn)}).json()
+    assert e["ok"] is True, e
+    assert [leg["verdict"] for leg in e["legs"]] == [leg.verdict for leg in E.course_3d(scn)]
+    assert all(leg["verdict"] != "out of reach" for leg in e["legs"])
+    assert "behind" in E.course(scn)[2].cause  # what the studio showed before
+    assert all(leg["path"] == [] for leg in e["legs"])
+
+
 @pytest.mark.parametrize(
     ("body", "status", "words"),
     [

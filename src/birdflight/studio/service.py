@@ -463,8 +463,12 @@ class Service:
             memo = {}
             self._legs.put(key, memo)
         try:
+            # Under course control the course is judged in 3-D, along the ground track the
+            # bird turns on (the planar verdict called eagle_turns' third corner "behind the
+            # bird" while the flight passed it 0.8 m off).
+            three = scn.control.lateral == "course"
             with self._legs_lock:  # one course at a time fills a memo
-                legs = E.course(scn, env, memo)
+                legs = E.course_3d(scn, env) if three else E.course(scn, env, memo)
             t2 = time.perf_counter()
             region = self._regions.get(key)
             cached = region is not None
@@ -509,7 +513,9 @@ class Service:
                     line_angle_deg=deg(leg.line_angle),
                     speed_start_mps=finite(leg.speed_start),
                     speed_end_mps=finite(leg.speed_end),
-                    path=path(leg.path),
+                    # A 3-D leg's path lies in the plane unrolled along the ground track,
+                    # not in the side view's: it is not drawn.
+                    path=[] if three else path(leg.path),
                 )
                 for leg in legs
             ],
