@@ -138,6 +138,25 @@ def lag_update(y: float, a_start: float, a_end: float, rate: float, dt: float) -
     return a_end + (y - a_start) * e - (a_end - a_start) * (1.0 - e) / h
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def lag_stage(s, s0, lagw, row, base, a34, rate, b1, b2, b3, stage, dt):
+    """One section's three lag states (slots ``base``.. of the state) at a Heun stage of
+    both kernels: the predictor (stage 1) reads them from ``s`` and keeps its input angle and
+    rate 2U/c in ``lagw[row]``; the corrector (stage 2) advances them from the step's start
+    ``s0`` over ``dt`` at the two stages' mean rate (``lag_update``) and writes them to ``s``.
+    Returns (y1, y2, y3)."""
+    if stage == 2:
+        r_mid = 0.5 * (lagw[row, 1] + rate)
+        y1 = lag_update(s0[base], lagw[row, 0], a34, b1 * r_mid, dt)
+        y2 = lag_update(s0[base + 1], lagw[row, 0], a34, b2 * r_mid, dt)
+        y3 = lag_update(s0[base + 2], lagw[row, 0], a34, b3 * r_mid, dt)
+        s[base], s[base + 1], s[base + 2] = y1, y2, y3
+    else:
+        y1, y2, y3 = s[base], s[base + 1], s[base + 2]
+        lagw[row, 0], lagw[row, 1] = a34, rate
+    return y1, y2, y3
+
+
 #: The band of angle of attack below 90 deg over which a section's loads turn to those of
 #: reversed flow (``unsteady_loads``), and the cosine of its lower end.
 REVERSE_BAND = math.radians(10.0)

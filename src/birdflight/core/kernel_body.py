@@ -15,7 +15,7 @@ from numba import njit
 from .aero import (
     angle_of_attack,
     lag_input,
-    lag_update,
+    lag_stage,
     lagged_angle,
     section_coefficients,
     section_loads,
@@ -183,16 +183,10 @@ def derivatives(
             q_c = chord_rate(stations, j, ang, pose, dth) + q_d
             a34, rate = three_quarter_chord(alpha, chord, q_c, v_beta, v_chord)
             a34 = lag_input(alpha, a34, p[P_ALPHA0])  # reversed flow: no circulation
-            base = N_STATE + N_LAG * j
-            if stage == 2:
-                r_mid = 0.5 * (lagw[j, 1] + rate)
-                y1 = lag_update(s0[base], lagw[j, 0], a34, p[P_LB1] * r_mid, dt)
-                y2 = lag_update(s0[base + 1], lagw[j, 0], a34, p[P_LB2] * r_mid, dt)
-                y3 = lag_update(s0[base + 2], lagw[j, 0], a34, p[P_LB3] * r_mid, dt)
-                s[base], s[base + 1], s[base + 2] = y1, y2, y3
-            else:
-                y1, y2, y3 = s[base], s[base + 1], s[base + 2]
-                lagw[j, 0], lagw[j, 1] = a34, rate
+            y1, y2, y3 = lag_stage(
+                s, s0, lagw, j, N_STATE + N_LAG * j, a34, rate, p[P_LB1], p[P_LB2], p[P_LB3],
+                stage, dt,
+            )  # fmt: skip
             a_lag = lagged_angle(a34, y1, y2, y3, a1, a2, a3)
             chord_angle = twist_j + geo
             n_load, mu, _ = unsteady_loads(

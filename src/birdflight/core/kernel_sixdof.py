@@ -25,7 +25,7 @@ from numba import njit, prange
 from .aero import (
     angle_of_attack,
     lag_input,
-    lag_update,
+    lag_stage,
     lagged_angle,
     section_coefficients,
     section_loads,
@@ -343,17 +343,10 @@ def wing_loads(
             q_c += sd * (wx * pose[j, 6] + wy * pose[j, 7]) + wz * pose[j, 8] + q_d
             a34, rate = three_quarter_chord(alpha, chord, q_c, v_beta, v_chord)
             a34 = lag_input(alpha, a34, p[P_ALPHA0])  # reversed flow: no circulation
-            base = lag0 + N_LAG * j
-            row = lrow + j
-            if stage == 2:
-                r_mid = 0.5 * (lagw[row, 1] + rate)
-                y1 = lag_update(s0[base], lagw[row, 0], a34, p[P_LB1] * r_mid, dt)
-                y2 = lag_update(s0[base + 1], lagw[row, 0], a34, p[P_LB2] * r_mid, dt)
-                y3 = lag_update(s0[base + 2], lagw[row, 0], a34, p[P_LB3] * r_mid, dt)
-                s[base], s[base + 1], s[base + 2] = y1, y2, y3
-            else:
-                y1, y2, y3 = s[base], s[base + 1], s[base + 2]
-                lagw[row, 0], lagw[row, 1] = a34, rate
+            y1, y2, y3 = lag_stage(
+                s, s0, lagw, lrow + j, lag0 + N_LAG * j, a34, rate, p[P_LB1], p[P_LB2],
+                p[P_LB3], stage, dt,
+            )  # fmt: skip
             a_lag = lagged_angle(a34, y1, y2, y3, p[P_LA1], p[P_LA2], p[P_LA3])
             n_load, mu, _ = unsteady_loads(
                 rho, chord, v_beta, v_chord, twist_j + geo, a_lag, q_c, p[P_SIGMA],
