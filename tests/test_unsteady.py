@@ -37,7 +37,7 @@ def march_section(kin, omega, cycles_settle, cycles, steps=200, **kw):
 
     def stage(t):
         vb, vc, th, q = kin(t)
-        a34, rate = A.three_quarter_chord(th - math.atan2(vb, vc), CHORD, q, vb, vc)
+        a34, rate = A.three_quarter_chord(math.cos(th), math.sin(th), CHORD, q, vb, vc)
         return vb, vc, th, q, a34, rate
 
     st = stage(0.0)
@@ -47,7 +47,8 @@ def march_section(kin, omega, cycles_settle, cycles, steps=200, **kw):
         vb, vc, th, q, a34, rate = st
         a_lag = A.lagged_angle(a34, y[0], y[1], y[2], a1, a2, a3)
         nn, mu, _ = A.unsteady_loads(
-            RHO, CHORD, vb, vc, th, a_lag, q, p["lift_slope"], p["zero_lift"], p["cd0"],
+            RHO, CHORD, vb, vc, math.cos(th), math.sin(th), a_lag, q, p["lift_slope"],
+            p["zero_lift"], p["cd0"],
             p["stall"], p["cl_max"], p["induced"], p["eta"], p["cdcf"],
         )  # fmt: skip
         i1 = A.added_mass_impulse(RHO, CHORD, vb, vc, th, q)
@@ -186,8 +187,9 @@ def test_quasi_steady_limit_without_lag_is_the_papers_section():
     alpha = A.angle_of_attack(twist, 0.0, vb, vc)
     sigma, a0, cd0 = 4.5, math.radians(-4.0), 0.02
     n_u, mu_u, _ = A.unsteady_loads(
-        RHO, CHORD, vb, vc, twist, alpha, 0.0, sigma, a0, cd0, False, 9.0, 0.0, 1.0, 1.98
-    )
+        RHO, CHORD, vb, vc, math.cos(twist), math.sin(twist), alpha, 0.0, sigma, a0, cd0, False,
+        9.0, 0.0, 1.0, 1.98,
+    )  # fmt: skip
     cl, cd = A.section_coefficients(alpha, sigma, a0, cd0, False, 9.0, 0.0)
     n_q, mu_q = A.section_loads(RHO, CHORD, vb, vc, cl, cd)
     # Equal to second order in the angles (the suction is the small-angle C_n alpha).
@@ -198,8 +200,9 @@ def test_quasi_steady_limit_without_lag_is_the_papers_section():
 def test_separated_flow_past_stall_is_the_flat_plates_normal_force():
     alpha = math.radians(40.0)
     n, mu, cn = A.unsteady_loads(
-        RHO, CHORD, 0.0, U, alpha, alpha, 0.0, 2 * math.pi, 0.0, 0.0, True, 1.2, 0.0, 1.0, 1.98
-    )
+        RHO, CHORD, 0.0, U, math.cos(alpha), math.sin(alpha), alpha, 0.0, 2 * math.pi, 0.0, 0.0,
+        True, 1.2, 0.0, 1.0, 1.98,
+    )  # fmt: skip
     assert cn == pytest.approx(1.98 * math.sin(alpha))
     # Normal to the plate: its resultant has no chordwise part (no suction when separated).
     q = 0.5 * RHO * U**2 * CHORD
@@ -213,7 +216,7 @@ def _loads(alpha, alpha_lag, stall=True, cd0=0.02):
     past 90 deg), lagged angle ``alpha_lag``."""
     vb, vc = -U * math.sin(alpha), U * math.cos(alpha)  # chord angle 0: alpha = -atan2(vb, vc)
     n, mu, _ = A.unsteady_loads(
-        RHO, CHORD, vb, vc, 0.0, alpha_lag, 0.0, 4.75, math.radians(-4.0), cd0, stall, 1.2,
+        RHO, CHORD, vb, vc, 1.0, 0.0, alpha_lag, 0.0, 4.75, math.radians(-4.0), cd0, stall, 1.2,
         0.05, 1.0, 1.98,
     )  # fmt: skip
     return n, mu, 0.5 * RHO * U**2 * CHORD

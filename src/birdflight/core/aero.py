@@ -96,8 +96,9 @@ def lag_coefficients(aspect_ratio: float) -> tuple[float, float, float, float, f
 
 @njit(cache=True, fastmath=FASTMATH)
 def three_quarter_chord(
-    alpha: float, chord: float, pitch_rate: float, v_beta: float, v_chord: float
-) -> tuple[float, float]:
+    cos_chord: float, sin_chord: float, chord: float, pitch_rate: float, v_beta: float,
+    v_chord: float,
+) -> tuple[float, float]:  # fmt: skip
     """The angle of attack at the three-quarter-chord point and the rate 2U/c (1/s) at which
     the section travels its semichords.
 
@@ -107,12 +108,16 @@ def three_quarter_chord(
     U cos alpha), alpha + c q / (2U) for small angles.  The angle of that velocity, not the
     small-angle sum, keeps alpha_3/4 within 90 deg of the chord while the air runs along it
     from the leading edge: where the local speed U falls near zero (a tip at the upstroke's
-    turn) the sum grew to hundreds of degrees, and the lag states with it."""
+    turn) the sum grew to hundreds of degrees, and the lag states with it.  With alpha = the
+    chord angle - atan2(V_beta, V_chord) (Eq. 9), U sin alpha and U cos alpha are the inflow's
+    components across and along the chord, from the chord angle's cosine and sine, which
+    ``unsteady_loads`` takes too: no trigonometry of alpha itself."""
     u = math.sqrt(v_beta * v_beta + v_chord * v_chord)
-    if u < 1e-9:
-        return alpha, 0.0
-    a34 = math.atan2(u * math.sin(alpha) + 0.5 * chord * pitch_rate, u * math.cos(alpha))
-    return a34, 2.0 * u / chord
+    if u < 1e-9:  # no inflow: Eq. 9's angle, and no travel
+        return math.atan2(sin_chord, cos_chord) - math.atan2(v_beta, v_chord), 0.0
+    across = sin_chord * v_chord - cos_chord * v_beta  # U sin alpha
+    along = cos_chord * v_chord + sin_chord * v_beta  # U cos alpha
+    return math.atan2(across + 0.5 * chord * pitch_rate, along), 2.0 * u / chord
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -182,7 +187,8 @@ def unsteady_loads(
     chord: float,
     v_beta: float,
     v_chord: float,
-    chord_angle: float,
+    cos_chord: float,
+    sin_chord: float,
     alpha_lag: float,
     pitch_rate: float,
     lift_slope: float,
@@ -197,7 +203,8 @@ def unsteady_loads(
     """Normal force n and flight-direction force mu per unit span (N/m) of a section, and its
     normal-force coefficient, in the frame of Eqs 7-8 (before the cos beta, cos zeta).
 
-    ``chord_angle`` is the chord's angle to the flight-path axis (twist + vartheta - nu);
+    ``cos_chord``, ``sin_chord``: of the chord's angle to the flight-path axis (twist +
+    vartheta - nu);
     ``alpha_lag`` the lagged three-quarter-chord angle of attack; ``pitch_rate`` the chord's
     nose-up rotation rate (rad/s).  The section's forces, along its chord normal (N) and its
     chord (T, forward):
@@ -241,7 +248,7 @@ def unsteady_loads(
     f_att = lift_slope * math.sin(alpha_lag - zero_lift)
     cn = att * f_att * math.cos(a_s) + (1.0 - att) * crossflow * math.sin(alpha_lag)
     ct = att * suction * f_att * math.sin(a_s) - profile_drag
-    c_, s_ = math.cos(chord_angle), math.sin(chord_angle)
+    c_, s_ = cos_chord, sin_chord
     if u > 1e-9:
         # Reversed flow: cos and sin of Eq. 9's alpha from the chord's angle and the inflow's.
         cos_a = (c_ * v_chord + s_ * v_beta) / u

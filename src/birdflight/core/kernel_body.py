@@ -181,16 +181,17 @@ def derivatives(
         if unsteady:  # O7
             chord = pose[j, 16]
             q_c = chord_rate(stations, j, ang, pose, dth) + q_d
-            a34, rate = three_quarter_chord(alpha, chord, q_c, v_beta, v_chord)
+            chord_angle = twist_j + geo
+            c_ca, s_ca = math.cos(chord_angle), math.sin(chord_angle)
+            a34, rate = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
             a34 = lag_input(alpha, a34, p[P_ALPHA0])  # reversed flow: no circulation
             y1, y2, y3 = lag_stage(
                 s, s0, lagw, j, N_STATE + N_LAG * j, a34, rate, p[P_LB1], p[P_LB2], p[P_LB3],
                 stage, dt,
             )  # fmt: skip
             a_lag = lagged_angle(a34, y1, y2, y3, a1, a2, a3)
-            chord_angle = twist_j + geo
             n_load, mu, _ = unsteady_loads(
-                rho, chord, v_beta, v_chord, chord_angle, a_lag, q_c, p[P_SIGMA],
+                rho, chord, v_beta, v_chord, c_ca, s_ca, a_lag, q_c, p[P_SIGMA],
                 p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND], p[P_ETA], p[P_CDCF],
             )  # fmt: skip
         else:

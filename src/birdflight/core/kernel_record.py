@@ -93,12 +93,14 @@ def station_diagnostics(km_p, beat, stations, phases, keys, turb, shoulder, rec,
             chord = pose[j, 16]
             if unsteady:
                 q_c = chord_rate(stations, j, ang, pose, dth) + q_d
-                a34, _ = three_quarter_chord(alpha, chord, q_c, v_beta, v_chord)
+                ca = pose[j, 15] + th_d + geo
+                c_ca, s_ca = math.cos(ca), math.sin(ca)
+                a34, _ = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
                 a34 = lag_input(alpha, a34, p[P_ALPHA0])
                 k = lag0 + N_LAG * j  # the right wing's (the 3-D left wing's follow)
                 a_lag = lagged_angle(a34, s[k], s[k + 1], s[k + 2], p[P_LA1], p[P_LA2], p[P_LA3])
                 n_load, mu, _ = unsteady_loads(
-                    rho, chord, v_beta, v_chord, pose[j, 15] + th_d + geo, a_lag, q_c, p[P_SIGMA],
+                    rho, chord, v_beta, v_chord, c_ca, s_ca, a_lag, q_c, p[P_SIGMA],
                     p[P_ALPHA0], cd0, p[P_STALL] > 0.5, p[P_CLMAX], p[P_KIND], p[P_ETA],
                     p[P_CDCF],
                 )  # fmt: skip

@@ -341,7 +341,8 @@ def wing_loads(
             fr = stations[j, ST_FRAC]
             q_c = fr * ang[10] if stations[j, 0] == 0.0 else ang[10] + fr * ang[11]
             q_c += sd * (wx * pose[j, 6] + wy * pose[j, 7]) + wz * pose[j, 8] + q_d
-            a34, rate = three_quarter_chord(alpha, chord, q_c, v_beta, v_chord)
+            c_ca, s_ca = math.cos(twist_j + geo), math.sin(twist_j + geo)
+            a34, rate = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
             a34 = lag_input(alpha, a34, p[P_ALPHA0])  # reversed flow: no circulation
             y1, y2, y3 = lag_stage(
                 s, s0, lagw, lrow + j, lag0 + N_LAG * j, a34, rate, p[P_LB1], p[P_LB2],
@@ -349,7 +350,7 @@ def wing_loads(
             )  # fmt: skip
             a_lag = lagged_angle(a34, y1, y2, y3, p[P_LA1], p[P_LA2], p[P_LA3])
             n_load, mu, _ = unsteady_loads(
-                rho, chord, v_beta, v_chord, twist_j + geo, a_lag, q_c, p[P_SIGMA],
+                rho, chord, v_beta, v_chord, c_ca, s_ca, a_lag, q_c, p[P_SIGMA],
                 p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND], p[P_ETA], p[P_CDCF],
             )  # fmt: skip
         else:
