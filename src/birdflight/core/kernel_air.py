@@ -4,6 +4,7 @@ the impulse of the air the wings carry with them (docs/model.md, O7, added mass)
 ``air_frame`` gives the body's attitude and the freestream at an instant (the moment
 reference of Eq. 14 in the sweep model); ``section_air`` the air at one station;
 ``chord_rate`` its chord's rotation rate; ``feathering`` the dynamic twist of its chord;
+``unsteady_section`` a section's loads under the unsteady model (both kernels' Heun stages);
 ``air_impulse`` the added mass's impulse.
 """
 
@@ -13,7 +14,14 @@ import math
 
 from numba import njit
 
-from .aero import added_mass_impulse
+from .aero import (
+    added_mass_impulse,
+    lag_input,
+    lag_stage,
+    lagged_angle,
+    three_quarter_chord,
+    unsteady_loads,
+)
 from .atmosphere import density
 from .control import MODEL_HANDCRAFTED, MODEL_SWEEP, cg_shift, keyframe_eval
 from .geometry import ST_FRAC, ST_WEIGHT
@@ -35,18 +43,30 @@ from .kernel_wing import (
     W_YCG,
 )
 from .layout import (
+    P_ALPHA0,
     P_AMASS,
+    P_CDCF,
+    P_CLMAX,
     P_E,
+    P_ETA,
     P_F,
     P_G,
     P_G14,
     P_HEADING,
+    P_KIND,
     P_L,
+    P_LA1,
+    P_LA2,
+    P_LA3,
+    P_LB1,
+    P_LB2,
+    P_LB3,
     P_MODEL,
     P_POLY,
     P_RGAS,
     P_RHO0,
     P_SATT,
+    P_SIGMA,
     P_SIXDOF,
     P_T0,
     S3_Z,
@@ -159,6 +179,31 @@ def feathering(pose, j, v_zeta, v_chord, ubx, uby, airspeed):
         u, du = u_min, 0.0
     th_d = kap * math.atan2(h, u)
     return th_d, kap * (u * pose[j, PO_DHEAVE] - h * du) / (u * u + h * h)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def unsteady_section(
+    p, s, s0, lagw, row, base, alpha, chord_angle, chord, q_c, v_beta, v_chord, rho, cd0, stall,
+    stage, dt,
+):  # fmt: skip
+    """One section's normal force and flight-direction force per unit span (n, mu) under the
+    unsteady model (O7) at a Heun stage of either kernel: the three-quarter-chord angle
+    (reversed flow: the zero-lift angle), its lag states (slots ``base``.. of the state, their
+    stage's input in ``lagw[row]``: ``aero.lag_stage``), the lagged angle and the loads
+    (``aero.unsteady_loads``).  ``chord_angle`` is the chord's angle to the flight path,
+    ``q_c`` its rotation rate, ``alpha`` Eq. 9's angle of attack."""
+    c_ca, s_ca = math.cos(chord_angle), math.sin(chord_angle)
+    a34, rate = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
+    a34 = lag_input(alpha, a34, p[P_ALPHA0])  # reversed flow: no circulation
+    y1, y2, y3 = lag_stage(
+        s, s0, lagw, row, base, a34, rate, p[P_LB1], p[P_LB2], p[P_LB3], stage, dt
+    )
+    a_lag = lagged_angle(a34, y1, y2, y3, p[P_LA1], p[P_LA2], p[P_LA3])
+    n_load, mu, _ = unsteady_loads(
+        rho, chord, v_beta, v_chord, c_ca, s_ca, a_lag, q_c, p[P_SIGMA], p[P_ALPHA0], cd0,
+        stall, p[P_CLMAX], p[P_KIND], p[P_ETA], p[P_CDCF],
+    )  # fmt: skip
+    return n_load, mu
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")

@@ -14,19 +14,21 @@ from numba import njit
 
 from .aero import (
     angle_of_attack,
-    lag_input,
-    lag_stage,
-    lagged_angle,
     section_coefficients,
     section_loads,
-    three_quarter_chord,
-    unsteady_loads,
 )
 from .atmosphere import density
 from .control import MODEL_HANDCRAFTED, MODEL_MOMENT, pd_servo
 from .geometry import ST_WEIGHT
 from .jit import FASTMATH
-from .kernel_air import air_frame, air_impulse, chord_rate, feathering, section_air
+from .kernel_air import (
+    air_frame,
+    air_impulse,
+    chord_rate,
+    feathering,
+    section_air,
+    unsteady_section,
+)
 from .kernel_wing import (
     W_CBP,
     W_CBS,
@@ -69,11 +71,9 @@ from .layout import (
     P_AREV,
     P_BRAKE_DCD,
     P_CDA,
-    P_CDCF,
     P_CLMAX,
     P_EFFORT,
     P_EOMEGA,
-    P_ETA,
     P_G,
     P_HEADING,
     P_KDM,
@@ -82,12 +82,6 @@ from .layout import (
     P_KPM,
     P_KPS,
     P_KQ,
-    P_LA1,
-    P_LA2,
-    P_LA3,
-    P_LB1,
-    P_LB2,
-    P_LB3,
     P_MASS,
     P_MODEL,
     P_POLY,
@@ -158,7 +152,6 @@ def derivatives(
     cg_, sg_ = math.cos(geo), math.sin(geo)
     stall = p[P_STALL] > 0.5
     unsteady = p[P_UNSTEADY] > 0.5
-    a1, a2, a3 = p[P_LA1], p[P_LA2], p[P_LA3]
     thrust = 0.0
     normal = 0.0
     moment = 0.0
@@ -179,20 +172,10 @@ def derivatives(
         dxf = dxb * cg_ - dyb * sg_  # cp relative to the cg in the flight-path frame
         dyf = dxb * sg_ + dyb * cg_
         if unsteady:  # O7
-            chord = pose[j, 16]
             q_c = chord_rate(stations, j, ang, pose, dth) + q_d
-            chord_angle = twist_j + geo
-            c_ca, s_ca = math.cos(chord_angle), math.sin(chord_angle)
-            a34, rate = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
-            a34 = lag_input(alpha, a34, p[P_ALPHA0])  # reversed flow: no circulation
-            y1, y2, y3 = lag_stage(
-                s, s0, lagw, j, N_STATE + N_LAG * j, a34, rate, p[P_LB1], p[P_LB2], p[P_LB3],
-                stage, dt,
-            )  # fmt: skip
-            a_lag = lagged_angle(a34, y1, y2, y3, a1, a2, a3)
-            n_load, mu, _ = unsteady_loads(
-                rho, chord, v_beta, v_chord, c_ca, s_ca, a_lag, q_c, p[P_SIGMA],
-                p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND], p[P_ETA], p[P_CDCF],
+            n_load, mu = unsteady_section(
+                p, s, s0, lagw, j, N_STATE + N_LAG * j, alpha, twist_j + geo, pose[j, 16], q_c,
+                v_beta, v_chord, rho, cd0, stall, stage, dt,
             )  # fmt: skip
         else:
             cl, cd = section_coefficients(

@@ -24,19 +24,14 @@ from numba import njit, prange
 
 from .aero import (
     angle_of_attack,
-    lag_input,
-    lag_stage,
-    lagged_angle,
     section_coefficients,
     section_loads,
-    three_quarter_chord,
-    unsteady_loads,
 )
 from .atmosphere import density
 from .control import MODEL_HANDCRAFTED, MODEL_MOMENT, MODEL_SWEEP, cg_shift, keyframe_eval, pd_servo
 from .geometry import ST_FRAC, ST_MASS, ST_WEIGHT, wing_pose
 from .jit import FASTMATH, borrow, keep
-from .kernel_air import air_wind, feathering
+from .kernel_air import air_wind, feathering, unsteady_section
 from .kernel_wing import (
     PO_DEY,
     PO_KAPPA,
@@ -86,7 +81,6 @@ from .layout import (
     P_BMEANP,
     P_BRAKE_DCD,
     P_CDA,
-    P_CDCF,
     P_CLMAX,
     P_DA_L,
     P_DA_R,
@@ -101,7 +95,6 @@ from .layout import (
     P_E,
     P_EFFORT,
     P_EOMEGA,
-    P_ETA,
     P_F,
     P_G,
     P_G14,
@@ -122,12 +115,6 @@ from .layout import (
     P_KPS,
     P_KQ,
     P_L,
-    P_LA1,
-    P_LA2,
-    P_LA3,
-    P_LB1,
-    P_LB2,
-    P_LB3,
     P_MASS,
     P_MBH,
     P_MODEL,
@@ -337,21 +324,12 @@ def wing_loads(
         twist_j = pose[j, 15] + th_d
         alpha = angle_of_attack(twist_j, geo, v_beta, v_chord)  # Eq. 9
         if unsteady:  # O7, as kernel_body.derivatives
-            chord = pose[j, 16]
             fr = stations[j, ST_FRAC]
             q_c = fr * ang[10] if stations[j, 0] == 0.0 else ang[10] + fr * ang[11]
             q_c += sd * (wx * pose[j, 6] + wy * pose[j, 7]) + wz * pose[j, 8] + q_d
-            c_ca, s_ca = math.cos(twist_j + geo), math.sin(twist_j + geo)
-            a34, rate = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
-            a34 = lag_input(alpha, a34, p[P_ALPHA0])  # reversed flow: no circulation
-            y1, y2, y3 = lag_stage(
-                s, s0, lagw, lrow + j, lag0 + N_LAG * j, a34, rate, p[P_LB1], p[P_LB2],
-                p[P_LB3], stage, dt,
-            )  # fmt: skip
-            a_lag = lagged_angle(a34, y1, y2, y3, p[P_LA1], p[P_LA2], p[P_LA3])
-            n_load, mu, _ = unsteady_loads(
-                rho, chord, v_beta, v_chord, c_ca, s_ca, a_lag, q_c, p[P_SIGMA],
-                p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND], p[P_ETA], p[P_CDCF],
+            n_load, mu = unsteady_section(
+                p, s, s0, lagw, lrow + j, lag0 + N_LAG * j, alpha, twist_j + geo, pose[j, 16],
+                q_c, v_beta, v_chord, rho, cd0, stall, stage, dt,
             )  # fmt: skip
         else:
             cl, cd = section_coefficients(
