@@ -95,6 +95,22 @@ class Page:
         png = self.page.locator("#view").screenshot()
         return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
 
+    def drag_target(
+        self, selector: str, hook: str, dx: float, dy: float, steps: int, glb: bool = True
+    ) -> None:
+        """Press on the target the page's ``hook`` (e.g. ``targetScreen(1)``) places in the
+        element ``selector``, drag it by (dx, dy) px in ``steps`` moves, release, and wait for
+        the flight it starts."""
+        box = self.page.locator(selector).bounding_box()
+        p = self.hooks(hook)
+        x, y = box["x"] + p["x"], box["y"] + p["y"]
+        n = self.count()
+        self.page.mouse.move(x, y)
+        self.page.mouse.down()
+        self.page.mouse.move(x + dx, y + dy, steps=steps)
+        self.page.mouse.up()
+        self.wait_idle(n, glb=glb)
+
     def open_group(self, group: str) -> None:
         details = self.page.locator(f'details[data-group="{group}"]')
         if details.get_attribute("open") is None:
@@ -194,15 +210,7 @@ def test_slider_resimulates_and_changes_the_plotted_trajectory(tab: Page):
 def test_dragging_a_target_in_the_side_view_changes_the_report(tab: Page):
     tab.hooks("setMode('side')")
     before = tab.flight()["targets"]
-    box = tab.page.locator("#view").bounding_box()
-    p = tab.hooks("targetScreen(1)")  # P2
-    x, y = box["x"] + p["x"], box["y"] + p["y"]
-    n = tab.count()
-    tab.page.mouse.move(x, y)
-    tab.page.mouse.down()
-    tab.page.mouse.move(x + 10, y + 12, steps=6)
-    tab.page.mouse.up()
-    tab.wait_idle(n)
+    tab.drag_target("#view", "targetScreen(1)", 10, 12, steps=6)  # P2
     moved = tab.hooks("scenario()")["targets"][1]
     assert moved[0] > -70.0 + 1.0 and moved[1] < 45.0 - 1.0  # right and down: +X, lower Y
     after = tab.flight()
@@ -468,15 +476,7 @@ def test_undo_redo_and_reset(tab: Page):
 def test_a_dragged_target_is_one_undo_step(tab: Page):
     tab.hooks("setMode('side')")
     start = tab.hooks("scenario()")["targets"]
-    box = tab.page.locator("#view").bounding_box()
-    p = tab.hooks("targetScreen(1)")
-    x, y = box["x"] + p["x"], box["y"] + p["y"]
-    n = tab.count()
-    tab.page.mouse.move(x, y)
-    tab.page.mouse.down()
-    tab.page.mouse.move(x + 20, y + 15, steps=10)
-    tab.page.mouse.up()
-    tab.wait_idle(n)
+    tab.drag_target("#view", "targetScreen(1)", 20, 15, steps=10)
     assert tab.hooks("scenario()")["targets"][1] != start[1]
     tab.page.locator("#undo").click()
     tab.wait_idle()

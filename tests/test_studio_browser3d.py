@@ -87,15 +87,8 @@ def test_the_trail_and_the_top_view_follow_the_flight_in_3d(tab: Page):
 def test_dragging_a_target_in_the_top_view_moves_it_and_reflies(tab: Page):
     before = tab.flight()
     target = [float(v) for v in tab.hooks("scenario()")["targets"][1]]  # P2
-    box = tab.page.locator("#plot-top").bounding_box()
-    p = tab.hooks("topTargetScreen(1)")
-    x, y = box["x"] + p["x"], box["y"] + p["y"]
-    n = tab.count()
-    tab.page.mouse.move(x, y)
-    tab.page.mouse.down()
-    tab.page.mouse.move(x + 12, y + 10, steps=6)  # right: +X; down: +Z (seen from above)
-    tab.page.mouse.up()
-    tab.wait_idle(n, glb=False)
+    # Right: +X; down: +Z (seen from above).
+    tab.drag_target("#plot-top", "topTargetScreen(1)", 12, 10, steps=6, glb=False)
     moved = tab.hooks("scenario()")["targets"][1]
     assert moved[0] > target[0] + 1.0  # X moved right
     assert moved[1] == target[1]  # the top view leaves the height alone
@@ -123,15 +116,7 @@ def test_a_planar_scenarios_top_view_has_no_lateral_drag(tab: Page):
     # radius, the path's colour) only.
     rows = _path_rows(_pixels(tab, "#plot-top"))
     assert rows.size and np.ptp(rows) <= 7, rows
-    box = tab.page.locator("#plot-top").bounding_box()
-    p = tab.hooks("topTargetScreen(0)")
-    x, y = box["x"] + p["x"], box["y"] + p["y"]
-    n = tab.count()
-    tab.page.mouse.move(x, y)
-    tab.page.mouse.down()
-    tab.page.mouse.move(x + 12, y + 25, steps=6)
-    tab.page.mouse.up()
-    tab.wait_idle(n, glb=False)
+    tab.drag_target("#plot-top", "topTargetScreen(0)", 12, 25, steps=6, glb=False)
     moved = tab.hooks("scenario()")["targets"][0]
     assert len(moved) == 2 and moved[0] > -45.0 + 1.0 and moved[1] == 30.0
     tab.shot("3d_07_planar_top_view.png", "#plots")
