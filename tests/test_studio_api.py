@@ -4,6 +4,7 @@ a crash, never a silently ignored value)."""
 
 from __future__ import annotations
 
+import asyncio
 import copy
 import json
 import os
@@ -490,24 +491,30 @@ def test_request_body_size_is_limited(client: httpx.Client):
     assert r.status_code == 413 and r.json()["error"]["kind"] == "limit"
 
 
-def test_small_answers_are_not_held_back(client: httpx.Client):
-    """The listening socket says TCP, so asyncio turns Nagle's algorithm off on each
+def test_small_answers_are_not_held_back(client: httpx.Client, monkeypatch: pytest.MonkeyPatch):
+    """The listening socket says TCP, so asyncio turns Nagle's algorithm off on each accepted
     connection: a small answer (head and body written apart) is not held for the client's
-    delayed ACK (it was 44 ms for every GET)."""
+    delayed ACK (it was 44 ms for every GET). Checked on the studio's own accepted socket, not
+    by timing a request (a timed check breaks on a shared machine)."""
     import socket
-    import statistics
 
     sock = server.bind(0)
     try:
         assert sock.proto == socket.IPPROTO_TCP
     finally:
         sock.close()
-    lat = []
-    for _ in range(15):
-        t0 = time.perf_counter()
-        assert client.get("/api/files").status_code == 200
-        lat.append(time.perf_counter() - t0)
-    assert statistics.median(lat) < 0.030, lat
+    seen: list[int] = []
+    made = server._Protocol.connection_made
+
+    def spy(self: server._Protocol, transport: asyncio.Transport) -> None:
+        accepted = transport.get_extra_info("socket")
+        seen.append(accepted.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY))
+        made(self, transport)
+
+    monkeypatch.setattr(server._Protocol, "connection_made", spy)
+    with studio_client(str(client.base_url).rstrip("/")) as fresh:  # a new connection
+        assert fresh.get("/api/files").status_code == 200
+    assert seen and all(flag != 0 for flag in seen), seen
 
 
 def test_unknown_routes_flights_and_hosts(client: httpx.Client):
