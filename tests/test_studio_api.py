@@ -7,6 +7,7 @@ from __future__ import annotations
 import asyncio
 import copy
 import json
+import math
 import os
 import subprocess
 import time
@@ -724,6 +725,29 @@ def test_envelope_judges_a_course_control_flight_in_3d(client: httpx.Client, roo
     assert all(leg["verdict"] != "out of reach" for leg in e["legs"])
     assert "behind" in E.course(scn)[2].cause  # what the studio showed before
     assert all(leg["path"] == [] for leg in e["legs"])
+
+
+def test_a_flight_carries_its_thermals_where_the_bird_met_them(client: httpx.Client, root: Path):
+    """eagle_thermal circles a drifting thermal: the flight's ``thermals`` give, at each series
+    sample, an axis that the bird circles (its distance from it stays within the circling
+    band's 33-37 m at every sample after 10 s) and the updraft's r2 at the bird's height,
+    which holds that circle; a flight without thermals carries none."""
+    scn = load(root / "scenarios/eagle_thermal.toml")
+    out = client.post("/api/simulate", json={"scenario": to_dict(scn)}).json()
+    assert out["ok"] is True, out
+    (th,) = out["thermals"]
+    s = out["series"]
+    n = len(s["t"])
+    assert len(th["axis_x_m"]) == len(th["axis_z_m"]) == len(th["core_radius_m"]) == n
+    late = [i for i in range(n) if s["t"][i] >= 10.0]
+    d = [math.hypot(s["x"][i] - th["axis_x_m"][i], s["z"][i] - th["axis_z_m"][i]) for i in late]
+    assert 33.0 < min(d) and max(d) < 37.0, (min(d), max(d))
+    assert all(r is not None and r > max(d) for r in th["core_radius_m"])
+    assert th["axis_x_m"][-1] != th["axis_x_m"][0]  # it drifts with the wind
+    plain = client.post(
+        "/api/simulate", json={"scenario": to_dict(load(root / "scenarios/eagle_moment.toml"))}
+    )
+    assert plain.json()["thermals"] == []
 
 
 @pytest.mark.parametrize(

@@ -15,6 +15,7 @@ from birdflight.core.flight import fly
 from birdflight.core.kernel_wind import (
     allen_updraft,
     low_altitude,
+    thermal_cores,
     turbulence_modes,
     von_karman_longitudinal,
     von_karman_transverse,
@@ -243,6 +244,42 @@ def test_thermal_drifts_with_the_wind() -> None:
         shift = 4.0 * 25.0 if drift else 0.0
         np.testing.assert_allclose(_samples(scn, x + shift, y=300.0, t=25.0)[:, 1], w0, atol=1e-12)
         assert w0.max() > 2.0
+
+
+def test_thermal_cores_are_where_wind_at_puts_the_updraft() -> None:
+    """``thermal_cores`` (what the studio draws) against the kernel's own wind: at each instant
+    the updraft is strongest on the returned axis (a drifting one and a fixed one), and the
+    returned r2 is where the updraft has fallen to its edge: above 2 % of the axis's value
+    at 0.6 r2, and below it at 1.4 r2. Outside the mixing layer there is no core (nan)."""
+    th = {"position": (200.0, 30.0), "mixing_height": ZI, "convective_velocity": WSTAR}
+    t = np.array([0.0, 20.0, 40.0])
+    y = np.array([300.0, 600.0, ZI + 50.0])
+    for drift in (True, False):
+        scn = Scenario(wind={"velocity": (3.0, 0.0), "thermals": [{**th, "drift": drift}]})
+        ((ax, az, r2),) = thermal_cores(scn, t, y)
+        assert math.isnan(r2[2]) and np.all(np.isfinite(r2[:2]))
+        km = K.pack_given(scn)
+        for k in range(2):
+            n = 41
+            ring = np.linspace(-20.0, 20.0, n)
+            for along_x in (True, False):
+                xs = ax[k] + (ring if along_x else 0.0 * ring)
+                zs = az[k] + (0.0 * ring if along_x else ring)
+                out = np.zeros((n, 3))
+                K.wind_samples(km.p, km.turbulence, xs, np.full(n, y[k]), zs, np.full(n, t[k]), out)
+                assert int(np.argmax(out[:, 1])) == n // 2, (drift, k, along_x)
+            w = np.zeros((3, 3))
+            rs = np.array([0.0, 0.6, 1.4]) * r2[k]
+            K.wind_samples(
+                km.p,
+                km.turbulence,
+                ax[k] + rs,
+                np.full(3, y[k]),
+                np.full(3, az[k]),
+                np.full(3, t[k]),
+                w,
+            )
+            assert w[1, 1] > 0.02 * w[0, 1] > w[2, 1], (drift, k, w[:, 1])
 
 
 def _glide(thermals: list[dict[str, object]]) -> Scenario:

@@ -273,6 +273,29 @@ def allen_updraft(r, h, zi, wstar, area):
     return w2
 
 
+def thermal_cores(
+    scn: Scenario, t: np.ndarray, y: np.ndarray
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Where each of the scenario's thermals is for a bird at height ``y`` (world Y, m) at times
+    ``t`` (s): per thermal the axis (X, Z) at each instant, moved with the steady wind when it
+    drifts (as ``wind_at`` moves it), and its outer updraft radius r2 at the bird's height
+    (``allen_radii``; nan where the bird is outside the mixing layer, which has no updraft).
+    For drawing the thermal beside a flight."""
+    t = np.asarray(t, dtype=float)
+    h = np.asarray(y, dtype=float) - scn.simulation.ground
+    out = []
+    for th in scn.wind.thermals:
+        vx = scn.wind.velocity[0] if th.drift else 0.0  # the table's Z wind is 0 (a 2-D wind)
+        x = th.position[0] + vx * t
+        z = np.full_like(t, th.position[1])
+        r2 = np.full_like(t, np.nan)
+        for i, hi in enumerate(h):
+            if 0.0 < hi < th.mixing_height:
+                r2[i] = allen_radii(float(hi), th.mixing_height)[1]
+        out.append((x, z, r2))
+    return out
+
+
 # --------------------------------------------------------------------------------------------
 # The wind function
 

@@ -180,6 +180,19 @@ class TargetOut(Message):
     cause: str | None
 
 
+class ThermalOut(Message):
+    """One of the scenario's thermals as the bird meets it, at each series sample: its axis,
+    which drifts with the steady wind, and the outer radius r2 of its updraft at the bird's
+    height (``core.kernel_wind.thermal_cores``)."""
+
+    index: int
+    axis_x_m: list[float]
+    axis_z_m: list[float]
+    core_radius_m: list[float | None] = Field(
+        description="Allen's r2 at the bird's height (null: the bird is outside the mixing layer)"
+    )
+
+
 class SearchOut(Message):
     """``flight.search``: statistics of the targeting search (moment and sweep models)."""
 
@@ -285,6 +298,7 @@ class FlightOut(Message):
     targets: list[TargetOut]
     search: SearchOut | None
     series: SeriesOut
+    thermals: list[ThermalOut] = Field(description="The scenario's thermals, per series sample")
     stride: int
     phases: list[PhaseOut]
     beat_frequency_hz: float

@@ -55,6 +55,7 @@ from .api import (
     SeriesOut,
     SummaryOut,
     TargetOut,
+    ThermalOut,
     TimingOut,
 )
 
@@ -329,6 +330,23 @@ def series(flight: Flight, stride: int) -> SeriesOut:
     return SeriesOut(**out)
 
 
+def thermals(flight: Flight, stride: int) -> list[ThermalOut]:
+    """The scenario's thermals at the series' samples (``core.kernel_wind.thermal_cores``)."""
+    from ..core.kernel_wind import thermal_cores
+
+    s = slice(None, None, stride)
+    cores = thermal_cores(flight.scenario, flight.t[s], flight.y[s])
+    return [
+        ThermalOut(
+            index=i,
+            axis_x_m=_rounded(x),
+            axis_z_m=_rounded(z),
+            core_radius_m=[None if not math.isfinite(r) else r for r in _rounded(r2)],
+        )
+        for i, (x, z, r2) in enumerate(cores)
+    ]
+
+
 def _animation_bin(flight: Flight, fid: str) -> bytes:
     """``api.ANIMATION_FORMAT`` of the flight: the keys of its .glb's ``flight`` animation."""
     from ..export import gltf
@@ -559,6 +577,7 @@ class Service:
             targets=[TargetOut.model_validate(t.to_dict()) for t in flight.targets],
             search=search,
             series=series(flight, stride),
+            thermals=thermals(flight, stride),
             stride=stride,
             phases=[PhaseOut(start=p.start, mode=p.mode, blend=p.blend) for p in scn.phases],
             beat_frequency_hz=scn.beat.frequency,

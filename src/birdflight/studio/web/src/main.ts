@@ -2,7 +2,7 @@
 import { api, ApiFailure, flightHeaders, type FileScenario } from "./client";
 import { ControlPanel } from "./controls";
 import type { ControlsOut, EnvelopeOut, FlightOut, JobOut } from "./generated/api";
-import { nearest, Plot, type Band, type Marker } from "./plot";
+import { nearest, Plot, type Band, type Marker, type Polygon } from "./plot";
 import { clone, fmt, ScenarioStore } from "./state";
 import { TargetsPanel } from "./targets";
 import { lateral, parseAnimation, VERDICT_COLORS, View3D, type CameraMode } from "./view3d";
@@ -25,6 +25,19 @@ const GLB_DELAY_MS = 50; // after the last edit (benchmarks/studio_roundtrip.py 
 /** A change this soon after the one before is a step of a drag (a slider, a target): its new
  * bird waits for the drag to pause instead of being fetched with its flight. */
 const BURST_MS = 250;
+
+/** A circle of radius r about (x, y), as a polygon's points (data units). */
+function circle(x: number, y: number, r: number, n = 64): { x: number[]; y: number[] } {
+  const xs: number[] = [];
+  const ys: number[] = [];
+  for (let i = 0; i < n; i++) {
+    const a = (2 * Math.PI * i) / n;
+    xs.push(x + r * Math.cos(a));
+    ys.push(y + r * Math.sin(a));
+  }
+  return { x: xs, y: ys };
+}
+
 /** The scenario format takes a target's Z ([X, Y, Z], m): the top view's drag of a 3-D
  * flight's target writes it. Without it a drag there moves X only. */
 const TARGETS_3D = true;
@@ -895,9 +908,20 @@ class Studio {
     });
     const lines = [];
     const segments: Array<[number, number, number, number, string]> = [];
+    const polygons: Polygon[] = [];
     if (f) {
       const s = f.series;
       const zs = lateral(s);
+      // Each thermal's updraft (Allen's r2 at the bird's height) where it is at this instant.
+      const k = nearest(s.t, this.t);
+      for (const th of f.thermals) {
+        const r = th.core_radius_m[k];
+        if (r == null) continue;
+        const ring = circle(th.axis_x_m[k], th.axis_z_m[k], r);
+        polygons.push({ ...ring, fill: "rgba(255,150,40,0.12)", label: `thermal ${th.index + 1}, r2 ${r.toFixed(0)} m` });
+        // Its edge as a line too, so the view takes the whole updraft in.
+        lines.push({ x: [...ring.x, ring.x[0]], y: [...ring.y, ring.y[0]], color: "#e08a2c", label: "thermal", width: 1, dash: [4, 3] });
+      }
       lines.push({ x: s.x, y: zs, color: "#2a4d7a", label: "ground track", width: 1.6 });
       // Each target's closest approach, as in the side view.
       for (const r of f.targets) {
@@ -920,6 +944,7 @@ class Studio {
       lines,
       markers,
       segments,
+      polygons,
       equal: true,
       yDown: true,
       legend: false,

@@ -216,6 +216,9 @@ export class View3D {
   private readonly shadow: THREE.Mesh;
   private readonly sun: THREE.DirectionalLight;
   private readonly sideGround: THREE.Mesh;
+  /** Each thermal's updraft edge at the bird's height: a ring of radius r2 about its
+   * drifting axis (FlightOut.thermals), placed at the timeline's instant. */
+  private readonly thermalRings: Line2[] = [];
   private readonly trailAll: Line2;
   private readonly trailDone: Line2;
   private readonly targetsGroup = new THREE.Group();
@@ -429,6 +432,17 @@ export class View3D {
     this.trailAll.geometry = a;
     this.trailDone.geometry = b;
     this.ground.position.y = f.ground_y_m;
+    while (this.thermalRings.length < f.thermals.length) {
+      const ring = this.line("#ff9a3c", 2, 0.8);
+      const pts: number[] = [];
+      for (let i = 0; i <= 96; i++) {
+        const a = (2 * Math.PI * i) / 96;
+        pts.push(Math.cos(a), 0, Math.sin(a)); // a unit circle, level: scaled to r2 in setTime
+      }
+      (ring.geometry as LineGeometry).setPositions(pts);
+      this.thermalRings.push(ring);
+      this.scene.add(ring);
+    }
     // The side view looks along +x_gltf (+Z toward the camera is -x_gltf): its ground band and
     // the envelope's region stand behind the farthest point of the path and of the targets.
     this.far = Math.max(0, ...z.map((v) => -v), ...this.targetsGroup.children.map((g) => g.position.x));
@@ -723,6 +737,14 @@ export class View3D {
       while (i < n - 1 && s.t[i + 1] <= t) i++;
       (this.trailDone.geometry as LineGeometry).instanceCount = Math.max(0, i);
       const [x, y, z] = this.birdAt(t);
+      const thermals = this.flight?.thermals ?? [];
+      this.thermalRings.forEach((ring, k) => {
+        const r = thermals[k]?.core_radius_m[i];
+        ring.visible = r != null;
+        if (r == null) return;
+        ring.position.copy(w2t(thermals[k].axis_x_m[i], y, thermals[k].axis_z_m[i]));
+        ring.scale.setScalar(r);
+      });
       const bird = w2t(x, y, z);
       // The shadow's patch and the sun's shadow map follow the bird (where its shadow falls:
       // from the bird along the sun's rays down to the ground).

@@ -133,6 +133,8 @@ export interface FlightOut {
   targets: TargetOut[];
   search: SearchOut | null;
   series: SeriesOut;
+  /** The scenario's thermals, per series sample */
+  thermals: ThermalOut[];
   stride: number;
   phases: PhaseOut[];
   beat_frequency_hz: number;
@@ -335,6 +337,17 @@ export interface TargetOut {
   closest_distance_m: number;
   closest_time_s: number;
   cause: string | null;
+}
+
+/** One of the scenario's thermals as the bird meets it, at each series sample: its axis,
+ * which drifts with the steady wind, and the outer radius r2 of its updraft at the bird's
+ * height (``core.kernel_wind.thermal_cores``). */
+export interface ThermalOut {
+  index: number;
+  axis_x_m: number[];
+  axis_z_m: number[];
+  /** Allen's r2 at the bird's height (null: the bird is outside the mixing layer) */
+  core_radius_m: (number | null)[];
 }
 
 export interface TimingOut {
