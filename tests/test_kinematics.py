@@ -175,3 +175,44 @@ def test_sweep_model_shared_angle_table_equals_its_own_wing(
     np.testing.assert_allclose(ang2, ang, rtol=0, atol=1e-12)
     np.testing.assert_allclose(pose2, pose, rtol=0, atol=1e-12)
     np.testing.assert_allclose(wv2, wv, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["eagle_handcrafted.toml", "eagle_sweep.toml", "pigeon.toml"])
+def test_wing_motion_is_wing_angles_and_accelerations(name: str) -> None:
+    """``wing_motion`` shares the two functions' preamble; its angles, rates and flap weight
+    must be theirs exactly, over every phase (blends included), feathered or not, in the sweep
+    model's form and under an effort other than 1.  Its accelerations are the same formula,
+    which LLVM's reassociation (``jit.FASTMATH``) may round differently inside the blends:
+    measured 4e-16 relative at most, so they are held to 1e-15 of their scale."""
+    from birdflight.core.kinematics import wing_accelerations, wing_motion
+    from birdflight.scenario import load
+
+    from .conftest import SCENARIOS
+
+    scn = load(SCENARIOS / name)
+    scn = scn.model_copy(
+        update={"beat": scn.beat.model_copy(update={"feathering_root": 0.3, "feathering_tip": 1.0})}
+    )
+    km = packing.pack(scn)
+    t_end = float(km.phases[-1, 0]) + 2.0
+    checked = 0
+    for sweep_model in (False, True):
+        for eff, deff in ((1.0, 0.0), (0.63, -0.4)):
+            for t in np.linspace(0.0, t_end, 997):
+                a, wa = np.zeros(16), np.zeros(16)
+                b, wb = np.zeros(16), np.zeros(16)
+                args = (t, km.beat, km.phases, sweep_model, 0.07, -0.3, eff, deff)
+                fa = wing_angles(*args, a, wa)
+                wing_accelerations(*args, a, wa)
+                for accel in (False, True):
+                    b[:], wb[:] = 0.0, 0.0
+                    fb = wing_motion(*args, b, wb, accel)
+                    n = 16 if accel else 12
+                    assert fb == fa
+                    assert np.array_equal(b[:12], a[:12]), (t, sweep_model, eff, accel)
+                    scale = 1e-15 * max(1.0, float(np.max(np.abs(a[12:n]), initial=0.0)))
+                    assert np.all(np.abs(b[12:n] - a[12:n]) <= scale), (t, sweep_model, eff)
+                    if not accel:
+                        assert not np.any(b[12:])  # no accelerations asked, none written
+                    checked += 1
+    assert checked == 2 * 2 * 997 * 2

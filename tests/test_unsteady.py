@@ -237,6 +237,31 @@ def test_reversed_flow_is_the_flat_plates_separated_force(stall, deg):
     assert A.lag_input(math.radians(89.0), 0.3, -0.07) == 0.3
 
 
+def test_lag_input_from_the_inflow_along_the_chord_is_lag_input():
+    # The kernels tell reversed flow from U cos alpha (the inflow along the chord) instead of
+    # Eq. 9's angle: the same decision at every chord angle and inflow direction but within
+    # round-off of exactly 90 deg, where the two may round to either side.
+    rng = np.random.default_rng(7)
+    decided = 0
+    for _ in range(20000):
+        chord_angle = rng.uniform(-2.0, 2.0)  # twist + vartheta - nu
+        speed = 10.0 ** rng.uniform(-3.0, 1.5)
+        phi = rng.uniform(-math.pi, math.pi)
+        vb, vc = speed * math.sin(phi), speed * math.cos(phi)
+        alpha = chord_angle - math.atan2(vb, vc)  # Eq. 9
+        c_, s_ = math.cos(chord_angle), math.sin(chord_angle)
+        along = c_ * vc + s_ * vb
+        if abs(abs(alpha) - 0.5 * math.pi) < 1e-12 or abs(abs(alpha) - 1.5 * math.pi) < 1e-12:
+            continue
+        u = math.hypot(vb, vc)
+        assert A.lag_input_along(along, u, 0.3, -0.07) == A.lag_input(alpha, 0.3, -0.07)
+        decided += 1
+    assert decided > 19900
+    # No inflow: the angle handed in (Eq. 9's, from three_quarter_chord) decides, as before.
+    assert A.lag_input_along(0.0, 0.0, math.radians(120.0), -0.07) == -0.07
+    assert A.lag_input_along(0.0, 0.0, math.radians(30.0), -0.07) == math.radians(30.0)
+
+
 def test_reversed_flow_turns_on_continuously():
     # Across the 90 deg switch (and the blend below it) the loads change by no more than
     # their slope allows: no jump between angles 1.7e-5 rad apart, steady lag (alpha_lag = alpha).

@@ -182,6 +182,20 @@ def lag_input(alpha: float, a34: float, zero_lift: float) -> float:
 
 
 @njit(cache=True, fastmath=FASTMATH)
+def lag_input_along(along: float, u: float, a34: float, zero_lift: float) -> float:
+    """``lag_input`` without Eq. 9's angle itself: the flow is reversed where the inflow runs
+    from the trailing edge, U cos alpha = ``along`` <= 0 (``three_quarter_chord``'s component
+    along the chord; cos alpha <= 0 is |alpha| within [90, 270] deg, ``lag_input``'s test, for
+    every angle the kernels meet), which spares the kernels' unsteady sections the atan2 of
+    Eq. 9.  With no inflow (``u`` < 1e-9) ``a34`` is Eq. 9's angle and ``lag_input`` decides."""
+    if u < 1e-9:
+        return lag_input(a34, a34, zero_lift)
+    if along <= 0.0:
+        return zero_lift
+    return a34
+
+
+@njit(cache=True, fastmath=FASTMATH)
 def unsteady_loads(
     rho: float,
     chord: float,

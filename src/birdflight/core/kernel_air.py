@@ -16,7 +16,7 @@ from numba import njit
 
 from .aero import (
     added_mass_impulse,
-    lag_input,
+    lag_input_along,
     lag_stage,
     lagged_angle,
     three_quarter_chord,
@@ -183,7 +183,7 @@ def feathering(pose, j, v_zeta, v_chord, ubx, uby, airspeed):
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def unsteady_section(
-    p, s, s0, lagw, row, base, alpha, chord_angle, chord, q_c, v_beta, v_chord, rho, cd0, stall,
+    p, s, s0, lagw, row, base, chord_angle, chord, q_c, v_beta, v_chord, rho, cd0, stall,
     stage, dt,
 ):  # fmt: skip
     """One section's normal force and flight-direction force per unit span (n, mu) under the
@@ -191,10 +191,13 @@ def unsteady_section(
     (reversed flow: the zero-lift angle), its lag states (slots ``base``.. of the state, their
     stage's input in ``lagw[row]``: ``aero.lag_stage``), the lagged angle and the loads
     (``aero.unsteady_loads``).  ``chord_angle`` is the chord's angle to the flight path,
-    ``q_c`` its rotation rate, ``alpha`` Eq. 9's angle of attack."""
+    ``q_c`` its rotation rate.  Eq. 9's angle itself is not needed: its cosine's sign tells
+    reversed flow (``aero.lag_input_along``)."""
     c_ca, s_ca = math.cos(chord_angle), math.sin(chord_angle)
     a34, rate = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
-    a34 = lag_input(alpha, a34, p[P_ALPHA0])  # reversed flow: no circulation
+    u = math.sqrt(v_beta * v_beta + v_chord * v_chord)  # (three_quarter_chord's U)
+    along = c_ca * v_chord + s_ca * v_beta  # U cos alpha
+    a34 = lag_input_along(along, u, a34, p[P_ALPHA0])  # reversed flow: no circulation
     y1, y2, y3 = lag_stage(
         s, s0, lagw, row, base, a34, rate, p[P_LB1], p[P_LB2], p[P_LB3], stage, dt
     )

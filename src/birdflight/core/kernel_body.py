@@ -162,7 +162,6 @@ def derivatives(
         # The beat's dynamic twist (O7, feathering) and its rate.
         th_d, q_d = feathering(pose, j, v_zeta, v_chord, ubx, uby, airspeed)
         twist_j = pose[j, 15] + th_d
-        alpha = angle_of_attack(twist_j, geo, v_beta, v_chord)  # Eq. 9
         if stations[j, 0] == 0.0:
             cb_j, cz_j = wv[W_CBS], wv[W_CZS]  # Eqs 7, 8: cos beta, cos zeta
         else:
@@ -174,10 +173,11 @@ def derivatives(
         if unsteady:  # O7
             q_c = chord_rate(stations, j, ang, pose, dth) + q_d
             n_load, mu = unsteady_section(
-                p, s, s0, lagw, j, N_STATE + N_LAG * j, alpha, twist_j + geo, pose[j, 16], q_c,
-                v_beta, v_chord, rho, cd0, stall, stage, dt,
+                p, s, s0, lagw, j, N_STATE + N_LAG * j, twist_j + geo, pose[j, 16], q_c, v_beta,
+                v_chord, rho, cd0, stall, stage, dt,
             )  # fmt: skip
         else:
+            alpha = angle_of_attack(twist_j, geo, v_beta, v_chord)  # Eq. 9
             cl, cd = section_coefficients(
                 alpha, p[P_SIGMA], p[P_ALPHA0], cd0, stall, p[P_CLMAX], p[P_KIND]
             )

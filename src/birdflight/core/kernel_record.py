@@ -11,7 +11,7 @@ from numba import njit, prange
 
 from .aero import (
     angle_of_attack,
-    lag_input,
+    lag_input_along,
     lagged_angle,
     section_coefficients,
     three_quarter_chord,
@@ -96,7 +96,8 @@ def station_diagnostics(km_p, beat, stations, phases, keys, turb, shoulder, rec,
                 ca = pose[j, 15] + th_d + geo
                 c_ca, s_ca = math.cos(ca), math.sin(ca)
                 a34, _ = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
-                a34 = lag_input(alpha, a34, p[P_ALPHA0])
+                along = c_ca * v_chord + s_ca * v_beta  # as kernel_air.unsteady_section
+                a34 = lag_input_along(along, u, a34, p[P_ALPHA0])
                 k = lag0 + N_LAG * j  # the right wing's (the 3-D left wing's follow)
                 a_lag = lagged_angle(a34, s[k], s[k + 1], s[k + 2], p[P_LA1], p[P_LA2], p[P_LA3])
                 n_load, mu, _ = unsteady_loads(

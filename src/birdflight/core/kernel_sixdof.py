@@ -33,6 +33,7 @@ from .geometry import ST_FRAC, ST_MASS, ST_WEIGHT, wing_pose
 from .jit import FASTMATH, borrow, keep
 from .kernel_air import air_wind, feathering, unsteady_section
 from .kernel_wing import (
+    N_POSE,
     PO_DEY,
     PO_KAPPA,
     W_CD0,
@@ -170,6 +171,10 @@ from .layout import (
 #: Width of a 3-D bird's state: the planar slots, then ``layout.SIXDOF``.
 N_STATE6 = S3_R + 1
 
+#: Columns of ``rates6``'s per-section scratch ``lagw`` (2 J, N_LAGW): the unsteady model's
+#: three-quarter-chord angle and rate (0, 1), then ``wing_loads``'s section air (2-7).
+N_LAGW = 8
+
 #: ``rates6``'s body-frame loads: force x, y, z (N) and moment about x, y, z (N m) about the
 #: moment reference, everything the air does (wings, tail, body drag; the moment model's
 #: servo is not in it).
@@ -260,6 +265,16 @@ def pose_of(km_p, keys, s, t):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def pose_into(km_p, keys, s, t, kp):
+    """``pose_of``'s ten values into ``kp`` (10,): what ``rates6`` reads, so that a caller
+    that knows them already (the hand-crafted model's keyed attitude at t, needed by Heun's
+    corrector stage and then again by the next step's predictor) computes them once."""
+    r = pose_of(km_p, keys, s, t)
+    kp[0], kp[1], kp[2], kp[3], kp[4] = r[0], r[1], r[2], r[3], r[4]
+    kp[5], kp[6], kp[7], kp[8], kp[9] = r[5], r[6], r[7], r[8], r[9]
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def inertia_tensor(km_p, stations, pose, wv):
     """The inertia tensor about the cg in the body frame, (I_xx, I_yy, I_zz, I_xy): the body
     and head's (packed about their own centre of mass) moved to the cg by the parallel-axis
@@ -305,9 +320,12 @@ def wing_loads(
     mx = my = mz = 0.0
     thrust = normal = power = 0.0
     uu = ubx * ubx + uby * uby
-    for j in range(stations.shape[0]):
-        cb_j, cz_j = pose[j, 10], pose[j, 12]  # Eqs 7, 8: cos beta (n_y), cos zeta (c_x)
-        wgt = times * stations[j, ST_WEIGHT]
+    n_st = stations.shape[0]
+    # Two passes over the stations: the first takes the library calls (Eq. 9's atan2, the
+    # feathering's), the second the loads and their sums, which so keep their accumulators
+    # in registers instead of saving them around every call.  lagw[lrow + j, 2:8] carries
+    # each station's air from the first pass to the second.
+    for j in range(n_st):
         u_e = ubx * pose[j, 6] + uby * pose[j, 7]  # the plane freestream along the span
         v_free = math.sqrt(max(uu - u_e * u_e, 0.0))  # V: normal to the span
         rx, ry, rz = pose[j, 0] - x_ref, pose[j, 1] - ycg, sd * pose[j, 2] - zref
@@ -322,14 +340,27 @@ def wing_loads(
         v_chord = v_free + v_zeta
         th_d, q_d = feathering(pose, j, v_zeta, v_chord, ubx, uby, airspeed)  # O7 item 7
         twist_j = pose[j, 15] + th_d
-        alpha = angle_of_attack(twist_j, geo, v_beta, v_chord)  # Eq. 9
+        alpha = 0.0  # Eq. 9: the unsteady sections need only its cosine's sign
+        if not unsteady:
+            alpha = angle_of_attack(twist_j, geo, v_beta, v_chord)
+        k = lrow + j
+        lagw[k, 2], lagw[k, 3], lagw[k, 4] = v_zeta, v_beta, v_chord
+        lagw[k, 5], lagw[k, 6], lagw[k, 7] = alpha, twist_j, q_d
+    for j in range(n_st):
+        k = lrow + j
+        v_zeta, v_beta, v_chord = lagw[k, 2], lagw[k, 3], lagw[k, 4]
+        alpha, twist_j, q_d = lagw[k, 5], lagw[k, 6], lagw[k, 7]
+        cb_j, cz_j = pose[j, 10], pose[j, 12]  # Eqs 7, 8: cos beta (n_y), cos zeta (c_x)
+        wgt = times * stations[j, ST_WEIGHT]
+        rx, ry, rz = pose[j, 0] - x_ref, pose[j, 1] - ycg, sd * pose[j, 2] - zref
+        nz_, cz_ = sd * pose[j, 11], sd * pose[j, 14]
         if unsteady:  # O7, as kernel_body.derivatives
             fr = stations[j, ST_FRAC]
             q_c = fr * ang[10] if stations[j, 0] == 0.0 else ang[10] + fr * ang[11]
             q_c += sd * (wx * pose[j, 6] + wy * pose[j, 7]) + wz * pose[j, 8] + q_d
             n_load, mu = unsteady_section(
-                p, s, s0, lagw, lrow + j, lag0 + N_LAG * j, alpha, twist_j + geo, pose[j, 16],
-                q_c, v_beta, v_chord, rho, cd0, stall, stage, dt,
+                p, s, s0, lagw, k, lag0 + N_LAG * j, twist_j + geo, pose[j, 16], q_c,
+                v_beta, v_chord, rho, cd0, stall, stage, dt,
             )  # fmt: skip
         else:
             cl, cd = section_coefficients(
@@ -438,12 +469,22 @@ def asym_wings(km_p, stations, shoulder, ang, flap, pose_r, pose_l, ang_s, dtw_c
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def asym_scratch(n_st):
+    """``rates6``'s scratch for wings that differ (``P_ASYM`` or the roll loop commanding):
+    rows 0..J-1 the right wing's poses, J..2J-1 the left's, row 2J's first 12 entries the
+    angles of one side (``asym_wings``).  Allocated once a flight, not at every stage."""
+    return np.empty((2 * n_st + 1, N_POSE))
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def rates6(
     km_p, stations, shoulder, keys, turb, s, setpoint, effort, t, ang, pose, wv, diag, f3, out,
-    lagw, stage, s0, dt,
+    lagw, stage, s0, dt, kp, aw,
 ):  # fmt: skip
     """Rates of the 3-D state ``s`` (N_STATE6,) at time t into ``out``; fills ``diag`` (the
     planar diagnostics, forces resolved in the plane-of-symmetry wind frame) and ``f3``.
+    ``kp`` holds ``pose_of(km_p, keys, s, t)`` (``pose_into``): the attitude and body rates;
+    ``aw`` (``asym_scratch``) is the scratch of wings that differ (their poses and angles).
 
     The quaternion's slots of ``out`` are left 0: ``simulate_bird6`` turns the attitude by the
     body rates itself.  ``ang``, ``pose`` and ``wv`` are the right wing's at the same instant
@@ -453,7 +494,8 @@ def rates6(
     wings the left wing's are the right's, copied."""
     p = km_p
     model = int(p[P_MODEL])
-    qw, qx, qy, qz, wx, wy, wz, dwx_k, dwy_k, dwz_k = pose_of(km_p, keys, s, t)
+    qw, qx, qy, qz, wx, wy, wz = kp[0], kp[1], kp[2], kp[3], kp[4], kp[5], kp[6]
+    dwx_k, dwy_k, dwz_k = kp[7], kp[8], kp[9]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
     # The air's velocity relative to the bird, world and body frames.
     awx, awy, awz = air_wind(km_p, turb, s, t)
@@ -507,9 +549,10 @@ def rates6(
     asym = p[P_ASYM] > 0.5 or dtw_c != 0.0 or dac != 0.0
     pose_in = pose
     if asym:  # the wings differ: each its own pose, the cg off the mid-plane
-        pose_r, pose_l = np.empty_like(pose), np.empty_like(pose)
+        n_aw = stations.shape[0]
+        pose_r, pose_l, ang_s = aw[:n_aw], aw[n_aw : 2 * n_aw], aw[2 * n_aw, :12]
         xcg, ycg, zcg, ixx, iyy, izz, ixy, ixz, iyz = asym_wings(
-            km_p, stations, shoulder, ang, wv[W_FLAP], pose_r, pose_l, np.empty(12), dtw_c, dac
+            km_p, stations, shoulder, ang, wv[W_FLAP], pose_r, pose_l, ang_s, dtw_c, dac
         )
         pose = pose_r
         # The feathering's inputs (O7 item 7): the shared wing's heave columns, for both.
@@ -722,7 +765,7 @@ def simulate_bird6(
     keys, turb, shoulder = borrow(keys), borrow(turb), borrow(shoulder)
     ang_tab, pose_tab, wv_tab = borrow(ang_tab), borrow(pose_tab), borrow(wv_tab)
     s, rec = borrow(s), borrow(rec)
-    scratch = np.zeros(3 * ns + N_F3 + 2 * N_DIAG)
+    scratch = np.zeros(3 * ns + N_F3 + 2 * N_DIAG + 20)
     k1, k2, tmp = (
         borrow(scratch[:ns]),
         borrow(scratch[ns : 2 * ns]),
@@ -731,14 +774,19 @@ def simulate_bird6(
     o = 3 * ns + N_F3
     f3 = borrow(scratch[3 * ns : o])
     diag, diag2 = borrow(scratch[o : o + N_DIAG]), borrow(scratch[o + N_DIAG : o + 2 * N_DIAG])
+    o += 2 * N_DIAG
+    kp, kp2 = borrow(scratch[o : o + 10]), borrow(scratch[o + 10 : o + 20])  # pose_into's
     wing_own = wing_scratch(n_st)
     ang, work = borrow(wing_own[0]), borrow(wing_own[1])
     twist, pose, wv = borrow(wing_own[2]), borrow(wing_own[3]), borrow(wing_own[4])
     unsteady = km_p[P_UNSTEADY] > 0.5
-    lagw = np.empty((2 * n_st, 2))
+    lagw = np.empty((2 * n_st, N_LAGW))
+    aw_own = asym_scratch(n_st)
+    aw = borrow(aw_own)
     row = 0
     if handcrafted:
         set_keyed_attitude(km_p, keys, s, i0 * dt)
+        pose_into(km_p, keys, s, i0 * dt, kp)
     for i in range(n_steps + 1):
         t = (i0 + i) * dt
         t_next = (i0 + i + 1) * dt
@@ -746,9 +794,11 @@ def simulate_bird6(
             km_p, beat, stations, phases, shoulder, ang_tab, pose_tab, wv_tab, shared, i, s, t,
             ang, work, twist, pose, wv,
         )  # fmt: skip
+        if not handcrafted:  # (the hand-crafted attitude at t: the last step's kp2)
+            pose_into(km_p, keys, s, t, kp)
         rates6(
             km_p, stations, shoulder, keys, turb, s, setpoint, effort, t, a_, p_, w_, diag, f3, k1,
-            lagw, 1, s, dt,
+            lagw, 1, s, dt, kp, aw,
         )  # fmt: skip
         if (i % rec_every == 0 or i == n_steps) and row < n_rows:
             if i == n_steps:
@@ -773,9 +823,10 @@ def simulate_bird6(
             km_p, beat, stations, phases, shoulder, ang_tab, pose_tab, wv_tab, shared, i + 1,
             tmp, t_next, ang, work, twist, pose, wv,
         )  # fmt: skip
+        pose_into(km_p, keys, tmp, t_next, kp2)
         rates6(
             km_p, stations, shoulder, keys, turb, tmp, setpoint, effort, t_next, a_, p_, w_,
-            diag2, f3, k2, lagw, 2, s, dt,
+            diag2, f3, k2, lagw, 2, s, dt, kp2, aw,
         )  # fmt: skip
         qw, qx, qy, qz = s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ]
         if not handcrafted:
@@ -789,8 +840,11 @@ def simulate_bird6(
             for q in range(N_STATE6, ns):
                 s[q] = tmp[q]
         s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ] = qw, qx, qy, qz
-        if handcrafted:  # the attitude is given, not integrated
-            set_keyed_attitude(km_p, keys, s, t_next)
+        if handcrafted:  # the attitude is given, not integrated: the keys' at t_next (kp2)
+            s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ] = kp2[0], kp2[1], kp2[2], kp2[3]
+            s[S3_P], s[S3_R], s[S_DTH] = kp2[4], kp2[5], kp2[6]
+            for q in range(10):
+                kp[q] = kp2[q]
         r00, _, _, r10, _, _, r20, _, _ = rotation(s[S3_QW], s[S3_QX], s[S3_QY], s[S3_QZ])
         s[S_TH] = math.atan2(r10, math.sqrt(r00 * r00 + r20 * r20))  # the pitch
         if km_p[P_ZLIM] > 0.5:  # joint stops of the controlled sweep, as kernel_run
@@ -826,6 +880,7 @@ def simulate_bird6(
             if r00 * vx + r10 * vy + r20 * vz < 0.0:
                 return STATUS_TUMBLE, i + 1
     keep(scratch)
+    keep(aw_own)
     keep(wing_own[0])
     keep(wing_own[1])
     keep(wing_own[2])
@@ -869,14 +924,16 @@ def evaluate6(km_p, beat, stations, phases, keys, turb, shoulder, states, times,
         s = states[b]
         rate = np.empty(s.shape[0])
         diag = np.empty(N_DIAG)
-        lagw = np.empty((2 * n_st, 2))
+        lagw = np.empty((2 * n_st, N_LAGW))
         wing(
             km_p, beat, stations, phases, shoulder, times[b], s[S_ZC], s[S_DZC], 1.0, 0.0,
             ang, work, twist, pose, wv,
         )  # fmt: skip
+        kp = np.empty(10)
+        pose_into(km_p, keys, s, times[b], kp)
         rates6(
             km_p, stations, shoulder, keys, turb, s, setpoints[b], 1.0, times[b], ang, pose, wv, diag,
-            out[b], rate, lagw, 1, s, 0.0,
+            out[b], rate, lagw, 1, s, 0.0, kp, asym_scratch(n_st),
         )  # fmt: skip
 
 
@@ -886,17 +943,20 @@ def settle6(km_p, beat, stations, phases, keys, turb, shoulder, states, t, setpo
     (``kernel_run.settle_lag``'s twin): each wing's lagged angles equal to its
     three-quarter-chord angles of that instant."""
     n_st = stations.shape[0]
-    lagw = np.empty((2 * n_st, 2))
+    lagw = np.empty((2 * n_st, N_LAGW))
     ang, work, twist, pose, wv = wing_scratch(n_st)
     diag = np.empty(N_DIAG)
     f3 = np.empty(N_F3)
+    kp = np.empty(10)
+    aw = asym_scratch(n_st)
     for b in range(states.shape[0]):
         s = states[b]
         rate = np.empty(s.shape[0])
         held_wing(km_p, beat, stations, phases, shoulder, s, t, ang, work, twist, pose, wv)
+        pose_into(km_p, keys, s, t, kp)
         rates6(
             km_p, stations, shoulder, keys, turb, s, setpoints[b], s[S_EFF], t, ang, pose, wv,
-            diag, f3, rate, lagw, 1, s, 0.0,
+            diag, f3, rate, lagw, 1, s, 0.0, kp, aw,
         )  # fmt: skip
         for j in range(2 * n_st):
             for q in range(N_LAG):
@@ -943,12 +1003,14 @@ __all__ = [
     "F3_MZ",
     "N_F3",
     "N_STATE6",
+    "asym_scratch",
     "attitude_of",
     "bank_servo",
     "euler_angles",
     "evaluate6",
     "inertia_tensor",
     "initial_state6",
+    "pose_into",
     "quat_mul",
     "quat_step",
     "rates6",

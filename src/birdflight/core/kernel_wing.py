@@ -17,7 +17,7 @@ from numba import njit
 from .control import MODEL_SWEEP
 from .geometry import ST_MASS, ST_R, ST_SEG, wing_pose
 from .jit import FASTMATH, borrow, keep
-from .kinematics import PH_CD0, blended, phase_index, wing_accelerations, wing_angles
+from .kinematics import PH_CD0, blended, phase_index, wing_motion
 from .layout import (
     P_EFFORT,
     P_IBH,
@@ -137,11 +137,11 @@ def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, eff, deff, ang, wor
     control moves from 1.
     """
     sweep_model = int(km_p[P_MODEL]) == MODEL_SWEEP
-    flap, stroke = wing_angles(t, beat, phases, sweep_model, zc, dzc, eff, deff, ang, work)
-    if feathering_on(beat):
-        if ang.shape[0] < N_ANG or work.shape[0] < N_ANG:
-            raise ValueError("the feathering needs ang and work of N_ANG (16) entries")
-        wing_accelerations(t, beat, phases, sweep_model, zc, dzc, eff, deff, ang, work)
+    feather = feathering_on(beat)
+    if feather and (ang.shape[0] < N_ANG or work.shape[0] < N_ANG):
+        raise ValueError("the feathering needs ang and work of N_ANG (16) entries")
+    # The angles, and with the feathering their accelerations, from one preamble.
+    flap, stroke = wing_motion(t, beat, phases, sweep_model, zc, dzc, eff, deff, ang, work, feather)
     cd0, _ = blended(phases, t, PH_CD0)
     wv[W_FLAP], wv[W_STROKE], wv[W_CD0], wv[W_PHASE] = flap, stroke, cd0, phase_index(phases, t)
     wing_body(km_p, stations, shoulder, ang, pose, wv, twist, True)
@@ -280,9 +280,9 @@ def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
     for i in range(n_t):
         t = (i0 + i) * dt
         ang_i = ang_b[i]
-        flap, stroke = wing_angles(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_i, work)
-        if feather:  # the accelerations with zc = 0: a bird's w' zc' term is left out
-            wing_accelerations(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_i, work)
+        # (with the feathering the accelerations too, with zc = 0: a bird's w' zc' term is
+        # left out)
+        flap, stroke = wing_motion(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_i, work, feather)
         wing_pose(ang_i, stations, shoulder, pose)
         twist_trig(pose, tw_b[i])
         cd0, _ = blended(phases, t, PH_CD0)

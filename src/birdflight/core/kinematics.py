@@ -318,3 +318,68 @@ def wing_angles(
     if w > 0.5:
         stroke = 1 if T <= beat[1] * P else 2
     return w, stroke
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def wing_motion(
+    t: float,
+    beat: np.ndarray,
+    phases: np.ndarray,
+    sweep_model: bool,
+    zc: float,
+    dzc: float,
+    eff: float,
+    deff: float,
+    out: np.ndarray,
+    work: np.ndarray,
+    accel: bool,
+) -> tuple[float, int]:
+    """``wing_angles`` and, when ``accel`` (the feathering), ``wing_accelerations`` in one
+    pass: the phase index, the flap weight, the beat's clock, ``beat_angles`` and the held
+    pose are computed once for both (each function alone computes them again).  The same
+    arithmetic as the two, so the same values bit for bit; ``out`` and ``work`` as
+    ``wing_accelerations`` takes them, (16,) with ``accel``, else (12,)."""
+    P = 1.0 / beat[0]
+    k = phase_index(phases, t)
+    wp, dwp = blended(phases, t, PH_FLAP, k)
+    w, dw = wp * eff, dwp * eff + wp * deff
+    clock = beat_clock(phases, t, k)
+    T = clock - P * math.floor(clock / P)
+    zsi = zc if sweep_model else beat[8]
+    b = work
+    beat_angles(T, beat, zsi, b)
+    ddwp = 0.0
+    ddw = 0.0
+    if accel:
+        ddwp = blended_accel(phases, t, PH_FLAP, k)
+        ddw = ddwp * eff + 2.0 * dwp * deff
+        beat_accelerations(T, beat, work[12:16])
+    for i in range(6):
+        g, dg = blended(phases, t, PH_POSE0 + i, k)
+        ddg = 0.0
+        if accel and i < 4:
+            ddg = blended_accel(phases, t, PH_POSE0 + i, k)
+        if sweep_model and i == 2:
+            g, dg, ddg = zc, dzc, 0.0
+        elif sweep_model and i == 3:
+            g0, dg0 = blended(phases, t, PH_POSE0 + 2, k)
+            g, dg = g - g0 + zc, dg - dg0 + dzc
+            if accel:
+                ddg = ddg - blended_accel(phases, t, PH_POSE0 + 2, k)
+        out[i] = w * b[i] + (1.0 - w) * g
+        out[6 + i] = dw * (b[i] - g) + w * wp * b[6 + i] + (1.0 - w) * dg
+        if accel and i < 4:
+            db, ddb = b[6 + i], b[12 + i]
+            out[12 + i] = (
+                ddw * (b[i] - g) + 2.0 * dw * (wp * db - dg) + w * (dwp * db + wp * wp * ddb)
+                + (1.0 - w) * ddg
+            )  # fmt: skip
+            if sweep_model and i >= 2:
+                out[12 + i] += 2.0 * dw * dzc
+    if sweep_model:
+        out[8] += w * dzc
+        out[9] += w * dzc
+    stroke = 0
+    if w > 0.5:
+        stroke = 1 if T <= beat[1] * P else 2
+    return w, stroke
