@@ -314,13 +314,18 @@ def test_a_3d_target_inside_the_tightest_turn_is_out_of_reach(turns) -> None:
 
 def test_a_3d_climb_is_judged_along_the_ground_track(turns) -> None:
     """A climb too steep for the planar envelope over the ground track's length is out of reach
-    in 3-D as in the plane: 40 m up over a 60 m leg that turns 30 deg."""
+    straight, as in the plane: 40 m up over a 60 m leg that turns 30 deg.  Course control plans
+    it by spiral (core/spiral.py, tests/test_spiral.py); the straight leg's verdict is quoted
+    in the cause.  The track into the circle, a node at the chord's midpoint, bends on 15 m
+    after the start, tighter than the bird turns: marginal."""
     x, y = turns.initial.position
     h = turns.initial.heading
     leg_x, leg_z = 60.0 * math.cos(math.radians(30.0)), 60.0 * math.sin(math.radians(30.0))
     scn = turns.model_copy(update={"targets": [(x + h * leg_x, y + 40.0, leg_z)]})
     (leg,) = E.course_3d(scn)
-    assert leg.verdict == "out of reach" and "climb" in leg.cause, leg
+    assert "in planar flight out of reach" in leg.cause and "climb" in leg.cause, leg
+    assert "by spiral: 1 full turn" in leg.cause, leg
+    assert leg.verdict == "marginal" and "curves on" in leg.cause, leg
     level = turns.model_copy(update={"targets": [(x + h * leg_x, y, leg_z)]})
     (leg,) = E.course_3d(level)
     assert leg.verdict != "out of reach", leg.cause

@@ -132,10 +132,13 @@ def _preflight(path: Path, scn) -> list[str]:
     from .core.energy import UnflyableError
     from .core.envelope import check_course
 
+    notes: list[str] = []  # targets within reach by a spiral under course control
     try:
-        warnings = check_course(scn)
+        warnings = check_course(scn, notes)
     except UnflyableError as err:
         _fail(f"{path}: {err}")
+    for note in notes:
+        console.print(f"[green]note:[/] {escape(note)}", highlight=False, soft_wrap=True)
     for w in warnings:
         console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False, soft_wrap=True)
     return warnings
@@ -453,13 +456,16 @@ def reach_cmd(
         at = scn.target_points[leg.index] if three else (x, y)
         head = f"P{leg.index + 1} ({', '.join(f'{c:g}' for c in at)}) m: "
         if leg.reachable:
+            # Under course control a target may be within reach by a spiral: the cause says so.
+            spiral = f" {leg.cause}" if leg.cause else ""
             shown.print(
                 escape(
                     f"{head}within reach (about {leg.speed_end:.1f} m/s there, "
-                    f"{leg.time_end:.1f} s after the start, {how})"
+                    f"{leg.time_end:.1f} s after the start, {how}){spiral}"
                 ),
                 style="green",
                 highlight=False,
+                soft_wrap=bool(spiral),
             )
         else:
             shown.print(

@@ -793,14 +793,18 @@ def reach_region(scn: Scenario, env: Envelope | None = None, rays: int = 35) -> 
     return np.array(pts)
 
 
-def check_course(scn: Scenario) -> list[str]:
+def check_course(scn: Scenario, notes: list[str] | None = None) -> list[str]:
     """Warnings, in the user's terms, for the targets of ``scn`` the controller cannot be
     expected to reach: outside the bird's envelope, or inside it only with speed the
     controller's cruise schedule does not bring (empty when every target is within reach).
-    Under course control the course is judged in 3-D (``course_3d``)."""
+    Under course control the course is judged in 3-D (``course_3d``); a target within reach
+    there by a spiral (core/spiral.py) is no warning, but is said so in ``notes`` when given."""
     out = []
     three = scn.control.lateral == "course"
     for leg in course_3d(scn) if three else course(scn):
+        if leg.reachable and leg.cause and notes is not None:
+            at = ", ".join(f"{c:g}" for c in scn.target_points[leg.index])
+            notes.append(f"target P{leg.index + 1} ({at}) m is within reach {leg.cause}")
         if not leg.reachable:
             where = ", ".join(f"{c:g}" for c in scn.target_points[leg.index]) if three else None
             x, y = leg.target
@@ -863,19 +867,27 @@ def course_3d(scn: Scenario, env: Envelope | None = None) -> list[Leg]:
     plane."""
     from dataclasses import replace
 
-    from .turning import GroundTrack
+    from .spiral import plan as spiral_plan
 
     env = envelope(scn) if env is None else env
     h = scn.initial.heading
     x0 = float(scn.initial.position[0])
     pts = scn.target_points
-    track = GroundTrack.through(x0, 0.0, (float(h), 0.0), [(p[0], p[2]) for p in pts])
-    flat = scn.model_copy(
-        update={
-            "targets": [[x0 + h * s, float(p[1])] for s, p in zip(track.marks, pts, strict=True)]
-        }
-    )
-    legs = course(flat, env)
+    # The track course control flies: with the circles of a spiral before a target steeper
+    # than the bird sustains (core/spiral.py), which then is judged along them.
+    spiralled = spiral_plan(scn, env.control)
+    track = spiralled.track
+
+    def unrolled(marks: Sequence[float]) -> Scenario:
+        at = [[x0 + h * s, float(p[1])] for s, p in zip(marks, pts, strict=True)]
+        return scn.model_copy(update={"targets": at})
+
+    legs = course(unrolled(track.marks), env)
+    # ... and without the circles, as a planar flight would have to: each spiral's verdict
+    # says how the straight leg fares.
+    planar = None
+    if any(sp is not None for sp in spiralled.spirals):
+        planar = course(unrolled(spiralled.straight.marks), env)
     r_min, v_min = tightest_turn(env)
     out = []
     nodes = [(x0, 0.0), *[(float(p[0]), float(p[2])) for p in pts]]
@@ -915,6 +927,14 @@ def course_3d(scn: Scenario, env: Envelope | None = None) -> list[Leg]:
                     f"after {where}, tighter than the {r_v:.0f} m this bird turns at "
                     f"{v:.1f} m/s, its speed there as energy control flies"
                 )
+        sp = spiralled.spirals[k]
+        if sp is not None and planar is not None:
+            straight = planar[k]
+            alone = f"{straight.verdict}: {straight.cause}" if straight.cause else straight.verdict
+            if verdict == "reachable":
+                cause = f"{sp.text()}; in planar flight {alone}"
+            else:
+                cause = f"{cause} (planned {sp.text()}; in planar flight {alone})"
         target = (float(pts[k][0]), float(pts[k][1]))
         out.append(replace(leg, target=target, verdict=verdict, cause=cause))
     return out

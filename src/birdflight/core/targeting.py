@@ -402,14 +402,18 @@ def _beyond(
 
 
 def _first_event_3d(
-    rec: np.ndarray, point: tuple[float, float, float], along: tuple[float, float], radius: float
+    rec: np.ndarray,
+    point: tuple[float, float, float],
+    along: tuple[float, float] | None,
+    radius: float,
 ) -> int | None:
     """``_first_event`` of a 3-D flight: within ``radius`` of the target in 3-D, or more than
-    ``radius`` past it along its leg's horizontal direction."""
+    ``radius`` past it along its leg's horizontal direction (``along`` None: a leg with a
+    spiral, passed only along the track: ``spiral.progress``)."""
     r = rec[1:]
-    hit = (_distance_3d(r, point) <= radius) | (
-        _beyond(r[:, 1 + K.S_X], r[:, Z_COL], point, along) > radius
-    )
+    hit = _distance_3d(r, point) <= radius
+    if along is not None:
+        hit = hit | (_beyond(r[:, 1 + K.S_X], r[:, Z_COL], point, along) > radius)
     i = np.flatnonzero(hit)
     return int(i[0]) + 1 if len(i) else None
 
@@ -511,6 +515,7 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         energy = energy_control(scn)
     turn = None
     if energy is not None and c.lateral == "course":
+        from .spiral import progress as spiral_progress
         from .turning import TurnControl
 
         turn = TurnControl(scn, energy)  # bank-to-turn along a course in 3-D
@@ -572,11 +577,19 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
     c0 = time.process_time()  # the whole loop: searches, controller and bookkeeping
     while done < n_total:
         n = min(n_cycle, n_total - done)
-        steep = k < len(targets) and (
-            _too_steep_3d(state[0], points[k], c)
-            if three
-            else _too_steep(state[0], targets[k], h, c)
-        )
+        # A target with a spiral before it is judged along the track (core/spiral.py).
+        spiralled = turn is not None and k < len(targets) and turn.spirals[k] is not None
+        if spiralled:
+            assert turn is not None
+            steep = spiral_progress(
+                turn, state[0], k, targets[k][1], 0.0, c.target_radius, c.give_up_elevation
+            )[1]
+        else:
+            steep = k < len(targets) and (
+                _too_steep_3d(state[0], points[k], c)
+                if three
+                else _too_steep(state[0], targets[k], h, c)
+            )
         aim: tuple[float, float] | None = None
         if k < len(targets) and not steep:
             aim = targets[k] if turn is None else turn.unrolled[k]
@@ -654,7 +667,8 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         end = last if floor is None else floor
         event = None
         if k < len(targets) and three:
-            event = _first_event_3d(r0[: end + 1], points[k], legs[k], c.target_radius)
+            along = None if spiralled else legs[k]
+            event = _first_event_3d(r0[: end + 1], points[k], along, c.target_radius)
         elif k < len(targets):
             event = _first_event(r0[: end + 1], targets[k], h, c.target_radius)
         if event is not None:
@@ -687,7 +701,14 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         if k < len(targets):
             tx, ty = targets[k]
             reached = best[k][0] <= c.target_radius
-            if three:
+            if spiralled:
+                assert turn is not None
+                beyond, steep = spiral_progress(
+                    turn, state[0], k, ty, n * dt, c.target_radius, c.give_up_elevation
+                )
+                passed = beyond > c.target_radius
+                steep = not reached and steep
+            elif three:
                 beyond = float(_beyond(state[0, K.S_X], state[0, K.S3_Z], points[k], legs[k]))
                 passed = beyond > c.target_radius
                 steep = not reached and _too_steep_3d(state[0], points[k], c)

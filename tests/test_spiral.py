@@ -1,0 +1,199 @@
+"""Spiral climbs and descents under course control (issue 11, item 4; core/spiral.py,
+docs/model.md "Spirals"): a target steeper above or below the bird than it sustains is
+reached by circling on the way, the circles inserted into the ground track before the
+plan."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from birdflight.core import envelope as E
+from birdflight.core import kernel as K
+from birdflight.core import spiral, turning
+from birdflight.core.flight import fly
+from birdflight.core.params import Scenario
+from birdflight.core.sweep_attitude import energy_control
+from birdflight.scenario import load
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+#: A climb of 40 m over 30 m ahead (53 deg) from 23 m, and the same descent from 63 m (the
+#: ground is at 0).
+CLIMB = (30.0, 63.0, 0.0)
+DESCENT = (30.0, 23.0, 0.0)
+HIGH = (0.0, 63.0)
+
+
+def spiralling(
+    targets: list,
+    duration: float | None = None,
+    start: tuple[float, float] | None = None,
+    **control: object,
+) -> Scenario:
+    """``eagle_spiral`` (the moment eagle from its cruise speed at 23 m, toward +X) with
+    ``targets`` (from ``start``, X and Y, when given)."""
+    d = load(SCENARIOS / "eagle_spiral.toml").model_dump()
+    d["targets"] = targets
+    if start is not None:
+        d["initial"] = {**d["initial"], "position": start}
+    if duration is not None:
+        d["simulation"] = {**d["simulation"], "duration": duration}
+    d["control"] = {**d["control"], **control}
+    return Scenario.model_validate(d)
+
+
+def planar(scn: Scenario) -> Scenario:
+    """The same bird and targets in the vertical plane (no course control)."""
+    d = scn.model_dump()
+    d["simulation"] = {**d["simulation"], "dynamics": "planar"}
+    d["control"] = {**d["control"], "lateral": "off"}
+    d["targets"] = [list(t[:2]) for t in d["targets"]]
+    return Scenario.model_validate(d)
+
+
+# --- the plan --------------------------------------------------------------------------
+
+
+def test_a_steep_climb_gets_the_least_number_of_circles() -> None:
+    scn = spiralling([CLIMB])
+    energy = energy_control(scn)
+    course = spiral.plan(scn, energy)
+    (sp,) = course.spirals
+    assert sp is not None
+    # The radius: the level turn at the cruise speed, BANK_ROOM below the bank limit there.
+    v = energy.cruise
+    phi = turning.bank_limit(energy, v) - spiral.BANK_ROOM
+    assert sp.bank == pytest.approx(phi) and sp.speed == pytest.approx(v)
+    g = scn.atmosphere.gravity
+    assert sp.radius == pytest.approx(v * v / (g * math.tan(phi)))
+    # The circles: tangent to the chord at its midpoint, every point on the circle.
+    track = course.track
+    assert sp.entry == pytest.approx((15.0, 0.0))
+    assert sp.centre == pytest.approx((15.0, sp.radius))  # to the right (+Z): no next leg
+    lap = np.hypot(track.x - sp.centre[0], track.z - sp.centre[1])
+    on = np.abs(lap - sp.radius) < 1e-6
+    assert on.sum() * turning.TRACK_STEP == pytest.approx(sp.turns * 2 * math.pi * sp.radius, 0.01)
+    # The track is still one curve of TRACK_STEP chords, and the target is on it.
+    chords = np.hypot(np.diff(track.x), np.diff(track.z))
+    assert chords.max() <= turning.TRACK_STEP + 1e-9 and chords.min() > 0.4
+    assert track.at(track.marks[0]) == pytest.approx((30.0, 0.0))
+    # The slope along the track is within the allowed one, and one turn fewer is not.
+    assert abs(sp.slope) <= abs(sp.allowed)
+    one_fewer = math.atan2(40.0, track.marks[0] - 2 * math.pi * sp.radius)
+    assert one_fewer > sp.allowed
+    # The allowed climb: within SLOPE_MARGIN of the banked steady climb, and within energy
+    # control's own grade (above which its plan would pay the climb from speed).
+    banked = E.steady_angle(turning.banked(energy.table, phi), v, "max")
+    assert sp.allowed <= spiral.SLOPE_MARGIN * banked + 1e-12
+    assert sp.allowed <= energy.sustained_slow + 1e-12
+    # Straight, the leg is steeper than the bird sustains at its plan's speed.
+    assert sp.straight > sp.sustained
+    assert sp.turns == 2
+
+
+def test_a_steep_descent_gets_circles_too() -> None:
+    scn = spiralling([DESCENT], start=HIGH)
+    course = spiral.plan(scn, energy_control(scn))
+    (sp,) = course.spirals
+    assert sp is not None and sp.straight < sp.sustained < 0.0
+    assert sp.allowed <= sp.slope < 0.0
+    assert sp.turns >= 1
+
+
+def test_the_circles_turn_toward_the_next_leg() -> None:
+    """A next leg turning left (toward -Z when flying toward +X) puts the circles to the left;
+    a course without a steep leg keeps GroundTrack.through's track, point for point."""
+    scn = spiralling([CLIMB, (130.0, 63.0, -60.0)])
+    course = spiral.plan(scn, energy_control(scn))
+    first, second = course.spirals
+    assert first is not None and first.side == -1 and second is None
+    assert first.centre[1] == pytest.approx(-first.radius)
+    level = load(SCENARIOS / "eagle_turns.toml")
+    straight = spiral.plan(level, energy_control(level))
+    pts = [(p[0], p[2]) for p in level.target_points]
+    x0 = level.initial.position[0]
+    base = turning.GroundTrack.through(x0, 0.0, (float(level.initial.heading), 0.0), pts)
+    assert straight.spirals == (None,) * 4
+    assert np.array_equal(straight.track.x, base.x) and np.array_equal(straight.track.z, base.z)
+    assert straight.track.marks == base.marks
+
+
+# --- the verdicts ----------------------------------------------------------------------
+
+
+def test_the_envelope_calls_the_target_reachable_by_spiral_but_not_in_the_plane() -> None:
+    scn = spiralling([CLIMB])
+    (leg,) = E.course_3d(scn)
+    assert leg.verdict == "reachable", leg.cause
+    assert leg.cause is not None and "by spiral: 2 full turns to the right" in leg.cause
+    assert "in planar flight out of reach" in leg.cause
+    notes: list[str] = []
+    assert E.check_course(scn, notes) == []
+    assert len(notes) == 1 and "within reach by spiral" in notes[0]
+    # The planar flight is refused as before: out of reach, and a warning before the flight.
+    flat = planar(scn)
+    (leg,) = E.course(flat)
+    assert leg.verdict == "out of reach"
+    (warning,) = E.check_course(flat)
+    assert "P1 (30, 63) m" in warning and "spiral" not in warning
+
+
+# --- the flights -----------------------------------------------------------------------
+
+
+def sideslip(f) -> np.ndarray:
+    """The sideslip (rad, air from the right positive) of each record row (calm air)."""
+    q = [f.sixdof_slot(s) for s in (K.S3_QW, K.S3_QX, K.S3_QY, K.S3_QZ)]
+    out = np.empty(len(f.t))
+    for i, row in enumerate(zip(*q, strict=True)):
+        r = np.array(K.rotation(*row)).reshape(3, 3)
+        u = r.T @ -np.array([f.vx[i], f.vy[i], f.vz[i]])
+        out[i] = math.atan2(-u[2], math.hypot(u[0], u[1]))
+    return out
+
+
+def rolls(f) -> np.ndarray:
+    q = [f.sixdof_slot(s) for s in (K.S3_QW, K.S3_QX, K.S3_QY, K.S3_QZ)]
+    return np.array([K.euler_angles(*row)[2] for row in zip(*q, strict=True)])
+
+
+@pytest.fixture(scope="module")
+def flights():
+    """The climb (``eagle_spiral`` itself) and the descent."""
+    return {
+        "climb": fly(load(SCENARIOS / "eagle_spiral.toml")),
+        "descent": fly(spiralling([DESCENT], start=HIGH)),
+    }
+
+
+@pytest.mark.parametrize("case", ["climb", "descent"])
+def test_the_spiral_reaches_the_target_within_2_m(flights, case: str) -> None:
+    f = flights[case]
+    (t,) = f.targets
+    assert t.reached and t.closest_distance <= 2.0, t
+    # ... by circling: the bird went round the circle's centre, not straight up.
+    scn = f.scenario
+    (sp,) = spiral.plan(scn, energy_control(scn)).spirals
+    assert sp is not None
+    gone = np.unwrap(np.arctan2(f.z - sp.centre[1], f.x - sp.centre[0]))
+    assert abs(gone.max() - gone.min()) > 2 * math.pi * (sp.turns - 0.5)
+
+
+@pytest.mark.parametrize("case", ["climb", "descent"])
+def test_the_spiral_is_coordinated_and_within_the_bank_limit(flights, case: str) -> None:
+    """After the roll-in (3 s) the sideslip stays small and the roll within the bank limit
+    (30 deg) and the servo's overshoot (5 deg, as test_turns)."""
+    f = flights[case]
+    late = f.t > 3.0
+    assert np.abs(sideslip(f)[late]).max() < math.radians(SIDESLIP[case])
+    phi = rolls(f)
+    assert np.abs(phi).max() <= turning.BANK_CAP + math.radians(5.0)
+    assert np.abs(phi[late]).mean() > math.radians(15.0)  # it did bank into the circles
+
+
+#: Sideslip bounds (deg) after the roll-in: measured (docs/model.md, "Spirals").
+SIDESLIP = {"climb": 6.0, "descent": 8.0}
