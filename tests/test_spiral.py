@@ -195,5 +195,6 @@ def test_the_spiral_is_coordinated_and_within_the_bank_limit(flights, case: str)
     assert np.abs(phi[late]).mean() > math.radians(15.0)  # it did bank into the circles
 
 
-#: Sideslip bounds (deg) after the roll-in: measured (docs/model.md, "Spirals").
-SIDESLIP = {"climb": 6.0, "descent": 8.0}
+#: Sideslip bounds (deg) after the roll-in: measured 3.0 deg climbing, 5.5 descending
+#: (docs/model.md, "Measured (spirals)").
+SIDESLIP = {"climb": 5.0, "descent": 7.0}
