@@ -61,7 +61,7 @@ def planar(scn: Scenario) -> Scenario:
 def test_a_steep_climb_gets_the_least_number_of_circles() -> None:
     scn = spiralling([CLIMB])
     energy = energy_control(scn)
-    course = spiral.plan(scn, energy)
+    course = spiral.plan(scn, energy, E.steady_angle)
     (sp,) = course.spirals
     assert sp is not None
     # The radius: the level turn at the cruise speed, BANK_ROOM below the bank limit there.
@@ -97,7 +97,7 @@ def test_a_steep_climb_gets_the_least_number_of_circles() -> None:
 
 def test_a_steep_descent_gets_circles_too() -> None:
     scn = spiralling([DESCENT], start=HIGH)
-    course = spiral.plan(scn, energy_control(scn))
+    course = spiral.plan(scn, energy_control(scn), E.steady_angle)
     (sp,) = course.spirals
     assert sp is not None and sp.straight < sp.sustained < 0.0
     assert sp.allowed <= sp.slope < 0.0
@@ -108,12 +108,12 @@ def test_the_circles_turn_toward_the_next_leg() -> None:
     """A next leg turning left (toward -Z when flying toward +X) puts the circles to the left;
     a course without a steep leg keeps GroundTrack.through's track, point for point."""
     scn = spiralling([CLIMB, (130.0, 63.0, -60.0)])
-    course = spiral.plan(scn, energy_control(scn))
+    course = spiral.plan(scn, energy_control(scn), E.steady_angle)
     first, second = course.spirals
     assert first is not None and first.side == -1 and second is None
     assert first.centre[1] == pytest.approx(-first.radius)
     level = load(SCENARIOS / "eagle_turns.toml")
-    straight = spiral.plan(level, energy_control(level))
+    straight = spiral.plan(level, energy_control(level), E.steady_angle)
     pts = [(p[0], p[2]) for p in level.target_points]
     x0 = level.initial.position[0]
     base = turning.GroundTrack.through(x0, 0.0, (float(level.initial.heading), 0.0), pts)
@@ -177,7 +177,7 @@ def test_the_spiral_reaches_the_target_within_2_m(flights, case: str) -> None:
     assert t.reached and t.closest_distance <= 2.0, t
     # ... by circling: the bird went round the circle's centre, not straight up.
     scn = f.scenario
-    (sp,) = spiral.plan(scn, energy_control(scn)).spirals
+    (sp,) = spiral.plan(scn, energy_control(scn), E.steady_angle).spirals
     assert sp is not None
     gone = np.unwrap(np.arctan2(f.z - sp.centre[1], f.x - sp.centre[0]))
     assert abs(gone.max() - gone.min()) > 2 * math.pi * (sp.turns - 0.5)

@@ -875,7 +875,7 @@ def course_3d(scn: Scenario, env: Envelope | None = None) -> list[Leg]:
     pts = scn.target_points
     # The track course control flies: with the circles of a spiral before a target steeper
     # than the bird sustains (core/spiral.py), which then is judged along them.
-    spiralled = spiral_plan(scn, env.control)
+    spiralled = spiral_plan(scn, env.control, steady_angle)
     track = spiralled.track
 
     def unrolled(marks: Sequence[float]) -> Scenario:

@@ -36,13 +36,13 @@ ground track before it, so that the height is gained (or lost) along a longer un
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .circling import BANK_ROOM
-from .energy import EnergyControl
+from .energy import EnergyControl, TrimTable
 from .params import Scenario
 from .turning import TRACK_STEP, GroundTrack, TurnControl, bank_limit, banked
 
@@ -105,11 +105,13 @@ class _Limits:
     descent_allowed: float
 
 
-def _limits(energy: EnergyControl, g: float) -> _Limits | None:
+#: ``envelope.steady_angle``, handed in (the envelope imports this module).
+Steady = Callable[[TrimTable, float, str], float]
+
+
+def _limits(energy: EnergyControl, g: float, steady_angle: Steady) -> _Limits | None:
     """The spiral's speed, bank, radius and slopes (module text); None when the bird cannot
     bank at its cruise speed."""
-    from .envelope import steady_angle
-
     v = float(energy.cruise)
     phi = bank_limit(energy, v) - BANK_ROOM
     if phi <= 0.0:
@@ -131,12 +133,13 @@ def _limits(energy: EnergyControl, g: float) -> _Limits | None:
     )
 
 
-def _climb_limit(energy: EnergyControl, run: float, dy: float, g: float) -> tuple[float, float]:
+def _climb_limit(
+    energy: EnergyControl, run: float, dy: float, g: float, steady_angle: Steady
+) -> tuple[float, float]:
     """(speed m/s, steady climb rad) of a straight climb of ``dy`` over ``run`` m: the speed
     energy control's plan asks for at its foot (``energy.needed_speed``, at least the cruise
     speed, at most the top of its band) and the full beat's steady climb there."""
     from .energy import needed_speed
-    from .envelope import steady_angle
 
     need = needed_speed([(0.0, 0.0), (run, dy)], energy.v_protect, g, energy.sustained_slow)
     v = min(max(float(energy.cruise), need), float(energy.v_top))
@@ -168,7 +171,7 @@ def _side(nodes: Sequence[tuple[float, float]], k: int, entering: tuple[float, f
     return 1
 
 
-def plan(scn: Scenario, energy: EnergyControl) -> SpiralCourse:
+def plan(scn: Scenario, energy: EnergyControl, steady: Steady) -> SpiralCourse:
     """The ground track course control flies (``turning.GroundTrack.through`` the targets),
     with the circles of every leg steeper than the bird sustains (module text).  Without such
     a leg the track is ``GroundTrack.through``'s own, unchanged."""
@@ -181,7 +184,7 @@ def plan(scn: Scenario, energy: EnergyControl) -> SpiralCourse:
     none: tuple[Spiral | None, ...] = (None,) * len(pts)
     if not pts:
         return SpiralCourse(base, none, base)
-    lim = _limits(energy, scn.atmosphere.gravity)
+    lim = _limits(energy, scn.atmosphere.gravity, steady)
     if lim is None:
         return SpiralCourse(base, none, base)
     heights = [y0, *[float(p[1]) for p in pts]]
@@ -191,7 +194,7 @@ def plan(scn: Scenario, energy: EnergyControl) -> SpiralCourse:
         run, dy = marks[k + 1] - marks[k], heights[k + 1] - heights[k]
         angle = math.atan2(dy, run)
         if dy > 0.0:
-            v_plan, limit = _climb_limit(energy, run, dy, scn.atmosphere.gravity)
+            v_plan, limit = _climb_limit(energy, run, dy, scn.atmosphere.gravity, steady)
             if angle > limit:
                 steep.append(k)
                 trigger[k] = (v_plan, limit)
@@ -316,4 +319,18 @@ def progress(
     return -run, far and abs(math.atan2(dy, max(run, 0.0))) > give_up
 
 
-__all__ = ["SLOPE_MARGIN", "Spiral", "SpiralCourse", "plan", "progress"]
+def attach(turn: TurnControl, steady: Steady) -> None:
+    """Course control's set-up: ``turn``'s ground track with the circles of ``plan`` (its
+    ``steady``: ``envelope.steady_angle``), its circles, and its targets in the unrolled plane
+    along that track.  Without a steep leg ``turn`` is left as it is."""
+    course = plan(turn.scn, turn.energy, steady)
+    if all(sp is None for sp in course.spirals):
+        return
+    turn.track, turn.spirals = course.track, course.spirals
+    pts = turn.scn.target_points
+    turn.unrolled = [
+        (turn.x0 + turn.h * s, float(p[1])) for s, p in zip(course.track.marks, pts, strict=True)
+    ]
+
+
+__all__ = ["SLOPE_MARGIN", "Spiral", "SpiralCourse", "attach", "plan", "progress"]

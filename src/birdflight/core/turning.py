@@ -241,13 +241,10 @@ class TurnControl:
         self.h = scn.initial.heading
         pts = scn.target_points
         x0 = float(scn.initial.position[0])
-        # The ground track through the targets, with the circles of a spiral climb or descent
-        # before a target steeper than the bird sustains (core/spiral.py; none: the track is
-        # GroundTrack.through's).
-        from .spiral import plan as spiral_plan
-
-        course = spiral_plan(scn, energy)
-        self.track, self.spirals = course.track, course.spirals
+        self.track = GroundTrack.through(x0, 0.0, (float(self.h), 0.0), [(p[0], p[2]) for p in pts])
+        #: The circles before each target (None: none); set, with the track and ``unrolled``,
+        #: by ``spiral.attach`` (core/spiral.py).
+        self.spirals: tuple[object | None, ...] = (None,) * len(pts)
         self.x0 = x0
         # The targets in the unrolled vertical plane: X = x0 + h s at each target's mark.
         self.unrolled = [
