@@ -242,6 +242,9 @@ class TurnControl:
         pts = scn.target_points
         x0 = float(scn.initial.position[0])
         self.track = GroundTrack.through(x0, 0.0, (float(self.h), 0.0), [(p[0], p[2]) for p in pts])
+        #: The circles before each target (None: none); set, with the track and ``unrolled``,
+        #: by ``spiral.attach`` (core/spiral.py).
+        self.spirals: tuple[object | None, ...] = (None,) * len(pts)
         self.x0 = x0
         # The targets in the unrolled vertical plane: X = x0 + h s at each target's mark.
         self.unrolled = [
