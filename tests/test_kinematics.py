@@ -178,13 +178,14 @@ def test_sweep_model_shared_angle_table_equals_its_own_wing(
 
 
 @pytest.mark.parametrize("name", ["eagle_handcrafted.toml", "eagle_sweep.toml", "pigeon.toml"])
-def test_wing_motion_is_wing_angles_and_accelerations(name: str) -> None:
-    """``wing_motion`` shares the two functions' preamble; its angles, rates and flap weight
-    must be theirs exactly, over every phase (blends included), feathered or not, in the sweep
-    model's form and under an effort other than 1.  Its accelerations are the same formula,
-    which LLVM's reassociation (``jit.FASTMATH``) may round differently inside the blends:
-    measured 4e-16 relative at most, so they are held to 1e-15 of their scale."""
-    from birdflight.core.kinematics import wing_accelerations, wing_motion
+def test_wing_motion_accelerations_are_the_rates_derivatives(name: str) -> None:
+    """``wing_motion``'s accelerations against central differences of its own rates, over every
+    phase (blends included), feathered, in the sweep model's form and under an effort other
+    than 1 (the controls moved linearly with their given rates, so their own accelerations,
+    which it leaves out, are zero); away from a stroke reversal, where the beat's acceleration
+    jumps.  Without ``accel`` it writes the same angles and rates bit for bit, and no
+    accelerations."""
+    from birdflight.core.kinematics import wing_motion
     from birdflight.scenario import load
 
     from .conftest import SCENARIOS
@@ -195,24 +196,36 @@ def test_wing_motion_is_wing_angles_and_accelerations(name: str) -> None:
     )
     km = packing.pack(scn)
     t_end = float(km.phases[-1, 0]) + 2.0
+    h = 1e-5
     checked = 0
     for sweep_model in (False, True):
         for eff, deff in ((1.0, 0.0), (0.63, -0.4)):
+            zc, dzc = 0.07, -0.3
             for t in np.linspace(0.0, t_end, 997):
                 a, wa = np.zeros(16), np.zeros(16)
+                fa = wing_motion(
+                    t, km.beat, km.phases, sweep_model, zc, dzc, eff, deff, a, wa, True
+                )
                 b, wb = np.zeros(16), np.zeros(16)
-                args = (t, km.beat, km.phases, sweep_model, 0.07, -0.3, eff, deff)
-                fa = wing_angles(*args, a, wa)
-                wing_accelerations(*args, a, wa)
-                for accel in (False, True):
-                    b[:], wb[:] = 0.0, 0.0
-                    fb = wing_motion(*args, b, wb, accel)
-                    n = 16 if accel else 12
-                    assert fb == fa
-                    assert np.array_equal(b[:12], a[:12]), (t, sweep_model, eff, accel)
-                    scale = 1e-15 * max(1.0, float(np.max(np.abs(a[12:n]), initial=0.0)))
-                    assert np.all(np.abs(b[12:n] - a[12:n]) <= scale), (t, sweep_model, eff)
-                    if not accel:
-                        assert not np.any(b[12:])  # no accelerations asked, none written
-                    checked += 1
-    assert checked == 2 * 2 * 997 * 2
+                fb = wing_motion(
+                    t, km.beat, km.phases, sweep_model, zc, dzc, eff, deff, b, wb, False
+                )
+                assert fb == fa and np.array_equal(b[:12], a[:12]) and not np.any(b[12:])
+                rates = []
+                strokes = []
+                for s in (-h, h):
+                    c, wc = np.zeros(16), np.zeros(16)
+                    e, z = eff + deff * s, zc + dzc * s
+                    strokes.append(
+                        wing_motion(
+                            t + s, km.beat, km.phases, sweep_model, z, dzc, e, deff, c, wc, False
+                        )[1]
+                    )
+                    rates.append(c[6:10].copy())
+                if strokes[0] != strokes[1] or strokes[0] != fa[1]:
+                    continue  # a stroke reversal within h: the acceleration jumps there
+                fd = (rates[1] - rates[0]) / (2.0 * h)
+                scale = max(1.0, float(np.max(np.abs(a[12:16]))))
+                np.testing.assert_allclose(a[12:16], fd, rtol=0, atol=1e-4 * scale, err_msg=f"{t}")
+                checked += 1
+    assert checked > 0.9 * 2 * 2 * 997

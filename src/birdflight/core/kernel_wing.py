@@ -46,7 +46,7 @@ N_POSE = 26
 PO_KAPPA, PO_HEAVE, PO_DHEAVE, PO_DVZETA, PO_DEX, PO_DEY = 20, 21, 22, 23, 24, 25
 
 #: The wing angles' array: the six angles and their rates (``kinematics.wing_angles``), then
-#: the dihedrals' and sweeps' accelerations (``kinematics.wing_accelerations``, feathering).
+#: the dihedrals' and sweeps' accelerations (``kinematics.wing_motion``, feathering).
 N_ANG = 16
 
 #: The packed beat's feathering shares at the shoulder and at the tip (``kernel_pack``).
@@ -75,7 +75,7 @@ def section_heave(beat, ang, stations, pose):
     sin(beta_p - beta_s) and e_s' . c_p = Q = -zeta_s' A + cos(zeta_s) sin(zeta_p) beta_s'
     sin(beta_p - beta_s), A = cos(zeta_s) cos(zeta_p) + sin(zeta_s) sin(zeta_p)
     cos(beta_s - beta_p).  The rates are their time derivatives, with the angles'
-    accelerations in ``ang[12:16]`` (``kinematics.wing_accelerations``).  Without feathering
+    accelerations in ``ang[12:16]`` (``kinematics.wing_motion``).  Without feathering
     the columns keep the zeros ``wing_body`` wrote."""
     n_st = stations.shape[0]
     if not feathering_on(beat):

@@ -214,57 +214,6 @@ def beat_accelerations(T: float, beat: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def wing_accelerations(
-    t: float,
-    beat: np.ndarray,
-    phases: np.ndarray,
-    sweep_model: bool,
-    zc: float,
-    dzc: float,
-    eff: float,
-    deff: float,
-    out: np.ndarray,
-    work: np.ndarray,
-) -> None:
-    """Second time derivatives of the dihedrals and sweeps of ``wing_angles`` (rad/s^2), into
-    ``out[12:16]`` (``out`` as ``wing_angles`` fills it, (16,)); ``work`` (16,) is scratch.
-
-    For angle = w B(T) + (1 - w) G(t) with dT/dt = w_p (``wing_angles``):
-        angle'' = w'' (B - G) + 2 w' (w_p B' - G') + w (w_p' B' + w_p^2 B'') + (1 - w) G''
-    with w = w_p e, w'' = w_p'' e + 2 w_p' e'.  The controls' own accelerations (the effort's
-    e'' and, in the sweep model, zc'') are left out: they are the servos' outputs, not known
-    when the wing is computed.  The feathering's rate is their only user."""
-    P = 1.0 / beat[0]
-    k = phase_index(phases, t)
-    wp, dwp = blended(phases, t, PH_FLAP, k)
-    ddwp = blended_accel(phases, t, PH_FLAP, k)
-    w, dw = wp * eff, dwp * eff + wp * deff
-    ddw = ddwp * eff + 2.0 * dwp * deff
-    clock = beat_clock(phases, t, k)
-    T = clock - P * math.floor(clock / P)
-    zsi = zc if sweep_model else beat[8]
-    beat_angles(T, beat, zsi, work)
-    beat_accelerations(T, beat, work[12:16])
-    for i in range(4):
-        g, dg = blended(phases, t, PH_POSE0 + i, k)
-        ddg = blended_accel(phases, t, PH_POSE0 + i, k)
-        if sweep_model and i == 2:
-            g, dg, ddg = zc, dzc, 0.0
-        elif sweep_model and i == 3:
-            g0, dg0 = blended(phases, t, PH_POSE0 + 2, k)
-            ddg0 = blended_accel(phases, t, PH_POSE0 + 2, k)
-            g, dg, ddg = g - g0 + zc, dg - dg0 + dzc, ddg - ddg0
-        b, db, ddb = work[i], work[6 + i], work[12 + i]
-        out[12 + i] = (
-            ddw * (b - g) + 2.0 * dw * (wp * db - dg) + w * (dwp * db + wp * wp * ddb)
-            + (1.0 - w) * ddg
-        )  # fmt: skip
-        if sweep_model and i >= 2:
-            # B's zeta_s and zeta_p contain zc: the rate's w zc' term (wing_angles) adds w' zc'.
-            out[12 + i] += 2.0 * dw * dzc
-
-
-@njit(cache=True, fastmath=FASTMATH)
 def wing_angles(
     t: float,
     beat: np.ndarray,
@@ -291,33 +240,7 @@ def wing_angles(
     Fills ``out`` (12,) with the angles and their rates (order of ``beat_angles``); ``work``
     is a (12,) scratch array.  Returns the flap weight w and the stroke (0 none, 1 down, 2 up).
     """
-    P = 1.0 / beat[0]
-    k = phase_index(phases, t)
-    wp, dwp = blended(phases, t, PH_FLAP, k)
-    w, dw = wp * eff, dwp * eff + wp * deff  # e = 1, de = 0: w and dw bit for bit w_p, dw_p
-    clock = beat_clock(phases, t, k)
-    T = clock - P * math.floor(clock / P)
-    zsi = zc if sweep_model else beat[8]
-    b = work
-    beat_angles(T, beat, zsi, b)
-    for i in range(6):
-        g, dg = blended(phases, t, PH_POSE0 + i, k)
-        if sweep_model and i == 2:
-            g, dg = zc, dzc
-        elif sweep_model and i == 3:
-            g0, dg0 = blended(phases, t, PH_POSE0 + 2, k)
-            g, dg = g - g0 + zc, dg - dg0 + dzc
-        out[i] = w * b[i] + (1.0 - w) * g
-        # dT/dt = w_p, so d/dt B(T(t)) = w_p B'(T).
-        out[6 + i] = dw * (b[i] - g) + w * wp * b[6 + i] + (1.0 - w) * dg
-    if sweep_model:
-        # B's zeta_s and zeta_p contain zc; its rate enters through w * dzc.
-        out[8] += w * dzc
-        out[9] += w * dzc
-    stroke = 0
-    if w > 0.5:
-        stroke = 1 if T <= beat[1] * P else 2
-    return w, stroke
+    return wing_motion(t, beat, phases, sweep_model, zc, dzc, eff, deff, out, work, False)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -334,11 +257,17 @@ def wing_motion(
     work: np.ndarray,
     accel: bool,
 ) -> tuple[float, int]:
-    """``wing_angles`` and, when ``accel`` (the feathering), ``wing_accelerations`` in one
-    pass: the phase index, the flap weight, the beat's clock, ``beat_angles`` and the held
-    pose are computed once for both (each function alone computes them again).  The same
-    arithmetic as the two, so the same values bit for bit; ``out`` and ``work`` as
-    ``wing_accelerations`` takes them, (16,) with ``accel``, else (12,)."""
+    """``wing_angles``' angles and rates (``out[0:12]``) and, when ``accel`` (the
+    feathering, whose rate is their only user), the second time derivatives of the dihedrals
+    and sweeps (rad/s^2, ``out[12:16]``); ``out`` and ``work`` are (16,) with ``accel``, else
+    (12,).  Returns the flap weight and the stroke, as ``wing_angles``.
+
+    For angle = w B(T) + (1 - w) G(t) with dT/dt = w_p:
+        angle'' = w'' (B - G) + 2 w' (w_p B' - G') + w (w_p' B' + w_p^2 B'') + (1 - w) G''
+    with w = w_p e, w'' = w_p'' e + 2 w_p' e'.  The controls' own accelerations (the effort's
+    e'' and, in the sweep model, zc'') are left out: they are the servos' outputs, not known
+    when the wing is computed.  The phase index, the flap weight, the beat's clock,
+    ``beat_angles`` and the held pose serve both the rates and the accelerations."""
     P = 1.0 / beat[0]
     k = phase_index(phases, t)
     wp, dwp = blended(phases, t, PH_FLAP, k)
@@ -367,6 +296,7 @@ def wing_motion(
             if accel:
                 ddg = ddg - blended_accel(phases, t, PH_POSE0 + 2, k)
         out[i] = w * b[i] + (1.0 - w) * g
+        # dT/dt = w_p, so d/dt B(T(t)) = w_p B'(T).
         out[6 + i] = dw * (b[i] - g) + w * wp * b[6 + i] + (1.0 - w) * dg
         if accel and i < 4:
             db, ddb = b[6 + i], b[12 + i]
@@ -375,8 +305,10 @@ def wing_motion(
                 + (1.0 - w) * ddg
             )  # fmt: skip
             if sweep_model and i >= 2:
+                # B's zeta_s and zeta_p contain zc: the rate's w zc' term adds w' zc'.
                 out[12 + i] += 2.0 * dw * dzc
     if sweep_model:
+        # B's zeta_s and zeta_p contain zc; its rate enters through w * dzc.
         out[8] += w * dzc
         out[9] += w * dzc
     stroke = 0
