@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from birdflight.core import kernel as K
 from birdflight.core import packing
-from birdflight.core.kinematics import beat_angles, beat_clock, wing_angles
+from birdflight.core.kinematics import beat_angles, beat_clock, wing_motion
 from birdflight.core.params import Beat, Phase, Scenario
 
 NAMES = ["dihedral_s", "dihedral_p", "sweep_s", "sweep_p", "twist_s", "twist_p"]
@@ -96,7 +96,7 @@ def test_table1_extremes(beat: np.ndarray) -> None:
 
 def _flight_angles(km: K.KernelModel, t: float) -> np.ndarray:
     out, work = np.empty(12), np.empty(12)
-    wing_angles(t, km.beat, km.phases, False, 0.0, 0.0, 1.0, 0.0, out, work)
+    wing_motion(t, km.beat, km.phases, False, 0.0, 0.0, 1.0, 0.0, out, work, False)
     return out
 
 
@@ -185,7 +185,6 @@ def test_wing_motion_accelerations_are_the_rates_derivatives(name: str) -> None:
     which it leaves out, are zero); away from a stroke reversal, where the beat's acceleration
     jumps.  Without ``accel`` it writes the same angles and rates bit for bit, and no
     accelerations."""
-    from birdflight.core.kinematics import wing_motion
     from birdflight.scenario import load
 
     from .conftest import SCENARIOS

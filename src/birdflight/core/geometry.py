@@ -97,7 +97,7 @@ def wing_pose(ang: np.ndarray, stations: np.ndarray, shoulder: np.ndarray, out: 
 
     Parameters
     ----------
-    ang : (12,) wing angles and rates from ``kinematics.wing_angles`` (rad, rad/s).
+    ang : (12,) wing angles and rates from ``kinematics.wing_motion`` (rad, rad/s).
     stations : (J, ST_COLS) station table.
     shoulder : (3,) shoulder position in the body frame (m).
     out : (J, >= 17) filled per station with: quarter-chord point (3, m), its velocity from the

@@ -45,7 +45,7 @@ N_WING = 11
 N_POSE = 26
 PO_KAPPA, PO_HEAVE, PO_DHEAVE, PO_DVZETA, PO_DEX, PO_DEY = 20, 21, 22, 23, 24, 25
 
-#: The wing angles' array: the six angles and their rates (``kinematics.wing_angles``), then
+#: The wing angles' array: the six angles and their rates (``kinematics.wing_motion``), then
 #: the dihedrals' and sweeps' accelerations (``kinematics.wing_motion``, feathering).
 N_ANG = 16
 
@@ -259,7 +259,7 @@ def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
     with the sweep control at 0; the cos and sin of each station's twist (J, 2); and the flap
     weight, stroke, Cd0 and phase (``wv`` columns W_FLAP to W_PHASE).  The angles are affine in
     the control: a bird's zeta_s and zeta_p are the table's plus zc, their rates the table's
-    plus dzc (``kinematics.wing_angles``); the twist does not depend on it."""
+    plus dzc (``kinematics.wing_motion``); the twist does not depend on it."""
     n_t = n_steps + 1
     n_st = stations.shape[0]
     ang_tab = np.zeros((n_t, N_ANG))

@@ -214,36 +214,6 @@ def beat_accelerations(T: float, beat: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def wing_angles(
-    t: float,
-    beat: np.ndarray,
-    phases: np.ndarray,
-    sweep_model: bool,
-    zc: float,
-    dzc: float,
-    eff: float,
-    deff: float,
-    out: np.ndarray,
-    work: np.ndarray,
-) -> tuple[float, int]:
-    """Wing angles and their time rates at time ``t``, with flight phases blended in.
-
-    angle = w B(T) + (1 - w) G(t), where B is the beat of Sect. 4.1, G the held pose of the
-    current phase and w = w_p e: the phases' flap weight w_p times the flapping effort e (1 but
-    under energy control; ``eff``, ``deff`` = e and de/dt).  The beat's clock runs at the rate
-    w_p, so the effort changes the amplitude about the held pose, never the beat frequency
-    (birds hold their wingbeat frequency nearly constant over their speed range: Tobalske &
-    Dial 1996).  The rate follows by the product and chain rules.
-    In the sweep model the secondaries' sweep (zeta_si while flapping, zeta_s otherwise) is the
-    controller state ``zc``; the primaries keep their sweep relative to the secondaries.
-
-    Fills ``out`` (12,) with the angles and their rates (order of ``beat_angles``); ``work``
-    is a (12,) scratch array.  Returns the flap weight w and the stroke (0 none, 1 down, 2 up).
-    """
-    return wing_motion(t, beat, phases, sweep_model, zc, dzc, eff, deff, out, work, False)
-
-
-@njit(cache=True, fastmath=FASTMATH)
 def wing_motion(
     t: float,
     beat: np.ndarray,
@@ -257,17 +227,27 @@ def wing_motion(
     work: np.ndarray,
     accel: bool,
 ) -> tuple[float, int]:
-    """``wing_angles``' angles and rates (``out[0:12]``) and, when ``accel`` (the
-    feathering, whose rate is their only user), the second time derivatives of the dihedrals
-    and sweeps (rad/s^2, ``out[12:16]``); ``out`` and ``work`` are (16,) with ``accel``, else
-    (12,).  Returns the flap weight and the stroke, as ``wing_angles``.
+    """Wing angles and their time rates at time ``t``, with flight phases blended in, and
+    (``accel``: the feathering, whose rate is their only user) the dihedrals' and sweeps'
+    second time derivatives.
 
-    For angle = w B(T) + (1 - w) G(t) with dT/dt = w_p:
+    angle = w B(T) + (1 - w) G(t), where B is the beat of Sect. 4.1, G the held pose of the
+    current phase and w = w_p e: the phases' flap weight w_p times the flapping effort e (1 but
+    under energy control; ``eff``, ``deff`` = e and de/dt).  The beat's clock runs at the rate
+    w_p, so the effort changes the amplitude about the held pose, never the beat frequency
+    (birds hold their wingbeat frequency nearly constant over their speed range: Tobalske &
+    Dial 1996).  The rate follows by the product and chain rules, and with dT/dt = w_p
         angle'' = w'' (B - G) + 2 w' (w_p B' - G') + w (w_p' B' + w_p^2 B'') + (1 - w) G''
     with w = w_p e, w'' = w_p'' e + 2 w_p' e'.  The controls' own accelerations (the effort's
     e'' and, in the sweep model, zc'') are left out: they are the servos' outputs, not known
-    when the wing is computed.  The phase index, the flap weight, the beat's clock,
-    ``beat_angles`` and the held pose serve both the rates and the accelerations."""
+    when the wing is computed.
+    In the sweep model the secondaries' sweep (zeta_si while flapping, zeta_s otherwise) is the
+    controller state ``zc``; the primaries keep their sweep relative to the secondaries.
+
+    Fills ``out`` with the angles and their rates (order of ``beat_angles``) and, with
+    ``accel``, the accelerations in ``out[12:16]``; ``out`` and the scratch ``work`` are (16,)
+    with ``accel``, else (12,).  Returns the flap weight w and the stroke (0 none, 1 down, 2 up).
+    """
     P = 1.0 / beat[0]
     k = phase_index(phases, t)
     wp, dwp = blended(phases, t, PH_FLAP, k)
