@@ -142,6 +142,38 @@ def test_the_envelope_calls_the_target_reachable_by_spiral_but_not_in_the_plane(
     assert "P1 (30, 63) m" in warning and "spiral" not in warning
 
 
+def test_the_reach_figure_unrolls_the_course_along_the_track_with_its_circles(tmp_path) -> None:
+    """``birdflight reach`` under course control: the circles' stretch of the unrolled view
+    lies on the circle, inside the leg, and is as long as the turns; the figure is written."""
+    from typer.testing import CliRunner
+
+    from birdflight.cli import app
+    from birdflight.export.plots import _spiral_spans
+
+    scn = spiralling([CLIMB])
+    course = spiral.plan(scn, energy_control(scn), E.steady_angle)
+    ((s0, s1),) = _spiral_spans(course)
+    (sp,) = course.spirals
+    assert sp is not None
+    assert 0.0 < s0 < s1 < course.track.marks[0]
+    assert s1 - s0 == pytest.approx(sp.turns * 2 * math.pi * sp.radius)
+    t = course.track
+    inside = (t.s > s0 + 1.0) & (t.s < s1 - 1.0)
+    lap = np.hypot(t.x[inside] - sp.centre[0], t.z[inside] - sp.centre[1])
+    assert np.allclose(lap, sp.radius, atol=1e-6)
+    # Off that stretch (but for its ends) the track is not on the circle.
+    before = t.s < s0 - 1.0
+    assert np.all(
+        np.abs(np.hypot(t.x[before] - sp.centre[0], t.z[before] - sp.centre[1]) - sp.radius) > 1e-3
+    )
+    res = CliRunner().invoke(
+        app, ["reach", str(SCENARIOS / "eagle_spiral.toml"), "--out", str(tmp_path)]
+    )
+    assert res.exit_code == 0, res.output
+    assert "by spiral: 2 full turns to the right" in res.stdout
+    assert (tmp_path / "reach.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 # --- the flights -----------------------------------------------------------------------
 
 

@@ -481,7 +481,12 @@ def reach_cmd(
         try:
             out.mkdir(parents=True, exist_ok=True)
             with atomic_path(out / "reach.png") as p:
-                envelope_png(env, legs, E.reach_region(scn, env), scn, p)
+                course = None
+                if three:  # the ground track the legs were judged along, circles included
+                    from .core.spiral import plan
+
+                    course = plan(scn, env.control, E.steady_angle)
+                envelope_png(env, legs, E.reach_region(scn, env), scn, p, course)
         except OSError as err:
             _fail(f"cannot write into {out}: {err}", code=1)
         console.print(f"wrote {out / 'reach.png'}")

@@ -600,16 +600,44 @@ def write_all(flight: Flight, out: str | Path) -> list[Path]:
     return written
 
 
-def envelope_png(env: Any, legs: list[Any], region: np.ndarray, scn: Any, path: str | Path) -> None:
+#: How ``birdflight reach`` marks a target of each verdict: marker style, text colour, legend.
+VERDICT_LOOKS: dict[str, tuple[dict[str, Any], str, str]] = {
+    "reachable": ({"mfc": "gold", "mec": "darkgoldenrod"}, "k", "in reach"),
+    "marginal": (
+        {"mfc": "gold", "mec": "C1", "fillstyle": "left", "mfcalt": "white"},
+        "C1",
+        "in the envelope, missed as the controller flies",
+    ),
+    "out of reach": ({"mfc": "white", "mec": "C3"}, "C3", "out of reach"),
+}
+
+
+def envelope_png(
+    env: Any,
+    legs: list[Any],
+    region: np.ndarray,
+    scn: Any,
+    path: str | Path,
+    course: Any | None = None,
+) -> None:
     """``birdflight reach``: the bird's steady path angles against speed (sustained climb,
     glide, braked descent, its key speeds marked) beside a side view of the course (the region
     reachable from the start, each leg's planned path, the targets marked reachable or not).
 
     ``env`` an ``envelope.Envelope``, ``legs`` the ``envelope.course`` legs, ``region`` the
-    (k, 2) ``envelope.reach_region`` polygon (X, Y m), ``scn`` the scenario."""
-    fig, (ax, side) = plt.subplots(
-        1, 2, figsize=(14, 5.8), dpi=110, gridspec_kw={"width_ratios": [1, 1.35]}
-    )
+    (k, 2) ``envelope.reach_region`` polygon (X, Y m), ``scn`` the scenario.  Under course
+    control ``legs`` are ``envelope.course_3d``'s and ``course`` the ``spiral.SpiralCourse``
+    they were judged on: the side view is then the course unrolled along that ground track
+    (the distance along it across, as energy control sees it), and a top view of the track,
+    its circles included, is drawn beside it."""
+    if course is not None:
+        fig, (ax, side, top) = plt.subplots(
+            1, 3, figsize=(19, 5.8), dpi=110, gridspec_kw={"width_ratios": [1, 1.2, 1.1]}
+        )
+    else:
+        fig, (ax, side) = plt.subplots(
+            1, 2, figsize=(14, 5.8), dpi=110, gridspec_kw={"width_ratios": [1, 1.35]}
+        )
     v = env.speeds
     deg = np.degrees
     ax.fill_between(
@@ -640,31 +668,35 @@ def envelope_png(env: Any, legs: list[Any], region: np.ndarray, scn: Any, path: 
     ax.grid(alpha=0.3)
     ax.set_title("steady path angles against speed (model)")
 
-    side.fill(region[:, 0], region[:, 1], color="C2", alpha=0.15, lw=0)
+    x0, y0 = (float(c) for c in scn.initial.position)
+    h = float(scn.initial.heading)
+    if course is not None:  # the unrolled plane's world X, x0 + h s, drawn as s
+        start = (0.0, y0)
+        points = [(course.track.marks[leg.index], leg.target[1]) for leg in legs]
+        across = lambda X: h * (np.asarray(X) - x0)  # noqa: E731
+    else:
+        start = (x0, y0)
+        points = [leg.target for leg in legs]
+        across = np.asarray
+    side.fill(across(region[:, 0]), region[:, 1], color="C2", alpha=0.15, lw=0)
     side.plot([], [], "s", color="C2", alpha=0.3, ms=10, label="reachable from the start")
     for leg in legs:
-        side.plot(leg.path[:, 0], leg.path[:, 1], color="0.35", lw=1.2)
+        side.plot(across(leg.path[:, 0]), leg.path[:, 1], color="0.35", lw=1.2)
     side.plot([], [], color="0.35", lw=1.2, label="planned path (model)")
-    x0, y0 = scn.initial.position
-    side.plot(x0, y0, ">" if scn.initial.heading > 0 else "<", color="k", ms=9, label="start")
-    looks = {
-        "reachable": ({"mfc": "gold", "mec": "darkgoldenrod"}, "k", "in reach"),
-        "marginal": (
-            {"mfc": "gold", "mec": "C1", "fillstyle": "left", "mfcalt": "white"},
-            "C1",
-            "in the envelope, missed as the controller flies",
-        ),
-        "out of reach": ({"mfc": "white", "mec": "C3"}, "C3", "out of reach"),
-    }
-    for leg in legs:
-        style, color, _ = looks[leg.verdict]
-        side.plot(*leg.target, "o", ms=10, mew=1.8, zorder=5, **style)
+    if course is not None and any(sp is not None for sp in course.spirals):
+        for span in _spiral_spans(course):
+            side.axvspan(*span, color="C0", alpha=0.08, lw=0)
+        side.plot([], [], "s", color="C0", alpha=0.2, ms=10, label="circling (spiral)")
+    side.plot(*start, ">" if course is not None or h > 0 else "<", color="k", ms=9, label="start")
+    for leg, point in zip(legs, points, strict=True):
+        style, color, _ = VERDICT_LOOKS[leg.verdict]
+        side.plot(*point, "o", ms=10, mew=1.8, zorder=5, **style)
         text = f"P{leg.index + 1}" + ("" if leg.reachable else f" {leg.verdict}")
-        side.annotate(text, leg.target, textcoords="offset points", xytext=(6, 6), color=color)
-    for verdict, (style, _, label) in looks.items():
+        side.annotate(text, point, textcoords="offset points", xytext=(6, 6), color=color)
+    for verdict, (style, _, label) in VERDICT_LOOKS.items():
         if verdict == "reachable" or any(leg.verdict == verdict for leg in legs):
             side.plot([], [], "o", ms=10, mew=1.8, label=label, **style)
-    pts = np.array([(x0, y0)] + [leg.target for leg in legs])
+    pts = np.array([start, *points])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     pad = np.maximum(0.25 * (hi - lo), 20.0)
     side.set_xlim(lo[0] - pad[0], hi[0] + pad[0])
@@ -673,13 +705,76 @@ def envelope_png(env: Any, legs: list[Any], region: np.ndarray, scn: Any, path: 
     if ground is not None:
         side.axhline(ground, color="saddlebrown", lw=2, label=f"ground {ground:g} m")
         side.set_ylim(min(side.get_ylim()[0], ground - 5.0), side.get_ylim()[1])
-        side.legend(loc="best", fontsize="small")
-    side.set_aspect("equal", adjustable="box")
-    side.set_xlabel("X (m)")
     side.set_ylabel("Y (m)")
     side.grid(alpha=0.3)
-    side.legend(loc="best", fontsize="small")
-    side.set_title(f"{scn.name}: the course against the envelope")
+    if course is not None:  # unrolled: long and low, so not to scale; legend below it
+        side.set_xlabel("distance along the ground track (m; not to scale with Y)")
+        side.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, fontsize="small")
+    else:
+        side.set_aspect("equal", adjustable="box")
+        side.set_xlabel("X (m)")
+        side.legend(loc="best", fontsize="small")
+    if course is not None:
+        _course_top_view(top, course, legs, scn)
+    side.set_title(
+        f"{scn.name}: the course against the envelope"
+        + ("\n(unrolled along the ground track)" if course is not None else "")
+    )
     fig.tight_layout()
     fig.savefig(path, format="png")
     plt.close(fig)
+
+
+def _spiral_spans(course: Any) -> list[tuple[float, float]]:
+    """The stretches (s0, s1) of ``course``'s ground track (m along it) its circles take: from
+    the tangent point, which the track passes exactly, for ``turns`` full circles."""
+    spans = []
+    t = course.track
+    for sp in course.spirals:
+        if sp is None:
+            continue
+        d = np.hypot(t.x - sp.entry[0], t.z - sp.entry[1])
+        s0 = float(t.s[int(np.flatnonzero(d < 1e-6)[0])])
+        spans.append((s0, s0 + sp.turns * 2.0 * np.pi * sp.radius))
+    return spans
+
+
+def _course_top_view(ax: plt.Axes, course: Any, legs: list[Any], scn: Any) -> None:
+    """``birdflight reach`` under course control: the ground track seen from above (X across,
+    Z down the page, as in trajectory.png's top view) up to the last target, its circles
+    labelled, the targets marked by their verdict."""
+    t = course.track
+    keep = t.s <= max(t.marks, default=0.0) + 10.0
+    ax.plot(t.x[keep], t.z[keep], color="0.35", lw=1.2, label="ground track (planned)")
+    x0 = float(scn.initial.position[0])
+    ax.plot(x0, 0.0, ">" if scn.initial.heading > 0 else "<", color="k", ms=9, label="start")
+    pts = scn.target_points
+    for leg in legs:
+        style, color, _ = VERDICT_LOOKS[leg.verdict]
+        x, _, z = pts[leg.index]
+        ax.plot(x, z, "o", ms=10, mew=1.8, zorder=5, **style)
+        ax.annotate(
+            f"P{leg.index + 1}", (x, z), textcoords="offset points", xytext=(6, 6), color=color
+        )
+    for verdict, (style, _, label) in VERDICT_LOOKS.items():
+        if any(leg.verdict == verdict for leg in legs):
+            ax.plot([], [], "o", ms=10, mew=1.8, label=label, **style)
+    for sp in course.spirals:
+        if sp is not None:
+            ax.annotate(
+                f"{sp.turns} x {'right' if sp.side > 0 else 'left'}, R {sp.radius:.0f} m\n"
+                f"before P{sp.leg + 1}",
+                sp.centre,
+                ha="center",
+                va="center",
+                fontsize="small",
+                color="navy",
+            )
+    ax.set_aspect("equal", adjustable="datalim")
+    if not ax.yaxis_inverted():
+        ax.invert_yaxis()
+    ax.set_xlabel("X (m)")
+    ax.set_ylabel("Z (m, to the right of +X)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize="small")
+    ax.set_title("top view (from above): the track course control flies")
