@@ -137,3 +137,26 @@ def test_the_readout_gives_the_track_as_a_direction(tab: Page):
     shown = float(text.split()[-1].rstrip("\u00b0"))
     assert -180.0 < shown <= 180.0
     assert abs((heading - shown + 180.0) % 360.0 - 180.0) < 0.06, (heading, shown)
+
+
+def test_a_thermal_stands_as_a_column_of_its_updraft(tab: Page):
+    """eagle_thermal circles a drifting thermal: the 3-D view draws its updraft as a column of
+    Allen's r2 at the bird's height about the axis at the timeline's instant, from the ground
+    up past the bird, so that a camera at the bird's height sees it (the ring alone is seen
+    edge-on there)."""
+    n = tab.count()
+    tab.page.locator("#file-select").select_option("scenarios/eagle_thermal.toml")
+    tab.wait_idle(n)
+    f = tab.flight()
+    (th,) = f["thermals"]
+    tab.hooks("setMode('side')")
+    tab.hooks("setTime(20.0)")
+    i = int(np.argmin(np.abs(np.array(f["series"]["t"]) - float(tab.hooks("time()")))))
+    (col,) = tab.hooks("thermalColumns()")
+    assert col["visible"]
+    assert col["x"] == pytest.approx(th["axis_x_m"][i], abs=1e-3)
+    assert col["z"] == pytest.approx(th["axis_z_m"][i], abs=1e-3)
+    assert col["radius"] == pytest.approx(th["core_radius_m"][i], rel=1e-5)
+    assert col["bottom"] == pytest.approx(f["ground_y_m"], abs=1e-3)
+    assert col["top"] > f["series"]["y"][i] > col["bottom"]
+    tab.shot("3d_thermal_side.png")

@@ -83,6 +83,8 @@ interface StudioHooks {
   setTime(t: number): void;
   play(on: boolean): void;
   setBirdVisible(v: boolean): void;
+  /** Each thermal column the 3-D view draws now (world X, Z, radius, bottom, top in m). */
+  thermalColumns(): { visible: boolean; x: number; z: number; radius: number; bottom: number; top: number }[];
   birdScreen(): { x: number; y: number };
   targetScreen(i: number): { x: number; y: number } | null;
   /** The 3-D view's trail, as drawn (three/glTF axes: x y z per point, x = -Z world). */
@@ -246,6 +248,7 @@ class Studio {
         this.view.draw();
       },
       birdScreen: () => this.view.birdScreen(),
+      thermalColumns: () => this.view.thermalColumnsDrawn(),
       targetScreen: (i) => this.view.targetScreen(i),
       trail: () => this.view.trailPositions.slice(),
       topTargetScreen: (i) => {

@@ -219,6 +219,10 @@ export class View3D {
   /** Each thermal's updraft edge at the bird's height: a ring of radius r2 about its
    * drifting axis (FlightOut.thermals), placed at the timeline's instant. */
   private readonly thermalRings: Line2[] = [];
+  /** ... and the updraft as a faint column of that radius from the ground up past the bird,
+   * so that a camera at the bird's height (follow, chase, side), which sees the ring edge-on,
+   * still sees where the thermal stands. */
+  private readonly thermalColumns: THREE.Mesh[] = [];
   private readonly trailAll: Line2;
   private readonly trailDone: Line2;
   private readonly targetsGroup = new THREE.Group();
@@ -442,6 +446,15 @@ export class View3D {
       (ring.geometry as LineGeometry).setPositions(pts);
       this.thermalRings.push(ring);
       this.scene.add(ring);
+      // A unit cylinder, open, standing on y = 0: scaled to (r2, height, r2) in setTime.
+      const tube = new THREE.CylinderGeometry(1, 1, 1, 64, 1, true);
+      tube.translate(0, 0.5, 0);
+      const column = new THREE.Mesh(
+        tube,
+        new THREE.MeshBasicMaterial({ color: 0xff9a3c, transparent: true, opacity: 0.2, depthWrite: false, side: THREE.DoubleSide, fog: false, toneMapped: false }),
+      );
+      this.thermalColumns.push(column);
+      this.scene.add(column);
     }
     // The side view looks along +x_gltf (+Z toward the camera is -x_gltf): its ground band and
     // the envelope's region stand behind the farthest point of the path and of the targets.
@@ -745,6 +758,15 @@ export class View3D {
         ring.position.copy(w2t(thermals[k].axis_x_m[i], y, thermals[k].axis_z_m[i]));
         ring.scale.setScalar(r);
       });
+      this.thermalColumns.forEach((column, k) => {
+        const r = thermals[k]?.core_radius_m[i];
+        column.visible = r != null;
+        if (r == null) return;
+        const floor = this.ground.position.y;
+        column.position.copy(w2t(thermals[k].axis_x_m[i], floor, thermals[k].axis_z_m[i]));
+        // From the ground to a quarter of the radius above the bird (at least 5 m).
+        column.scale.set(r, Math.max(y - floor, 0) + Math.max(0.25 * r, 5), r);
+      });
       const bird = w2t(x, y, z);
       // The shadow's patch and the sun's shadow map follow the bird (where its shadow falls:
       // from the bird along the sun's rays down to the ground).
@@ -918,6 +940,18 @@ export class View3D {
   }
 
   /** Where the bird's cg is drawn, in CSS pixels of the canvas (for tests). */
+  /** Each thermal's column as drawn at the current time (world axes, m): for tests. */
+  thermalColumnsDrawn(): { visible: boolean; x: number; z: number; radius: number; bottom: number; top: number }[] {
+    return this.thermalColumns.map((c) => ({
+      visible: c.visible,
+      x: c.position.z, // z_gltf = X
+      z: -c.position.x, // x_gltf = -Z
+      radius: c.scale.x,
+      bottom: c.position.y,
+      top: c.position.y + c.scale.y,
+    }));
+  }
+
   birdScreen(): { x: number; y: number } {
     const [x, y, z] = this.birdAt(this.t);
     const p = w2t(x, y, z).project(this.camera);
