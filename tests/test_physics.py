@@ -147,11 +147,32 @@ def test_batch_of_birds_equals_birds_run_one_by_one(name: str, n: int) -> None:
     states[:, K.S_VX] = scn.initial.heading * np.linspace(9.0, 13.0, n)
     setpoints = np.linspace(0.0, 0.5, n)
     batch = states.copy()
-    rec_b, _, _ = run_segment(km, batch, setpoints, 0.0, 0.02, 100)
+    rec_b, _, _ = run_segment(km, batch, setpoints, 0, 0.02, 100)
     for i in range(n):
         one = states[i : i + 1].copy()
-        rec_1, _, _ = run_segment(km, one, setpoints[i : i + 1], 0.0, 0.02, 100)
+        rec_1, _, _ = run_segment(km, one, setpoints[i : i + 1], 0, 0.02, 100)
         np.testing.assert_array_equal(rec_1[0], rec_b[i])
+
+
+def test_a_step_index_given_as_a_float_is_passed_on_as_an_int() -> None:
+    """``run_segment``'s i0 reaches the compiled kernel as an int whatever its Python type, so
+    a caller's 0.0 does not make Numba compile the whole kernel a second time; a fraction of a
+    step is refused."""
+    from birdflight.scenario import load
+
+    from .conftest import SCENARIOS
+
+    scn = load(SCENARIOS / "eagle_handcrafted.toml")
+    km = packing.pack(scn)
+    rec_f, _, _ = run_segment(km, K.initial_state(scn), np.zeros(1), np.float64(3.0), 0.02, 5)
+    rec_i, _, _ = run_segment(km, K.initial_state(scn), np.zeros(1), 3, 0.02, 5)
+    np.testing.assert_array_equal(rec_f, rec_i)
+    from numba import types
+
+    for sig in K.simulate_serial.signatures:
+        assert sig[11] == types.int64, sig  # i0, after the kernel's 7 packs and 4 arrays
+    with pytest.raises(ValueError, match="i0 must be a step index"):
+        run_segment(km, K.initial_state(scn), np.zeros(1), 2.5, 0.02, 5)
 
 
 def test_body_mass_properties_match_monte_carlo() -> None:
@@ -434,7 +455,7 @@ def test_sweep_joint_stops_hold_the_controlled_sweep() -> None:
     )
     km = packing.pack(scn)
     st = K.initial_state(scn)
-    rec, status, _ = run_segment(km, st, np.array([math.radians(80)]), 0.0, 0.02, 100)
+    rec, status, _ = run_segment(km, st, np.array([math.radians(80)]), 0, 0.02, 100)
     zc = rec[0, :, 1 + K.S_ZC]
     assert zc.max() <= hi + 1e-12 and zc.min() >= lo - 1e-12
     assert zc.max() == pytest.approx(hi)  # it did reach the stop

@@ -33,7 +33,7 @@ def test_pd_servo_step_matches_second_order_formula() -> None:
     km = packing.pack(scn)
     states = K.initial_state(scn)
     step = math.radians(10)
-    rec, status, _ = run_segment(km, states, np.array([step]), 0.0, 0.002, 4000)
+    rec, status, _ = run_segment(km, states, np.array([step]), 0, 0.002, 4000)
     assert status[0] == 0
     x = rec[0, :, 1 + K.S_TH] / step
     t = rec[0, :, 0]
@@ -313,7 +313,7 @@ def test_closest_search_takes_the_trial_that_passes_closest(name: str) -> None:
     m = round(min(max(seconds, scn.control.cycle_time), scn.control.horizon) / scn.simulation.dt)
     dist = []
     for v in np.linspace(*scn.control.bracket, 7):
-        rec, status, _ = run_segment(km, start[None, :].copy(), np.array([v]), 0.0, 0.02, m)
+        rec, status, _ = run_segment(km, start[None, :].copy(), np.array([v]), 0, 0.02, m)
         assert status[0] == K.STATUS_OK
         dist.append(np.hypot(rec[0, 1:, 1] - target[0], rec[0, 1:, 2] - target[1]).min())
     best = int(np.argmin(dist))
@@ -328,7 +328,7 @@ def test_closest_search_recovers_a_value_whose_path_hits_the_target() -> None:
     km = packing.pack(scn)
     start = K.initial_state(scn)[0]
     values = np.linspace(*scn.control.bracket, 7)
-    rec, _, _ = run_segment(km, start[None, :].copy(), values[5:6], 0.0, 0.02, 40)
+    rec, _, _ = run_segment(km, start[None, :].copy(), values[5:6], 0, 0.02, 40)
     target = (float(rec[0, 40, 1]), float(rec[0, 40, 2]))  # where value 5 is after 0.8 s
     u = Steering(scn, km).choose(start.copy(), 0.0, 50, target, SearchStats(method="closest"))
     assert u == pytest.approx(values[5], abs=1e-12)

@@ -310,6 +310,13 @@ def run_segment(
     tables of the interval (``kernel.wing_tables``) when several runs share it; ``efforts``
     the commanded flapping effort of each bird under energy control (default 1).
     """
+    # A whole step index, always passed on as an int: Numba compiles the whole kernel once for
+    # each argument type it meets, so an i0 of 0.0 (where 0 was meant) cost a second compile
+    # of both batch runners and the wing tables (about 3 minutes of the test suite).
+    step = int(i0)
+    if step != i0 or step < 0:
+        raise ValueError(f"run_segment: i0 must be a step index (a whole number >= 0), got {i0!r}")
+    i0 = step
     n = states.shape[0]
     rows = n_steps // rec_every + 1
     rec = np.zeros((n, rows, K.record_width(km)))
