@@ -484,6 +484,30 @@ def test_a_dragged_target_is_one_undo_step(tab: Page):
     assert tab.page.locator("#undo").is_disabled()
 
 
+def test_a_slow_drag_is_one_undo_step_too(tab: Page):
+    """A drag that pauses longer than the store's coalescing window (COALESCE_MS, 1 s) with
+    the button held is still one undo step: the gesture, not the clock, makes the step (on a
+    loaded machine a drag's moves came more than 1 s apart, and undo went back only part of it)."""
+    tab.hooks("setMode('side')")
+    start = tab.hooks("scenario()")["targets"]
+    box = tab.page.locator("#view").bounding_box()
+    p = tab.hooks("targetScreen(1)")
+    x, y = box["x"] + p["x"], box["y"] + p["y"]
+    n = tab.count()
+    tab.page.mouse.move(x, y)
+    tab.page.mouse.down()
+    tab.page.mouse.move(x + 10, y + 8, steps=4)
+    tab.page.wait_for_timeout(1500)
+    tab.page.mouse.move(x + 20, y + 15, steps=4)
+    tab.page.mouse.up()
+    tab.wait_idle(n)
+    assert tab.hooks("scenario()")["targets"][1] != start[1]
+    tab.page.locator("#undo").click()
+    tab.wait_idle()
+    assert tab.hooks("scenario()")["targets"] == start
+    assert tab.page.locator("#undo").is_disabled()
+
+
 def _shown(tab: Page, key: str) -> bool:
     return tab.field(key).is_visible()
 

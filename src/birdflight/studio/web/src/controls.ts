@@ -196,6 +196,8 @@ export class ControlPanel {
           markPaper(v);
           this.store.set(key, v, true); // a drag of the slider is one undo step
         });
+        range.addEventListener("pointerdown", () => this.store.hold());
+        range.addEventListener("pointerup", () => this.store.settle()); // held, not moved
         range.addEventListener("change", () => this.store.settle());
         text.addEventListener("change", () => {
           const v = parseNumber(text.value, integer);

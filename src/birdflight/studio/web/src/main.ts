@@ -630,6 +630,7 @@ class Studio {
     const p = z === undefined ? [x, y] : [x, y, z];
     this.targets.showPosition(i, p);
     // Every move re-simulates (requests coalesce: one in flight, the newest wins).
+    if (!done) this.store.hold(); // the drag is one undo step, however slow
     this.targets.move(i, x, y, z);
     if (done) {
       this.store.settle();

@@ -50,7 +50,9 @@ export function clone<T>(v: T): T {
 }
 
 /** Continuous edits (``merge``: a slider or a target being dragged) of the same key closer
- * together than this (ms) are one undo step, ended early by ``settle``. */
+ * together than this (ms) are one undo step, ended early by ``settle``; within a gesture
+ * (``hold`` to ``settle``: the pointer held down) they are one step however slowly they come
+ * (a loaded machine, or a user pausing mid-drag). */
 export const COALESCE_MS = 1000;
 const MAX_UNDO = 200;
 
@@ -68,6 +70,7 @@ export class ScenarioStore {
   private redoStack: string[] = [];
   private lastReason = "";
   private lastAt = 0;
+  private holding = false;
 
   onChange(fn: (reason: string) => void): void {
     this.listeners.push(fn);
@@ -82,6 +85,7 @@ export class ScenarioStore {
     this.undoStack = [];
     this.redoStack = [];
     this.lastReason = "";
+    this.holding = false;
     this.emit("load");
   }
 
@@ -105,7 +109,7 @@ export class ScenarioStore {
     const now = performance.now();
     const snap = JSON.stringify(this.data);
     if (snap !== this.current) {
-      const same = merge && reason === this.lastReason && now - this.lastAt < COALESCE_MS;
+      const same = merge && reason === this.lastReason && (this.holding || now - this.lastAt < COALESCE_MS);
       if (!same) {
         this.undoStack.push(this.current);
         if (this.undoStack.length > MAX_UNDO) this.undoStack.shift();
@@ -118,9 +122,16 @@ export class ScenarioStore {
     this.emit(reason);
   }
 
+  /** A continuous edit is under way (a pointer held on a slider or a target): its edits
+   * join one undo step until ``settle``, however far apart in time. */
+  hold(): void {
+    this.holding = true;
+  }
+
   /** A continuous edit ended (slider released, drag dropped): the next edit is a new step. */
   settle(): void {
     this.lastReason = "";
+    this.holding = false;
   }
 
   canUndo(): boolean {
