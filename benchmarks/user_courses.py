@@ -19,7 +19,9 @@ out/benchmarks/user_courses.json.
 control (``control.lateral = "course"``), its first phase only (no glide, landing phase or
 landing: the landing guidance flies in the vertical plane), from its cruise speed, each leg
 60-100 m long, turning by up to +-``--turn`` deg (120) from the leg before (the first leg
-within half that of the heading) and climbing at up to +-ANGLE deg.  A corner is "within the
+within half that of the heading) and climbing at up to +-ANGLE deg, for as long as the track
+course control plans (its circles too: ``planned_duration``) takes at 0.8 times the cruise
+speed, and 3 s.  A corner is "within the
 turn radius" when the track can round it at the bird's cruise speed and 30 deg of bank
 (radius R = V^2 / (g tan 30 deg)) in half of each leg beside it: R tan(turn / 2) at most half
 the shorter leg.  Rates are printed for all courses and for those whose every corner is.
@@ -76,6 +78,26 @@ def course_3d(
         x, z, y = x + d * math.cos(track), z + d * math.sin(track), y + d * math.tan(a)
         out.append([round(x, 2), round(y, 2), round(z, 2)])
     return out
+
+
+def planned_duration(scn: Any, cruise: float) -> float:
+    """A 3-D course's flight time (s): the length of the track course control plans
+    (``spiral.plan``: the ground track with the circles of any spiral, each leg's height
+    change along it) at 0.8 times the cruise speed, the slowest the speed plan flies it at
+    but for the braking of a descent, and 3 s on.  The straight line between the targets
+    is far shorter than a track with circles in it."""
+    from birdflight.core.envelope import steady_angle
+    from birdflight.core.spiral import plan
+    from birdflight.core.sweep_attitude import energy_control
+
+    track = plan(scn, energy_control(scn), steady_angle).track
+    heights = [float(scn.initial.position[1]), *[float(p[1]) for p in scn.target_points]]
+    marks = [0.0, *track.marks]
+    length = sum(
+        math.hypot(marks[k + 1] - marks[k], heights[k + 1] - heights[k])
+        for k in range(len(marks) - 1)
+    )
+    return round(length / (0.8 * cruise) + 3.0, 1)
 
 
 def corners_within(targets: list, start: tuple[float, float], radius: float) -> bool:
@@ -135,15 +157,7 @@ def fly_course(job: tuple) -> dict[str, Any]:
         if min(t[1] for t in data["targets"]) >= data["simulation"].get("ground", 0.0):
             cruise = EnergyControl(from_dict({**data, "targets": []})).cruise
             ini["speed"] = round(cruise, 3)
-            length = sum(
-                math.dist(a, b)
-                for a, b in zip(
-                    [(ini["position"][0], ini["position"][1], 0.0)] + data["targets"],
-                    data["targets"],
-                    strict=False,
-                )
-            )
-            data["simulation"]["duration"] = round(length / (0.8 * cruise) + 3.0, 1)
+            data["simulation"]["duration"] = planned_duration(from_dict(data), cruise)
             g = 9.80665
             within = corners_within(
                 data["targets"],

@@ -319,18 +319,4 @@ def progress(
     return -run, far and abs(math.atan2(dy, max(run, 0.0))) > give_up
 
 
-def attach(turn: TurnControl, steady: Steady) -> None:
-    """Course control's set-up: ``turn``'s ground track with the circles of ``plan`` (its
-    ``steady``: ``envelope.steady_angle``), its circles, and its targets in the unrolled plane
-    along that track.  Without a steep leg ``turn`` is left as it is."""
-    course = plan(turn.scn, turn.energy, steady)
-    if all(sp is None for sp in course.spirals):
-        return
-    turn.track, turn.spirals = course.track, course.spirals
-    pts = turn.scn.target_points
-    turn.unrolled = [
-        (turn.x0 + turn.h * s, float(p[1])) for s, p in zip(course.track.marks, pts, strict=True)
-    ]
-
-
-__all__ = ["SLOPE_MARGIN", "Spiral", "SpiralCourse", "attach", "plan", "progress"]
+__all__ = ["SLOPE_MARGIN", "Spiral", "SpiralCourse", "plan", "progress"]

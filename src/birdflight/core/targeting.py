@@ -516,12 +516,13 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
     turn = None
     if energy is not None and c.lateral == "course":
         from .envelope import steady_angle
-        from .spiral import attach as spiral_attach
+        from .spiral import plan as spiral_plan
         from .spiral import progress as spiral_progress
         from .turning import TurnControl
 
-        turn = TurnControl(scn, energy)  # bank-to-turn along a course in 3-D
-        spiral_attach(turn, steady_angle)  # ... circling before a target too steep straight
+        # Bank-to-turn along a course in 3-D, on the ground track with the circles of a
+        # spiral before any target too steep to reach straight.
+        turn = TurnControl(scn, energy, spiral_plan(scn, energy, steady_angle))
     lander = None
     if scn.landing is not None or any(p.mode == "land" for p in scn.phases):
         from .landing import Lander

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,6 +33,9 @@ from . import kernel as K
 from .energy import EnergyControl, TrimTable
 from .params import Scenario
 from .roll_control import REFERENCE_ROLL, REFERENCE_SIDESLIP, RollDesign, design
+
+if TYPE_CHECKING:  # spiral.py imports this module: the types only
+    from .spiral import Spiral, SpiralCourse
 
 #: Spacing (m) of the ground track's points: a tenth of the smallest turn radius of a bird
 #: (about 10 m) keeps its chords within 0.1 % of the arc.
@@ -236,15 +240,24 @@ class TurnControl:
     ``choose`` returns the pitch set-point, the effort and the bank command for the next
     cycle; ``unrolled`` holds the targets in the vertical plane it hands energy control."""
 
-    def __init__(self, scn: Scenario, energy: EnergyControl) -> None:
+    def __init__(
+        self, scn: Scenario, energy: EnergyControl, course: SpiralCourse | None = None
+    ) -> None:
+        """``course``: the ground track to fly with the circles of its spirals, as
+        ``spiral.plan`` lays it (course control's set-up hands it in); without it the track
+        through the targets, ``GroundTrack.through``, with no circles."""
         self.scn, self.energy = scn, energy
         self.h = scn.initial.heading
         pts = scn.target_points
         x0 = float(scn.initial.position[0])
-        self.track = GroundTrack.through(x0, 0.0, (float(self.h), 0.0), [(p[0], p[2]) for p in pts])
-        #: The circles before each target (None: none); set, with the track and ``unrolled``,
-        #: by ``spiral.attach`` (core/spiral.py).
-        self.spirals: tuple[object | None, ...] = (None,) * len(pts)
+        if course is None:
+            track = GroundTrack.through(x0, 0.0, (float(self.h), 0.0), [(p[0], p[2]) for p in pts])
+            spirals: tuple[Spiral | None, ...] = (None,) * len(pts)
+        else:
+            track, spirals = course.track, course.spirals
+        self.track = track
+        #: The circles before each target (None: none; core/spiral.py).
+        self.spirals = spirals
         self.x0 = x0
         # The targets in the unrolled vertical plane: X = x0 + h s at each target's mark.
         self.unrolled = [
