@@ -37,7 +37,7 @@ def march_section(kin, omega, cycles_settle, cycles, steps=200, **kw):
 
     def stage(t):
         vb, vc, th, q = kin(t)
-        a34, rate = A.three_quarter_chord(math.cos(th), math.sin(th), CHORD, q, vb, vc)
+        a34, rate, _ = A.three_quarter_chord(math.cos(th), math.sin(th), CHORD, q, vb, vc)
         return vb, vc, th, q, a34, rate
 
     st = stage(0.0)

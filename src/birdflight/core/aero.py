@@ -111,13 +111,17 @@ def three_quarter_chord(
     turn) the sum grew to hundreds of degrees, and the lag states with it.  With alpha = the
     chord angle - atan2(V_beta, V_chord) (Eq. 9), U sin alpha and U cos alpha are the inflow's
     components across and along the chord, from the chord angle's cosine and sine, which
-    ``unsteady_loads`` takes too: no trigonometry of alpha itself."""
+    ``unsteady_loads`` takes too: no trigonometry of alpha itself.
+
+    Returns (alpha_3/4, 2U/c, U cos alpha): the third, the inflow along the chord, tells
+    reversed flow (``lag_input_along``), so the kernels need not form it again.  With no
+    inflow (U < 1e-9) the rate is 0 and alpha_3/4 is Eq. 9's angle."""
     u = math.sqrt(v_beta * v_beta + v_chord * v_chord)
     if u < 1e-9:  # no inflow: Eq. 9's angle, and no travel
-        return math.atan2(sin_chord, cos_chord) - math.atan2(v_beta, v_chord), 0.0
+        return math.atan2(sin_chord, cos_chord) - math.atan2(v_beta, v_chord), 0.0, 0.0
     across = sin_chord * v_chord - cos_chord * v_beta  # U sin alpha
     along = cos_chord * v_chord + sin_chord * v_beta  # U cos alpha
-    return math.atan2(across + 0.5 * chord * pitch_rate, along), 2.0 * u / chord
+    return math.atan2(across + 0.5 * chord * pitch_rate, along), 2.0 * u / chord, along
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -182,13 +186,14 @@ def lag_input(alpha: float, a34: float, zero_lift: float) -> float:
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def lag_input_along(along: float, u: float, a34: float, zero_lift: float) -> float:
+def lag_input_along(along: float, rate: float, a34: float, zero_lift: float) -> float:
     """``lag_input`` without Eq. 9's angle itself: the flow is reversed where the inflow runs
     from the trailing edge, U cos alpha = ``along`` <= 0 (``three_quarter_chord``'s component
     along the chord; cos alpha <= 0 is |alpha| within [90, 270] deg, ``lag_input``'s test, for
     every angle the kernels meet), which spares the kernels' unsteady sections the atan2 of
-    Eq. 9.  With no inflow (``u`` < 1e-9) ``a34`` is Eq. 9's angle and ``lag_input`` decides."""
-    if u < 1e-9:
+    Eq. 9.  With no inflow (``three_quarter_chord``'s ``rate`` 2U/c exactly 0) ``a34`` is
+    Eq. 9's angle and ``lag_input`` decides."""
+    if rate == 0.0:
         return lag_input(a34, a34, zero_lift)
     if along <= 0.0:
         return zero_lift

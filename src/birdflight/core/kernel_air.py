@@ -194,10 +194,8 @@ def unsteady_section(
     ``q_c`` its rotation rate.  Eq. 9's angle itself is not needed: its cosine's sign tells
     reversed flow (``aero.lag_input_along``)."""
     c_ca, s_ca = math.cos(chord_angle), math.sin(chord_angle)
-    a34, rate = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
-    u = math.sqrt(v_beta * v_beta + v_chord * v_chord)  # (three_quarter_chord's U)
-    along = c_ca * v_chord + s_ca * v_beta  # U cos alpha
-    a34 = lag_input_along(along, u, a34, p[P_ALPHA0])  # reversed flow: no circulation
+    a34, rate, along = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
+    a34 = lag_input_along(along, rate, a34, p[P_ALPHA0])  # reversed flow: no circulation
     y1, y2, y3 = lag_stage(
         s, s0, lagw, row, base, a34, rate, p[P_LB1], p[P_LB2], p[P_LB3], stage, dt
     )

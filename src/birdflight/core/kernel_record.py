@@ -95,9 +95,8 @@ def station_diagnostics(km_p, beat, stations, phases, keys, turb, shoulder, rec,
                 q_c = chord_rate(stations, j, ang, pose, dth) + q_d
                 ca = pose[j, 15] + th_d + geo
                 c_ca, s_ca = math.cos(ca), math.sin(ca)
-                a34, _ = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
-                along = c_ca * v_chord + s_ca * v_beta  # as kernel_air.unsteady_section
-                a34 = lag_input_along(along, u, a34, p[P_ALPHA0])
+                a34, rate, along = three_quarter_chord(c_ca, s_ca, chord, q_c, v_beta, v_chord)
+                a34 = lag_input_along(along, rate, a34, p[P_ALPHA0])  # as unsteady_section
                 k = lag0 + N_LAG * j  # the right wing's (the 3-D left wing's follow)
                 a_lag = lagged_angle(a34, s[k], s[k + 1], s[k + 2], p[P_LA1], p[P_LA2], p[P_LA3])
                 n_load, mu, _ = unsteady_loads(

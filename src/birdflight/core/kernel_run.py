@@ -70,6 +70,11 @@ STATUS_OK, STATUS_NONFINITE, STATUS_RUNAWAY, STATUS_TUMBLE = 0, 1, 2, 3
 #: quasi-steady wing model has no meaning there, so the run stops as a blow-up.
 TUMBLE_ANGLE = 0.5 * math.pi
 
+#: A body angle below this (rad) with the path within 45 deg of the forward axis is at most
+#: 0.75 + pi/4 = 1.54 rad from it (less than TUMBLE_ANGLE with room for rounding): no
+#: tumble, ``simulate_bird`` skips the test's atan2.
+BODY_CLEAR = 0.75
+
 RUNAWAY_SPEED = 150.0  # m/s: no bird reaches this; a larger speed means the model blew up
 
 RUNAWAY_RATE = 60.0  # rad/s of body or sweep rate
@@ -276,10 +281,15 @@ def simulate_bird(
         ):
             return STATUS_RUNAWAY, i + 1
         if speed2 > 1.0:
-            off = s[S_TH] - math.atan2(s[S_VY], km_p[P_HEADING] * s[S_VX])
-            off = (off + math.pi) % (2.0 * math.pi) - math.pi
-            if abs(off) > TUMBLE_ANGLE:
-                return STATUS_TUMBLE, i + 1
+            hvx = km_p[P_HEADING] * s[S_VX]
+            # The path within 45 deg of the forward axis (|atan2| <= pi/4) and the body within
+            # BODY_CLEAR of it leave the two less than 90 deg apart whatever the rounding: the
+            # test below could not fire, and its atan2 and modulo are spared.
+            if not (hvx > 0.0 and abs(s[S_VY]) <= hvx and abs(s[S_TH]) < BODY_CLEAR):
+                off = s[S_TH] - math.atan2(s[S_VY], hvx)
+                off = (off + math.pi) % (2.0 * math.pi) - math.pi
+                if abs(off) > TUMBLE_ANGLE:
+                    return STATUS_TUMBLE, i + 1
     keep(scratch)
     keep(wing_own[0])
     keep(wing_own[1])

@@ -913,28 +913,42 @@ simulate6_parallel = _compiled(_batch6, "simulate6_parallel", True)
 simulate6_serial = _compiled(_batch6, "simulate6_serial", False)
 
 
+#: ``evaluate6``'s states a chunk: its scratch is allocated once a chunk.
+EVAL_CHUNK = 8
+
+
 @njit(cache=True, parallel=True)
 def evaluate6(km_p, beat, stations, phases, keys, turb, shoulder, states, times, setpoints, out):
     """The air's body-frame loads (``F3_*``: force, and moment about the moment reference) on
     each held 3-D state ``states[b]`` at ``times[b]``, into ``out`` (n, N_F3): the 3-D wind
-    tunnel's sampler."""
+    tunnel's sampler.
+
+    The states go in chunks of EVAL_CHUNK (b = c, c + n_chunks, ...), each chunk with its own
+    scratch allocated once, not once a state: the wing's, the rates', ``pose_into``'s and
+    ``asym_scratch``.  Each state's loads are computed alone, so the chunking does not change
+    them.  (The chunk is a fixed size, not one a thread: ``numba.get_num_threads`` in a
+    compiled function is a ctypes pointer, which Numba's cache cannot keep.)"""
     n_st = stations.shape[0]
-    for b in prange(states.shape[0]):
+    n = states.shape[0]
+    n_chunks = (n + EVAL_CHUNK - 1) // EVAL_CHUNK
+    for c in prange(n_chunks):
         ang, work, twist, pose, wv = wing_scratch(n_st)
-        s = states[b]
-        rate = np.empty(s.shape[0])
+        rate = np.empty(states.shape[1])
         diag = np.empty(N_DIAG)
         lagw = np.empty((2 * n_st, N_LAGW))
-        wing(
-            km_p, beat, stations, phases, shoulder, times[b], s[S_ZC], s[S_DZC], 1.0, 0.0,
-            ang, work, twist, pose, wv,
-        )  # fmt: skip
         kp = np.empty(10)
-        pose_into(km_p, keys, s, times[b], kp)
-        rates6(
-            km_p, stations, shoulder, keys, turb, s, setpoints[b], 1.0, times[b], ang, pose, wv, diag,
-            out[b], rate, lagw, 1, s, 0.0, kp, asym_scratch(n_st),
-        )  # fmt: skip
+        aw = asym_scratch(n_st)
+        for b in range(c, n, n_chunks):
+            s = states[b]
+            wing(
+                km_p, beat, stations, phases, shoulder, times[b], s[S_ZC], s[S_DZC], 1.0, 0.0,
+                ang, work, twist, pose, wv,
+            )  # fmt: skip
+            pose_into(km_p, keys, s, times[b], kp)
+            rates6(
+                km_p, stations, shoulder, keys, turb, s, setpoints[b], 1.0, times[b], ang, pose,
+                wv, diag, out[b], rate, lagw, 1, s, 0.0, kp, aw,
+            )  # fmt: skip
 
 
 @njit(cache=True, fastmath=FASTMATH)

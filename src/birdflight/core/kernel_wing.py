@@ -132,9 +132,9 @@ def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, eff, deff, ang, wor
     """wing() of Fig. 7: angles, section poses, cg and pitch inertia at time t.
 
     Fills ``ang`` (12,), ``pose`` (J, N_POSE) and ``wv`` (N_WING,); ``work`` (12,) and ``twist``
-    (J, 2) are scratch.  Depends on the bird's state only through the sweep control (zc, dzc),
-    which only the sweep model uses, and the flapping effort (eff, deff), which only energy
-    control moves from 1.
+    (J, 2), or (J, 3) to keep the last twists (``twist_trig``), are scratch.  Depends on the
+    bird's state only through the sweep control (zc, dzc), which only the sweep model uses,
+    and the flapping effort (eff, deff), which only energy control moves from 1.
     """
     sweep_model = int(km_p[P_MODEL]) == MODEL_SWEEP
     feather = feathering_on(beat)
@@ -151,22 +151,57 @@ def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, eff, deff, ang, wor
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def wing_scratch(n_st):
     """The scratch arrays of one bird's wing() for ``n_st`` stations: angles, rates and
-    accelerations (N_ANG,), their work space (N_ANG,), the twists' cos and sin (J, 2), the
-    section poses (J, N_POSE) and the per-instant wing quantities (N_WING,)."""
+    accelerations (N_ANG,), their work space (N_ANG,), the twists' cos and sin and the twist
+    they belong to (J, 3; NaN: none yet, ``twist_trig``), the section poses (J, N_POSE) and
+    the per-instant wing quantities (N_WING,)."""
     return (
         np.zeros(N_ANG),
         np.zeros(N_ANG),
-        np.empty((n_st, 2)),
+        np.full((n_st, 3), np.nan),
         np.empty((n_st, N_POSE)),
         np.empty(N_WING),
     )
 
 
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def same_bits(x, y):
+    """Whether two floats are the same number bit for bit (a zero's sign too; a NaN is
+    never the same): whatever is computed from one is what is computed from the other."""
+    return x == y and math.copysign(1.0, x) == math.copysign(1.0, y)
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def twist_trig(pose, out):
-    """cos and sin of each station's twist (pose[:, 15]) into ``out`` (J, 2)."""
+    """cos and sin of each station's twist (pose[:, 15]) into ``out`` (J, 2), or (J, 3) with
+    the twist they belong to kept in column 2 (``wing_scratch``; NaN at first).
+
+    No library call where it would give what is there: with column 2, a twist the same as
+    the last one's bit for bit keeps its cos and sin (the twist ramps of Sect. 4.1 hold each
+    stroke's twist between them, and a held pose holds it); a twist of exactly 0 (the
+    shoulder's station, ``geometry.wing_pose``: 0 times the secondaries' twist) has
+    cos(+-0) = 1 and sin(+-0) = +-0 exactly, the zero's sign kept as the library keeps it."""
+    cache = out.shape[1] > 2
     for j in range(pose.shape[0]):
-        out[j, 0], out[j, 1] = math.cos(pose[j, 15]), math.sin(pose[j, 15])
+        tw = pose[j, 15]
+        if cache:
+            if same_bits(tw, out[j, 2]):
+                continue
+            out[j, 2] = tw
+        if tw == 0.0:
+            out[j, 0], out[j, 1] = 1.0, tw
+        else:
+            out[j, 0], out[j, 1] = math.cos(tw), math.sin(tw)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def same_angles(a, b):
+    """Whether the wing-angle rows ``a`` and ``b`` (N_ANG,) hold the same numbers bit for
+    bit (a zero's sign too; a NaN is never the same), so that everything wing() derives from
+    them is the same too."""
+    for q in range(a.shape[0]):
+        if not same_bits(a[q], b[q]):
+            return False
+    return True
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -223,32 +258,40 @@ def wing_table(km_p, beat, stations, phases, shoulder, i0, dt, n_steps):
     ang_tab = np.zeros((n_t, N_ANG))
     pose_tab = np.empty((n_t, n_st, N_POSE))  # wing() writes every column
     wv_tab = np.zeros((n_t, N_WING))
-    scratch = np.zeros(N_ANG + 2 * n_st)
+    scratch = np.zeros(N_ANG + 3 * n_st)
+    scratch[N_ANG:] = np.nan  # the twists' (J, 3): none kept yet (``twist_trig``)
     # Views without reference counts (``jit.borrow``): the calls below bind each array anew,
     # an atomic increment and decrement each; the tables and ``scratch`` outlive the loop.
     km_p, beat, stations, phases = borrow(km_p), borrow(beat), borrow(stations), borrow(phases)
     shoulder = borrow(shoulder)
     ang_b, pose_b, wv_b = borrow(ang_tab), borrow(pose_tab), borrow(wv_tab)
     work = borrow(scratch[:N_ANG])
-    twist = borrow(scratch[N_ANG:].reshape((n_st, 2)))
+    twist = borrow(scratch[N_ANG:].reshape((n_st, 3)))
+    sweep_model = int(km_p[P_MODEL]) == MODEL_SWEEP
+    feather = feathering_on(beat)
     for i in range(n_t):
-        wing(
-            km_p,
-            beat,
-            stations,
-            phases,
-            shoulder,
-            (i0 + i) * dt,
-            0.0,
-            0.0,
-            1.0,
-            0.0,
-            ang_b[i],
-            work,
-            twist,
-            pose_b[i],
-            wv_b[i],
+        # wing() of the instant, split in two: the angles (wing_motion), then what follows
+        # from them alone (wing_body, section_heave).  Where a row's angles are the last
+        # row's bit for bit (a held pose: glide, dive, the landing approach) so are its
+        # poses, cg, inertia and cosines: they are copied, not computed again.
+        t = (i0 + i) * dt
+        ang_i, pose_i, wv_i = ang_b[i], pose_b[i], wv_b[i]
+        flap, stroke = wing_motion(
+            t, beat, phases, sweep_model, 0.0, 0.0, 1.0, 0.0, ang_i, work, feather
         )
+        cd0, _ = blended(phases, t, PH_CD0)
+        wv_i[W_FLAP], wv_i[W_STROKE], wv_i[W_CD0] = flap, stroke, cd0
+        wv_i[W_PHASE] = phase_index(phases, t)
+        if i > 0 and same_angles(ang_b[i - 1], ang_i):
+            pose_prev, wv_prev = pose_b[i - 1], wv_b[i - 1]
+            for j in range(n_st):
+                for q in range(N_POSE):
+                    pose_i[j, q] = pose_prev[j, q]
+            for q in range(W_XCG, N_WING):
+                wv_i[q] = wv_prev[q]
+        else:
+            wing_body(km_p, stations, shoulder, ang_i, pose_i, wv_i, twist, True)
+            section_heave(beat, ang_i, stations, pose_i)
     keep(scratch)
     return ang_tab, pose_tab, wv_tab
 
