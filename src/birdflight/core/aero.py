@@ -98,7 +98,7 @@ def lag_coefficients(aspect_ratio: float) -> tuple[float, float, float, float, f
 def three_quarter_chord(
     cos_chord: float, sin_chord: float, chord: float, pitch_rate: float, v_beta: float,
     v_chord: float,
-) -> tuple[float, float]:  # fmt: skip
+) -> tuple[float, float, float]:  # fmt: skip
     """The angle of attack at the three-quarter-chord point and the rate 2U/c (1/s) at which
     the section travels its semichords.
 
