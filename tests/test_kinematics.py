@@ -228,3 +228,38 @@ def test_wing_motion_accelerations_are_the_rates_derivatives(name: str) -> None:
                 np.testing.assert_allclose(a[12:16], fd, rtol=0, atol=1e-4 * scale, err_msg=f"{t}")
                 checked += 1
     assert checked > 0.9 * 2 * 2 * 997
+
+
+@pytest.mark.parametrize("feather", [(0.0, 0.0), (0.3, 0.8)])
+def test_wing_table_rows_are_wing_of_their_instant(feather: tuple[float, float]) -> None:
+    """``wing_table`` copies a row whose angles are the last row's and keeps a twist's sincos
+    while the twist holds: every row must still be wing() of its instant computed afresh
+    (no kept twists), bit for bit, through the beat, the held glide and dive and the blends;
+    with and without the feathering (its heave columns are copied too)."""
+    from birdflight.scenario import load
+
+    from .conftest import SCENARIOS
+
+    scn = load(SCENARIOS / "eagle_handcrafted.toml")
+    root, tip = feather
+    scn = scn.model_copy(
+        update={
+            "beat": scn.beat.model_copy(update={"feathering_root": root, "feathering_tip": tip})
+        }
+    )
+    km = packing.pack(scn)
+    p, beat, stations, phases, _, _, shoulder = km
+    n_st, dt, n = stations.shape[0], scn.simulation.dt, 650
+    ang_tab, pose_tab, wv_tab = K.wing_table(p, beat, stations, phases, shoulder, 0, dt, n)
+    held = 0
+    for i in range(n + 1):
+        ang, pose, wv = np.zeros(K.N_ANG), np.empty((n_st, K.N_POSE)), np.empty(K.N_WING)
+        K.wing(
+            p, beat, stations, phases, shoulder, i * dt, 0.0, 0.0, 1.0, 0.0, ang,
+            np.zeros(K.N_ANG), np.empty((n_st, 2)), pose, wv,
+        )  # fmt: skip
+        assert ang_tab[i].tobytes() == ang.tobytes()  # bit for bit, zeros' signs too
+        assert pose_tab[i].tobytes() == pose.tobytes()
+        assert wv_tab[i].tobytes() == wv.tobytes()
+        held += i > 0 and np.array_equal(ang_tab[i], ang_tab[i - 1])
+    assert held > 100  # the held rows were copied, not only computed
