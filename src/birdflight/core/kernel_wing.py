@@ -140,10 +140,23 @@ def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, eff, deff, ang, wor
     feather = feathering_on(beat)
     if feather and (ang.shape[0] < N_ANG or work.shape[0] < N_ANG):
         raise ValueError("the feathering needs ang and work of N_ANG (16) entries")
-    # The angles, and with the feathering their accelerations, from one preamble.
+    wing_angles(beat, phases, t, sweep_model, feather, zc, dzc, eff, deff, ang, work, wv)
+    wing_from_angles(km_p, beat, stations, shoulder, ang, twist, pose, wv)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def wing_angles(beat, phases, t, sweep_model, feather, zc, dzc, eff, deff, ang, work, wv):
+    """wing()'s first half: the angles (with the feathering their accelerations, from one
+    preamble) into ``ang``, and the beat's weight, stroke, profile drag and phase into ``wv``."""
     flap, stroke = wing_motion(t, beat, phases, sweep_model, zc, dzc, eff, deff, ang, work, feather)
     cd0, _ = blended(phases, t, PH_CD0)
     wv[W_FLAP], wv[W_STROKE], wv[W_CD0], wv[W_PHASE] = flap, stroke, cd0, phase_index(phases, t)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def wing_from_angles(km_p, beat, stations, shoulder, ang, twist, pose, wv):
+    """wing()'s second half: what follows from the angles alone, the section poses, cg and
+    inertia (``wing_body``) and each section's heave (``section_heave``)."""
     wing_body(km_p, stations, shoulder, ang, pose, wv, twist, True)
     section_heave(beat, ang, stations, pose)
 
@@ -270,18 +283,15 @@ def wing_table(km_p, beat, stations, phases, shoulder, i0, dt, n_steps):
     sweep_model = int(km_p[P_MODEL]) == MODEL_SWEEP
     feather = feathering_on(beat)
     for i in range(n_t):
-        # wing() of the instant, split in two: the angles (wing_motion), then what follows
-        # from them alone (wing_body, section_heave).  Where a row's angles are the last
+        # wing() of the instant in its two halves: the angles (wing_angles), then what
+        # follows from them alone (wing_from_angles).  Where a row's angles are the last
         # row's bit for bit (a held pose: glide, dive, the landing approach) so are its
         # poses, cg, inertia and cosines: they are copied, not computed again.
-        t = (i0 + i) * dt
         ang_i, pose_i, wv_i = ang_b[i], pose_b[i], wv_b[i]
-        flap, stroke = wing_motion(
-            t, beat, phases, sweep_model, 0.0, 0.0, 1.0, 0.0, ang_i, work, feather
-        )
-        cd0, _ = blended(phases, t, PH_CD0)
-        wv_i[W_FLAP], wv_i[W_STROKE], wv_i[W_CD0] = flap, stroke, cd0
-        wv_i[W_PHASE] = phase_index(phases, t)
+        wing_angles(
+            beat, phases, (i0 + i) * dt, sweep_model, feather, 0.0, 0.0, 1.0, 0.0, ang_i, work,
+            wv_i,
+        )  # fmt: skip
         if i > 0 and same_angles(ang_b[i - 1], ang_i):
             pose_prev, wv_prev = pose_b[i - 1], wv_b[i - 1]
             for j in range(n_st):
@@ -290,8 +300,7 @@ def wing_table(km_p, beat, stations, phases, shoulder, i0, dt, n_steps):
             for q in range(W_XCG, N_WING):
                 wv_i[q] = wv_prev[q]
         else:
-            wing_body(km_p, stations, shoulder, ang_i, pose_i, wv_i, twist, True)
-            section_heave(beat, ang_i, stations, pose_i)
+            wing_from_angles(km_p, beat, stations, shoulder, ang_i, twist, pose_i, wv_i)
     keep(scratch)
     return ang_tab, pose_tab, wv_tab
 
