@@ -133,9 +133,11 @@ def test_random_courses_at_10_deg_fly(eagle: Scenario) -> None:
 
 def test_random_courses_at_25_deg_fly() -> None:
     """The same at +-25 deg (the first 30 courses; 5 have a target below the ground): the
-    envelope, which reads the sweep's pitch floor, sets 7 of the 25 flown apart, and of the 18
-    within it at least the 11 measured work (before the floor: 3 of 25, all within it), with no
-    blow-up and none set apart that passes every target."""
+    envelope, which reads the sweep's pitch floor and flies the controller's own climb test
+    and speed floor, sets 8 of the 25 flown apart (7 before the climb test: seed 18, whose P2
+    it now sets out of reach, is missed by 24 m when flown), and of the 17 within it at least
+    the 11 measured work (before the floor: 3 of 25, all within it), with no blow-up and none
+    set apart that passes every target."""
     rows = [
         user_courses.fly_course(("sweep", 25.0, i, "energy", [], ["control.cg_shift_limit"]))
         for i in range(30)
@@ -144,7 +146,7 @@ def test_random_courses_at_25_deg_fly() -> None:
     within = [r for r in flown if "out of reach" not in r["verdicts"]]
     apart = [r for r in flown if "out of reach" in r["verdicts"]]
     assert all(r["blew_up"] is None for r in flown)
-    assert len(within) >= 18
+    assert len(within) >= 17
     assert sum(r["works"] for r in within) >= 11
     assert not any(all(d <= 2.0 for d in r["misses_m"]) for r in apart)
 

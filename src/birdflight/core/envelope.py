@@ -39,10 +39,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .energy import (
-    PLAN_MARGIN,
     CoursePlan,
     EnergyControl,
     TrimTable,
+    climb_paid,
     needed_speed,
     phugoid_time,
     speed_priority,
@@ -431,9 +431,11 @@ def _pursue(
     the next target and the rest in the same frame): the path of ``CoursePlan`` followed by the
     L1 law of ``EnergyControl.choose``, its turn no faster than the tightest pull-up or
     push-over allows, within the speed priority's limits (widened, as there, for a climb the
-    speed pays for) and above the ground; the thrust asked to bring the speed to the planned
-    speed (``needed_speed``, at least the cruise speed); straight on for the loop's delay on
-    the ``first`` leg.  Fails ("miss") when it passes farther than ``radius`` from the target;
+    speed pays for, by the controller's own test ``climb_paid``) and above the ground; the
+    thrust asked to bring the speed to the planned speed (``needed_speed``, at least the
+    cruise speed); straight on for the loop's delay on the ``first`` leg.  Fails ("miss") when
+    it passes farther than ``radius`` from the target, ("slow") when its speed falls below the
+    controller's floor speed (or the start's speed, if that is lower), as ``_run`` does;
     ``height`` is the height (m, from the leg's start) where it came closest."""
     tab, w, m, g = env.table, env.weight, env.mass, env.gravity
     ctrl = env.control
@@ -447,18 +449,25 @@ def _pursue(
     best = (math.hypot(rx, ry), 0.0)
     fail: str | None = None
     limit = 4.0 * math.hypot(rx, ry) + 50.0
-    climb_gain = math.sin(ctrl.sustained[1])
+    # The controller's speed floor, as ``_run`` holds it (a start below it may stay there).
+    slow = min(env.floor_speed, v0) - 0.05
     while s_total < limit:
         dx, dy = rx - x, ry - y
         if dx * math.cos(gam) + dy * math.sin(gam) < 0.0:  # the target is behind: passed
             break
         normal = w * math.cos(gam)
         g_lo, g_hi = speed_priority(tab, v, gam, env.floor_speed, env.top_speed, g)
-        beat = math.hypot(dx, dy) * climb_gain
-        if dy > 0.0 and v * v - env.floor_speed**2 >= 2.0 * g * (PLAN_MARGIN * dy - beat):
-            g_hi = max(g_hi, min(plan.steepest(x) + ctrl.rocking, 0.5 * math.pi))
         reach = max(v * ctrl.tau_path, 1.0)
         sc, yc = path.carrot(x, y, reach)
+        # A climb the speed pays for, by the controller's own test (``EnergyControl.choose``):
+        # asked when the plan or the carrot lies steeper than speed priority allows, and
+        # granted when the full beat's work at the speeds on the way (``climb_paid``) keeps
+        # the speed above the floor to the target.
+        ahead = max(plan.steepest(x), math.atan2(yc - y, sc - x))
+        if dy > 0.0 and ahead + ctrl.rocking > g_hi:
+            steep = climb_paid(tab, plan, x, y, v, gam, env.floor_speed, g)
+            if steep is not None:
+                g_hi = max(g_hi, min(steep + ctrl.rocking, 0.5 * math.pi))
         rate = 2.0 * v * math.sin(math.atan2(yc - y, sc - x) - gam) / reach
         rate = min(max(rate, (g_lo - gam) / ctrl.tau_path), (g_hi - gam) / ctrl.tau_path)
         ds = STEP
@@ -488,7 +497,7 @@ def _pursue(
         if y < floor_height:
             fail = "ground"
             break
-        if v < 0.5 * env.floor_speed or abs(gam) > 0.5 * math.pi:
+        if v < slow or abs(gam) > 0.5 * math.pi:
             fail = "slow"
             break
     if fail is None and best[0] > radius:
