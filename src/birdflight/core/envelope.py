@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .energy import (
+    PLAN_MARGIN,
     CoursePlan,
     EnergyControl,
     TrimTable,
@@ -449,8 +450,14 @@ def _pursue(
     best = (math.hypot(rx, ry), 0.0)
     fail: str | None = None
     limit = 4.0 * math.hypot(rx, ry) + 50.0
-    # The controller's speed floor, as ``_run`` holds it (a start below it may stay there).
-    slow = min(env.floor_speed, v0) - 0.05
+    # The sweep model (its table holds the pitch floor): the controller's own climb test and
+    # speed floor, as ``_run`` holds it (a start below it may stay there).  The moment model
+    # keeps the test its verdicts were checked against flights with (docs/model.md, "Flight
+    # envelope"): the kinetic energy above the floor and the beat's steady climb at the
+    # cruise, down to half the floor speed.
+    faithful = tab.alpha_floor is not None
+    slow = min(env.floor_speed, v0) - 0.05 if faithful else 0.5 * env.floor_speed
+    climb_gain = math.sin(ctrl.sustained[1])
     while s_total < limit:
         dx, dy = rx - x, ry - y
         if dx * math.cos(gam) + dy * math.sin(gam) < 0.0:  # the target is behind: passed
@@ -464,10 +471,14 @@ def _pursue(
         # granted when the full beat's work at the speeds on the way (``climb_paid``) keeps
         # the speed above the floor to the target.
         ahead = max(plan.steepest(x), math.atan2(yc - y, sc - x))
-        if dy > 0.0 and ahead + ctrl.rocking > g_hi:
+        if faithful and dy > 0.0 and ahead + ctrl.rocking > g_hi:
             steep = climb_paid(tab, plan, x, y, v, gam, env.floor_speed, g)
             if steep is not None:
                 g_hi = max(g_hi, min(steep + ctrl.rocking, 0.5 * math.pi))
+        beat = math.hypot(dx, dy) * climb_gain
+        if not faithful and dy > 0.0:
+            if v * v - env.floor_speed**2 >= 2.0 * g * (PLAN_MARGIN * dy - beat):
+                g_hi = max(g_hi, min(plan.steepest(x) + ctrl.rocking, 0.5 * math.pi))
         rate = 2.0 * v * math.sin(math.atan2(yc - y, sc - x) - gam) / reach
         rate = min(max(rate, (g_lo - gam) / ctrl.tau_path), (g_hi - gam) / ctrl.tau_path)
         ds = STEP
