@@ -446,12 +446,14 @@ export class View3D {
       (ring.geometry as LineGeometry).setPositions(pts);
       this.thermalRings.push(ring);
       this.scene.add(ring);
-      // A unit cylinder, open, standing on y = 0: scaled to (r2, height, r2) in setTime.
+      // A unit cylinder, open, standing on y = 0: scaled to (r2, height, r2) in setTime.  Its
+      // outer faces only: from inside the thermal (the follow camera of a bird circling in it)
+      // the wall would only wash the whole view out; the ring is the cue there.
       const tube = new THREE.CylinderGeometry(1, 1, 1, 64, 1, true);
       tube.translate(0, 0.5, 0);
       const column = new THREE.Mesh(
         tube,
-        new THREE.MeshBasicMaterial({ color: 0xff9a3c, transparent: true, opacity: 0.2, depthWrite: false, side: THREE.DoubleSide, fog: false, toneMapped: false }),
+        new THREE.MeshBasicMaterial({ color: 0xff9a3c, transparent: true, opacity: 0.33, depthWrite: false, side: THREE.FrontSide, fog: false, toneMapped: false }),
       );
       this.thermalColumns.push(column);
       this.scene.add(column);
