@@ -400,7 +400,12 @@ def reach_cmd(
     except ValueError as err:  # a bird that cannot hold level flight at any speed
         _fail(f"{scenario}: {err}", code=1)
     three = scn.control.lateral == "course"  # judged in 3-D along the ground track
-    legs = E.course_3d(scn, env) if three else E.course(scn, env)
+    course = None  # ... the track course control flies, circles included
+    if three:
+        from .core.spiral import plan
+
+        course = plan(scn, env.control, E.steady_angle)
+    legs = E.course_3d(scn, env, course) if three else E.course(scn, env)
     deg = math.degrees
     cell = lambda x, f: "-" if not math.isfinite(x) else f.format(x)  # noqa: E731
     table = Table(title=escape(f"flight envelope: {scn.name} (model, still air; angles in deg)"))
@@ -481,11 +486,6 @@ def reach_cmd(
         try:
             out.mkdir(parents=True, exist_ok=True)
             with atomic_path(out / "reach.png") as p:
-                course = None
-                if three:  # the ground track the legs were judged along, circles included
-                    from .core.spiral import plan
-
-                    course = plan(scn, env.control, E.steady_angle)
                 envelope_png(env, legs, E.reach_region(scn, env), scn, p, course)
         except OSError as err:
             _fail(f"cannot write into {out}: {err}", code=1)

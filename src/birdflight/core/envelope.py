@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -51,6 +52,9 @@ from .energy import (
 from .memo import Recent
 from .params import Scenario
 from .sweep_attitude import energy_control
+
+if TYPE_CHECKING:  # spiral.py is imported where it is used (it needs energy's tables)
+    from .spiral import SpiralCourse
 
 #: Largest step of the path integration along a leg, m (a tenth of the eagle's tightest turn
 #: radius; halving it changes no verdict of the tests).
@@ -871,7 +875,9 @@ def _track_radius(track, lo: float, hi: float) -> tuple[float, float]:
     return (1.0 / kappa[j] if kappa[j] > 0.0 else math.inf), float(s[j + 1])
 
 
-def course_3d(scn: Scenario, env: Envelope | None = None) -> list[Leg]:
+def course_3d(
+    scn: Scenario, env: Envelope | None = None, spiralled: SpiralCourse | None = None
+) -> list[Leg]:
     """Every target's leg of a course flown under course control (``control.lateral =
     "course"``), judged in both planes (docs/model.md, "Flight envelope", "In 3-D").
 
@@ -894,8 +900,10 @@ def course_3d(scn: Scenario, env: Envelope | None = None) -> list[Leg]:
     x0 = float(scn.initial.position[0])
     pts = scn.target_points
     # The track course control flies: with the circles of a spiral before a target steeper
-    # than the bird sustains (core/spiral.py), which then is judged along them.
-    spiralled = spiral_plan(scn, env.control, steady_angle)
+    # than the bird sustains (core/spiral.py), which then is judged along them (``spiralled``,
+    # when the caller has laid it already: ``spiral.plan(scn, env.control, steady_angle)``).
+    if spiralled is None:
+        spiralled = spiral_plan(scn, env.control, steady_angle)
     track = spiralled.track
 
     def unrolled(marks: Sequence[float]) -> Scenario:

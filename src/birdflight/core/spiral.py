@@ -69,6 +69,7 @@ class Spiral:
     allowed: float  # rad, the largest slope within the margin (signed as the leg)
     sustained: float  # rad, the straight steady climb (or descent) at ``plan_speed``
     plan_speed: float  # m/s, the speed energy control's plan would fly the straight leg at
+    start: float = 0.0  # m along the track with its circles: where they begin (the tangent point)
 
     def text(self) -> str:
         """The verdict's words for it."""
@@ -215,7 +216,6 @@ def plan(scn: Scenario, energy: EnergyControl, steady: Steady) -> SpiralCourse:
     track = GroundTrack.through(x0, 0.0, (h, 0.0), ext)
     ext_marks = (0.0, *track.marks)
     index = [int(np.searchsorted(track.s, m)) for m in ext_marks]  # the nodes' points
-    xs, zs = [track.x], [track.z]
     pieces: list[tuple[int, np.ndarray, np.ndarray]] = []  # (after point i, circle X, Z)
     spirals: list[Spiral | None] = list(none)
     j = 0  # the node of ``ext`` before the current target's
@@ -266,7 +266,10 @@ def plan(scn: Scenario, energy: EnergyControl, steady: Steady) -> SpiralCourse:
         j += 2
     # Splice the circles in after their tangent points.
     xs, zs, start = [], [], 0
+    firsts, spliced_in = [], 0  # each tangent point's index on the spliced track
     for i_t, px, pz in pieces:
+        firsts.append(i_t + spliced_in)
+        spliced_in += len(px)
         xs += [track.x[start : i_t + 1], px]
         zs += [track.z[start : i_t + 1], pz]
         start = i_t + 1
@@ -281,12 +284,15 @@ def plan(scn: Scenario, energy: EnergyControl, steady: Steady) -> SpiralCourse:
         j += 2 if k in steep else 1
         i = index[j] + sum(len(px) for i_t, px, _ in pieces if i_t < index[j])
         out_marks.append(float(s[i]))
-    # The slopes along the track as spliced (its chords are a little shorter than the arcs).
+    # The slopes along the track as spliced (its chords are a little shorter than the arcs),
+    # and where on it each spiral's circles begin: its tangent point, shifted likewise.
     done = (0.0, *out_marks)
+    circles = iter(firsts)  # the pieces are in the order of their legs
     for k, sp in enumerate(spirals):
         if sp is not None:
             dy = heights[k + 1] - heights[k]
-            spirals[k] = replace(sp, slope=math.atan2(dy, done[k + 1] - done[k]))
+            at = float(s[next(circles)])
+            spirals[k] = replace(sp, slope=math.atan2(dy, done[k + 1] - done[k]), start=at)
     spliced = replace(track, x=x, z=z, s=s, marks=tuple(out_marks))
     return SpiralCourse(spliced, tuple(spirals), base)
 

@@ -727,16 +727,12 @@ def envelope_png(
 
 def _spiral_spans(course: Any) -> list[tuple[float, float]]:
     """The stretches (s0, s1) of ``course``'s ground track (m along it) its circles take: from
-    the tangent point, which the track passes exactly, for ``turns`` full circles."""
-    spans = []
-    t = course.track
-    for sp in course.spirals:
-        if sp is None:
-            continue
-        d = np.hypot(t.x - sp.entry[0], t.z - sp.entry[1])
-        s0 = float(t.s[int(np.flatnonzero(d < 1e-6)[0])])
-        spans.append((s0, s0 + sp.turns * 2.0 * np.pi * sp.radius))
-    return spans
+    where they begin (``Spiral.start``, the tangent point) for ``turns`` full circles."""
+    return [
+        (sp.start, sp.start + sp.turns * 2.0 * np.pi * sp.radius)
+        for sp in course.spirals
+        if sp is not None
+    ]
 
 
 def _course_top_view(ax: plt.Axes, course: Any, legs: list[Any], scn: Any) -> None:
