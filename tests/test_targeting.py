@@ -349,6 +349,27 @@ def test_sweep_scenario_passes_p1_to_p3_within_2_m(sweep_flight) -> None:
     assert f.search["method"] == "closest"
 
 
+def test_the_chosen_trial_is_the_cycle_flown(sweep_flight, monkeypatch) -> None:
+    """The closest search hands the flight its chosen trial's rows instead of the flight
+    running the cycle again: the flight is the one that runs every cycle, bit for bit, and
+    every cycle of the course is taken from its trial."""
+    taken = []
+    chosen_rows = Steering.chosen_rows
+
+    def counting(self, *args):
+        rows = chosen_rows(self, *args)
+        taken.append(rows is not None)
+        return rows
+
+    monkeypatch.setattr(Steering, "chosen_rows", counting)
+    reused = fly(sweep_flight.scenario)
+    assert np.array_equal(reused.rec, sweep_flight.rec)
+    assert taken and all(taken)
+    monkeypatch.setattr(Steering, "chosen_rows", lambda self, *args: None)
+    rerun = fly(sweep_flight.scenario)
+    assert np.array_equal(rerun.rec, sweep_flight.rec)
+
+
 def test_sweep_steering_is_visible_in_the_wing(sweep_flight) -> None:
     """The controlled sweep of the secondaries swings through tens of degrees while the bird
     steers through P1-P3, forward for the climb and back again, as the search picks at least

@@ -81,7 +81,14 @@ def segment_frame(beta: float, zeta: float, dbeta: float, dzeta: float) -> tuple
 
     Returns 12 floats: e (3), de/dt (3), n (3), c (3).
     """
-    sb, cb = math.sin(beta), math.cos(beta)
+    return segment_frame_of(math.sin(beta), math.cos(beta), zeta, dbeta, dzeta)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def segment_frame_of(
+    sb: float, cb: float, zeta: float, dbeta: float, dzeta: float
+) -> tuple[float, ...]:
+    """``segment_frame`` given the dihedral's sine ``sb`` and cosine ``cb``."""
     sz, cz = math.sin(zeta), math.cos(zeta)
     ex, ey, ez = -sz, cz * sb, cz * cb
     # de/dt = de/dbeta * dbeta + de/dzeta * dzeta
@@ -104,8 +111,26 @@ def wing_pose(ang: np.ndarray, stations: np.ndarray, shoulder: np.ndarray, out: 
         wing motion (3, m/s), span direction e (3), wing normal n (3), chord direction c (3),
         twist theta (rad), chord (m).
     """
-    fs = segment_frame(ang[0], ang[2], ang[6], ang[8])
-    fp = segment_frame(ang[1], ang[3], ang[7], ang[9])
+    sbs, cbs = math.sin(ang[0]), math.cos(ang[0])
+    sbp, cbp = math.sin(ang[1]), math.cos(ang[1])
+    wing_pose_of(ang, sbs, cbs, sbp, cbp, stations, shoulder, out)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def wing_pose_of(
+    ang: np.ndarray,
+    sbs: float,
+    cbs: float,
+    sbp: float,
+    cbp: float,
+    stations: np.ndarray,
+    shoulder: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """``wing_pose`` given the sines and cosines of the two dihedrals, ang[0] and ang[1] (the
+    sweep model's birds share them: only their sweeps are their own)."""
+    fs = segment_frame_of(sbs, cbs, ang[2], ang[6], ang[8])
+    fp = segment_frame_of(sbp, cbp, ang[3], ang[7], ang[9])
     span_s = 0.0
     for j in range(stations.shape[0]):
         if stations[j, ST_SEG] == 0.0:

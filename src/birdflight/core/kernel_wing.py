@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from .control import MODEL_SWEEP
-from .geometry import ST_MASS, ST_R, ST_SEG, wing_pose
+from .geometry import ST_MASS, ST_R, ST_SEG, wing_pose_of
 from .jit import FASTMATH, borrow, keep
 from .kinematics import PH_CD0, blended, phase_index, wing_motion
 from .layout import (
@@ -33,10 +33,13 @@ from .layout import (
 )
 
 # Per-instant wing quantities shared by all birds of a batch (unless the sweep model makes them
-# depend on each bird's state): flap weight, stroke, Cd0, phase, cg, inertia, segment cosines.
+# depend on each bird's state): flap weight, stroke, Cd0, phase, cg, inertia, segment cosines,
+# and the sines and cosines of the two dihedrals (sin beta_s, cos beta_s, sin beta_p, cos beta_p
+# from W_TRIG on), which the sweep model's birds share.
 W_FLAP, W_STROKE, W_CD0, W_PHASE, W_XCG, W_YCG, W_INERTIA, W_CBS, W_CBP, W_CZS, W_CZP = range(11)
+W_TRIG = 11
 
-N_WING = 11
+N_WING = 15
 
 #: wing_pose's 17 columns, then the mid-chord point (x, y, z) of each station, then the
 #: feathering's inputs (``section_heave``): its share kappa, the heave velocity h, its rate h',
@@ -221,10 +224,15 @@ def same_angles(a, b):
 def wing_body(km_p, stations, shoulder, ang, pose, wv, twist, own_twist):
     """The part of wing() that follows from the angles ``ang``: section poses, cg and pitch
     inertia (fills ``pose`` and ``wv`` from W_XCG on).  ``twist`` (J, 2) holds the cos and sin
-    of each station's twist: computed here when ``own_twist``, else given (the sweep model's
-    shared table: the twist does not depend on the sweep control)."""
+    of each station's twist, and ``wv[W_TRIG:]`` the dihedrals' sines and cosines: computed
+    here when ``own_twist``, else given (the sweep model's shared table: neither depends on
+    the sweep control)."""
     p = km_p
-    wing_pose(ang, stations, shoulder, pose)
+    o = W_TRIG
+    if own_twist:
+        wv[o], wv[o + 1] = math.sin(ang[0]), math.cos(ang[0])
+        wv[o + 2], wv[o + 3] = math.sin(ang[1]), math.cos(ang[1])
+    wing_pose_of(ang, wv[o], wv[o + 1], wv[o + 2], wv[o + 3], stations, shoulder, pose)
     for j in range(stations.shape[0]):  # no feathering unless section_heave fills them
         for q in range(PO_KAPPA, N_POSE):
             pose[j, q] = 0.0
@@ -309,9 +317,10 @@ def wing_table(km_p, beat, stations, phases, shoulder, i0, dt, n_steps):
 def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
     """The sweep model's shared part of wing() at steps i0, i0 + 1, ...: the wing angles and rates
     with the sweep control at 0; the cos and sin of each station's twist (J, 2); and the flap
-    weight, stroke, Cd0 and phase (``wv`` columns W_FLAP to W_PHASE).  The angles are affine in
-    the control: a bird's zeta_s and zeta_p are the table's plus zc, their rates the table's
-    plus dzc (``kinematics.wing_motion``); the twist does not depend on it."""
+    weight, stroke, Cd0 and phase (``wv`` columns W_FLAP to W_PHASE), then the sines and
+    cosines of the two dihedrals (from W_TRIG on).  The angles are affine in the control: a
+    bird's zeta_s and zeta_p are the table's plus zc, their rates the table's plus dzc
+    (``kinematics.wing_motion``); the dihedrals and the twist do not depend on it."""
     n_t = n_steps + 1
     n_st = stations.shape[0]
     ang_tab = np.zeros((n_t, N_ANG))
@@ -335,11 +344,15 @@ def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
         # (with the feathering the accelerations too, with zc = 0: a bird's w' zc' term is
         # left out)
         flap, stroke = wing_motion(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_i, work, feather)
-        wing_pose(ang_i, stations, shoulder, pose)
+        sbs, cbs = math.sin(ang_i[0]), math.cos(ang_i[0])
+        sbp, cbp = math.sin(ang_i[1]), math.cos(ang_i[1])
+        wing_pose_of(ang_i, sbs, cbs, sbp, cbp, stations, shoulder, pose)
         twist_trig(pose, tw_b[i])
         cd0, _ = blended(phases, t, PH_CD0)
         wv_b[i, W_FLAP], wv_b[i, W_STROKE] = flap, stroke
         wv_b[i, W_CD0], wv_b[i, W_PHASE] = cd0, phase_index(phases, t)
+        wv_b[i, W_TRIG], wv_b[i, W_TRIG + 1] = sbs, cbs
+        wv_b[i, W_TRIG + 2], wv_b[i, W_TRIG + 3] = sbp, cbp
     keep(scratch)
     return ang_tab, tw_tab, wv_tab
 
@@ -355,6 +368,8 @@ def sweep_wing(km_p, stations, shoulder, ang_row, tw_row, wv_row, zc, dzc, ang, 
     ang[8] += dzc
     ang[9] += dzc
     for q in range(W_XCG):
+        wv[q] = wv_row[q]
+    for q in range(W_TRIG, W_TRIG + 4):  # the dihedrals' sines and cosines
         wv[q] = wv_row[q]
     wing_body(km_p, stations, shoulder, ang, pose, wv, tw_row, False)
 

@@ -139,6 +139,8 @@ class Steering:
         self.h = scn.initial.heading
         self._tabs_key: tuple[int, int] | None = None
         self._tabs: K.WingTables = K.wing_tables(km, 0, self.dt, 1)
+        # The closest search's chosen trial: (step, value, start state, its record rows).
+        self._chosen: tuple[int, float, np.ndarray, np.ndarray] | None = None
 
     def trial_ends(
         self, start: np.ndarray, i0: int, n: int, values: np.ndarray
@@ -220,7 +222,27 @@ class Steering:
             why = "every trial run blew up"
             stats.fallback_reasons[why] = stats.fallback_reasons.get(why, 0) + 1
             return float(values[len(values) // 2])
-        return float(values[int(np.argmin(d))])
+        best = int(np.argmin(d))
+        self._chosen = (i0, float(values[best]), start.copy(), rec[best])
+        return float(values[best])
+
+    def chosen_rows(
+        self, start: np.ndarray, i0: int, n: int, value: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The cycle of ``n`` steps from ``start`` at step ``i0`` with ``value``, as
+        ``run_segment`` returns it, taken from the closest search's chosen trial when that
+        trial flew this very cycle; else None.  The same state, value, step, wing tables and
+        kernel give the same rows bit for bit, so the flight need not run the cycle again (one
+        run in the search's 11).  Not under the unsteady model: there a run's last row lacks
+        the added mass of the step after it, which a trial's row n has."""
+        chosen, self._chosen = self._chosen, None
+        if chosen is None or self.km.p[K.P_UNSTEADY] > 0.5:
+            return None
+        step, v, s0, rows = chosen
+        if step != i0 or v != value or n >= len(rows) or not np.array_equal(s0, start):
+            return None
+        ok = np.zeros(1, dtype=np.int64)
+        return rows[None, : n + 1].copy(), ok, ok.copy()
 
     def choose_line(
         self, start: np.ndarray, i0: int, n: int, target: tuple[float, float], stats: SearchStats
@@ -641,16 +663,19 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
             km.p[K.P_ZFF] = attitude.command(setpoint, v_air, gamma_air, effort, n * dt)
             km.p[K.P_AREV] = attitude.reverse
         stats.cycles += 1
-        rec, status, fail = run_segment(
-            km,
-            state,
-            np.array([setpoint]),
-            done,
-            dt,
-            n,
-            tabs=steer.tables(done, n),
-            efforts=np.array([effort]),
-        )
+        ran = steer.chosen_rows(state[0], done, n, setpoint)
+        if ran is None:
+            ran = run_segment(
+                km,
+                state,
+                np.array([setpoint]),
+                done,
+                dt,
+                n,
+                tabs=steer.tables(done, n),
+                efforts=np.array([effort]),
+            )
+        rec, status, fail = ran
         r0 = rec[0]
         blown: Failure | None = None
         if status[0] != K.STATUS_OK:  # keep the good rows; the failure counts only if reached
