@@ -69,8 +69,11 @@ def throughput(n_birds: int, steps: int, repeats: int) -> float:
 
 #: The bodies ``throughputs`` can time: the planar kernel; the 3-D kernel on the same planar
 #: flight (no roll, yaw or sideslip: each wing's loads mirror the other's, counted twice);
-#: and the 3-D kernel banked 10 deg with 2 deg of sideslip (both wings computed).
-BODIES = ("planar", "3-D in the plane", "3-D banked")
+#: the 3-D kernel banked 10 deg with 2 deg of sideslip (both wings computed); and the same
+#: bird under roll control (``control.lateral = "bank"``, holding its 10 deg: the bank servo
+#: and the yaw damper set the two wings apart, so each has its own pose and the cg leaves the
+#: mid-plane), as every flight a user steers in 3-D is flown.
+BODIES = ("planar", "3-D in the plane", "3-D banked", "3-D roll control")
 
 
 def _bench_scenario(body: str):  # -> Scenario
@@ -80,11 +83,14 @@ def _bench_scenario(body: str):  # -> Scenario
     scn = load(scenario_dir() / SCENARIOS["handcrafted"])
     if body == "planar":
         return scn
-    initial = {"roll_angle": 10 * DEG, "sideslip_angle": 2 * DEG} if body == "3-D banked" else {}
+    banked = body in ("3-D banked", "3-D roll control")
+    initial = {"roll_angle": 10 * DEG, "sideslip_angle": 2 * DEG} if banked else {}
+    control = {"lateral": "bank", "bank_angle": 10 * DEG} if body == "3-D roll control" else {}
     return scn.model_copy(
         update={
             "simulation": scn.simulation.model_copy(update={"dynamics": "6dof"}),
             "initial": scn.initial.model_copy(update=initial),
+            "control": scn.control.model_copy(update=control),
         }
     )
 

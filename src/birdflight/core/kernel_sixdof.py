@@ -29,18 +29,21 @@ from .aero import (
 )
 from .atmosphere import density
 from .control import MODEL_HANDCRAFTED, MODEL_MOMENT, MODEL_SWEEP, cg_shift, keyframe_eval, pd_servo
-from .geometry import ST_FRAC, ST_MASS, ST_WEIGHT, wing_pose
+from .geometry import ST_FRAC, ST_MASS, ST_WEIGHT, wing_pose_of
 from .jit import FASTMATH, borrow, keep
 from .kernel_air import air_wind, feathering, unsteady_section
 from .kernel_wing import (
     N_POSE,
+    PO_CTW,
     PO_DEY,
     PO_KAPPA,
+    PO_STW,
     W_CD0,
     W_FLAP,
     W_INERTIA,
     W_PHASE,
     W_STROKE,
+    W_TRIG,
     W_XCG,
     W_YCG,
     held_wing,
@@ -404,15 +407,18 @@ def yaw_damper(beta, r_rate, p_rate, k_beta, k_r, k_pr, dz_max):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def asym_wings(km_p, stations, shoulder, ang, flap, pose_r, pose_l, ang_s, dtw_c, dac):
+def asym_wings(km_p, stations, shoulder, ang, pose_in, wv, pose_r, pose_l, ang_s, dtw_c, dac):
     """Left and right wings that differ (``P_ASYM``): each side's pose from the shared angles
     ``ang`` with its own offsets of dihedral, sweep (both segments) and twist (every section)
     and its beat amplitude (the dihedral's excursion about the beat's mean P_BMEAN scaled by
-    the side's factor, in proportion to the flap weight ``flap``: exact while the wing beats
+    the side's factor, in proportion to the flap weight ``wv[W_FLAP]``: exact while the wing beats
     fully or is held, taken from the blended angle during a blend between the two),
     into ``pose_r`` and ``pose_l`` (each in the right wing's coordinates: ``wing_loads``
     mirrors the left), and the mass properties of the whole bird: the cg (x, y, z) and the
-    inertia tensor about it (I_xx, I_yy, I_zz, I_xy, I_xz, I_yz)."""
+    inertia tensor about it (I_xx, I_yy, I_zz, I_xy, I_xz, I_yz).  ``pose_in`` is the shared
+    wing's pose: a side's twist is its twist plus the side's offset, whose cos and sin follow
+    from the shared twist's (PO_CTW, PO_STW) and the offset's by the angle-sum rules, two
+    library calls a side where a call a station took 28."""
     p = km_p
     m = p[P_MASS]
     mbh = p[P_MBH]
@@ -424,7 +430,7 @@ def asym_wings(km_p, stations, shoulder, ang, flap, pose_r, pose_l, ang_s, dtw_c
         db = p[P_DB_R] if k == 0 else p[P_DB_L]
         dz = p[P_DZ_R] - dac if k == 0 else p[P_DZ_L] + dac  # dac: the yaw damper's
         dtw = p[P_DT_R] - dtw_c if k == 0 else p[P_DT_L] + dtw_c  # dtw_c: the bank servo's
-        da = flap * (p[P_DA_R] if k == 0 else p[P_DA_L])
+        da = wv[W_FLAP] * (p[P_DA_R] if k == 0 else p[P_DA_L])
         for q in range(12):
             ang_s[q] = ang[q]
         ang_s[0] += db + da * (ang[0] - p[P_BMEAN])  # Eq. 10's excursions, scaled
@@ -433,10 +439,19 @@ def asym_wings(km_p, stations, shoulder, ang, flap, pose_r, pose_l, ang_s, dtw_c
         ang_s[7] += da * ang[7]
         ang_s[2] += dz
         ang_s[3] += dz
-        wing_pose(ang_s, stations, shoulder, pose)
+        o = W_TRIG
+        if ang_s[0] == ang[0] and ang_s[1] == ang[1]:  # the shared dihedrals (no offsets)
+            sbs, cbs, sbp, cbp = wv[o], wv[o + 1], wv[o + 2], wv[o + 3]
+        else:
+            sbs, cbs = math.sin(ang_s[0]), math.cos(ang_s[0])
+            sbp, cbp = math.sin(ang_s[1]), math.cos(ang_s[1])
+        wing_pose_of(ang_s, sbs, cbs, sbp, cbp, stations, shoulder, pose)
+        cd, sd_tw = math.cos(dtw), math.sin(dtw)
         for j in range(n_st):
             pose[j, 15] += dtw
-            ct, st = math.cos(pose[j, 15]), math.sin(pose[j, 15])
+            c0, s0 = pose_in[j, PO_CTW], pose_in[j, PO_STW]
+            ct, st = c0 * cd - s0 * sd_tw, s0 * cd + c0 * sd_tw  # cos, sin of the twist + dtw
+            pose[j, PO_CTW], pose[j, PO_STW] = ct, st
             h = 0.25 * pose[j, 16]  # the mid-chord point, as kernel_wing.wing_body
             pose[j, 17] = pose[j, 0] - h * (pose[j, 12] * ct + pose[j, 9] * st)
             pose[j, 18] = pose[j, 1] - h * (pose[j, 13] * ct + pose[j, 10] * st)
@@ -552,7 +567,7 @@ def rates6(
         n_aw = stations.shape[0]
         pose_r, pose_l, ang_s = aw[:n_aw], aw[n_aw : 2 * n_aw], aw[2 * n_aw, :12]
         xcg, ycg, zcg, ixx, iyy, izz, ixy, ixz, iyz = asym_wings(
-            km_p, stations, shoulder, ang, wv[W_FLAP], pose_r, pose_l, ang_s, dtw_c, dac
+            km_p, stations, shoulder, ang, pose_in, wv, pose_r, pose_l, ang_s, dtw_c, dac
         )
         pose = pose_r
         # The feathering's inputs (O7 item 7): the shared wing's heave columns, for both.

@@ -44,9 +44,10 @@ N_WING = 15
 #: wing_pose's 17 columns, then the mid-chord point (x, y, z) of each station, then the
 #: feathering's inputs (``section_heave``): its share kappa, the heave velocity h, its rate h',
 #: the rate of the chordwise velocity V_zeta from the wing's motion, and the span direction's
-#: rate (x, y).
-N_POSE = 26
+#: rate (x, y); then the cos and sin of the station's twist, pose[:, 15] (``wing_body``).
+N_POSE = 28
 PO_KAPPA, PO_HEAVE, PO_DHEAVE, PO_DVZETA, PO_DEX, PO_DEY = 20, 21, 22, 23, 24, 25
+PO_CTW, PO_STW = 26, 27
 
 #: The wing angles' array: the six angles and their rates (``kinematics.wing_motion``), then
 #: the dihedrals' and sweeps' accelerations (``kinematics.wing_motion``, feathering).
@@ -234,7 +235,7 @@ def wing_body(km_p, stations, shoulder, ang, pose, wv, twist, own_twist):
         wv[o + 2], wv[o + 3] = math.sin(ang[1]), math.cos(ang[1])
     wing_pose_of(ang, wv[o], wv[o + 1], wv[o + 2], wv[o + 3], stations, shoulder, pose)
     for j in range(stations.shape[0]):  # no feathering unless section_heave fills them
-        for q in range(PO_KAPPA, N_POSE):
+        for q in range(PO_KAPPA, PO_DEY + 1):
             pose[j, q] = 0.0
     if own_twist:
         twist_trig(pose, twist)
@@ -249,6 +250,7 @@ def wing_body(km_p, stations, shoulder, ang, pose, wv, twist, own_twist):
     for j in range(n_st):
         mj = 2.0 * stations[j, ST_MASS]
         ct, st = twist[j, 0], twist[j, 1]
+        pose[j, PO_CTW], pose[j, PO_STW] = ct, st
         xm = pose[j, 0] - 0.25 * pose[j, 16] * (pose[j, 12] * ct + pose[j, 9] * st)
         ym = pose[j, 1] - 0.25 * pose[j, 16] * (pose[j, 13] * ct + pose[j, 10] * st)
         pose[j, 17], pose[j, 18] = xm, ym
