@@ -417,8 +417,8 @@ def asym_wings(km_p, stations, shoulder, ang, pose_in, wv, pose_r, pose_l, ang_s
     mirrors the left), and the mass properties of the whole bird: the cg (x, y, z) and the
     inertia tensor about it (I_xx, I_yy, I_zz, I_xy, I_xz, I_yz).  ``pose_in`` is the shared
     wing's pose: a side's twist is its twist plus the side's offset, whose cos and sin follow
-    from the shared twist's (PO_CTW, PO_STW) and the offset's by the angle-sum rules, two
-    library calls a side where a call a station took 28."""
+    from the shared twist's (PO_CTW, PO_STW) and the offset's by the angle-sum rules: two
+    library calls a side, not two a station."""
     p = km_p
     m = p[P_MASS]
     mbh = p[P_MBH]
