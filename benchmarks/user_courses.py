@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/user_courses.py [--courses 200] [--angles 25 10] \
         [--models moment sweep] [--search energy] [--seed 0] [--jobs 2] [--set KEY=VALUE ...]
-        [--unset KEY ...]
+        [--unset KEY ...] [--only I ...] [--out FILE]
 
 A course is 3 or 4 targets drawn from a seed: the first 40-70 m ahead of the scenario's start,
 each next one 20-45 m further on, every leg climbing or descending at an angle drawn uniformly
@@ -13,7 +13,9 @@ from +-ANGLE deg.  Each course is laid from the shipped scenario of the model
 keeps its speed within 5-25 m/s and its body within 60 deg of its path up to the landing (the
 land phase's start; the landing guidance then flies the bird down, and how each flight ended,
 landed or crashed, is counted apart).  Prints the rates per model and angle range, and writes
-out/benchmarks/user_courses.json.
+out/benchmarks/user_courses.json (or ``--out``).  ``--only`` flies just the courses of those
+numbers (the same draw as the full run: course I of seed 0 is always the same), to iterate on
+one class of failures; the rates printed are then those of that subset.
 
 ``--dims 3`` flies courses in 3-D instead (``course_3d``): the scenario in 6-DOF under course
 control (``control.lateral = "course"``), its first phase only (no glide, landing phase or
@@ -447,6 +449,10 @@ def classify(failed: list[dict[str, Any]]) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--courses", type=int, default=200)
+    ap.add_argument(
+        "--only", type=int, nargs="+", default=None, metavar="I", help="fly only these courses"
+    )
+    ap.add_argument("--out", type=Path, default=OUT, help="where the rows go (JSON)")
     ap.add_argument("--angles", type=float, nargs="+", default=[25.0, 10.0])
     ap.add_argument("--models", nargs="+", default=["moment", "sweep"])
     ap.add_argument("--search", default="energy")
@@ -489,12 +495,12 @@ def main() -> None:
         )
         for m in args.models
         for a in args.angles
-        for i in range(args.courses)
+        for i in (args.only if args.only is not None else range(args.courses))
     ]
     with multiprocessing.get_context("fork").Pool(args.jobs) as pool:
         rows = pool.map(fly_course, jobs, chunksize=4)
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(rows, indent=1))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(rows, indent=1))
     print(
         f"{'model':8s} {'angle':>6s} {'works':>7s} {'all hit':>8s} {'speed ok':>9s} "
         f"{'blow-ups':>9s} {'median miss':>12s} {'speed range':>14s}"
