@@ -116,3 +116,21 @@ def test_a_shipped_course_flown_in_3d_with_a_roll_upset_still_passes_its_targets
     assert np.max(np.abs(rolls(rec)[rec[:, 0] >= 2.0])) < 1.0 * DEG
     d["control"] = {**d["control"], "lateral": "off"}
     assert not all(r.reached for r in fly(Scenario.model_validate(d)).targets)
+
+
+def test_the_beats_rocking_rectifies_the_roll_rate_terms_sweep_into_a_diverging_yaw() -> None:
+    """The moment eagle, designed at its cruise speed 14.6 m/s, at the full beat
+    (roll_control.beat_rocking; docs/model.md, "Why the full beat lets the sideslip stand"):
+    the sideslip's beat-mean yaw stiffness, the rectified parts in, is restoring at 14.6 m/s
+    and diverging at 22 m/s (as the straight full-beat flights diverge past about 21 m/s),
+    and the damper's roll-rate term is what turns it: without it, restoring at 22 m/s too.
+    Measured: -10.4 and +18.3 N m/rad; -44.5 without the term.  The rocking grows with V^2 (54
+    and 126 deg/s per 10 deg of sideslip)."""
+    d = eagle(duration=1.0).model_dump()
+    d["initial"] = {**d["initial"], "speed": 14.6}
+    scn = Scenario.model_validate(d)
+    slow, fast = roll_control.beat_rocking(scn, 14.6), roll_control.beat_rocking(scn, 22.0)
+    assert slow.own < 0.0 < slow.term  # the rocking's own yaw restores, the term's diverges
+    assert slow.net < 0.0 < fast.net
+    assert roll_control.beat_rocking(scn, 22.0, k_pr_share=0.0).net < 0.0
+    assert fast.rocking / slow.rocking == pytest.approx((22.0 / 14.6) ** 2, rel=0.25)

@@ -32,6 +32,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from . import kernel as K
 from .memo import Recent
 from .params import DEG, Phase, Scenario
@@ -165,3 +167,94 @@ def complete(scn: Scenario, km: K.KernelModel) -> None:
     km.p[K.P_K_PHI], km.p[K.P_K_ROLLRATE], km.p[K.P_DT_MAX] = d.k_phi, d.k_p, d.twist_max
     km.p[K.P_K_BETA], km.p[K.P_K_YAWRATE], km.p[K.P_DZ_MAX] = d.k_beta, d.k_r, d.sweep_max
     km.p[K.P_K_ROLLYAW], km.p[K.P_YAW_SCHED] = d.k_pr, d.beat_ratio
+
+
+@dataclass(frozen=True)
+class BeatRocking:
+    """The beat's roll rocking in a sideslip and the beat-mean yaw it rectifies, per rad of
+    sideslip, at one airspeed and the full beat (``beat_rocking``)."""
+
+    speed: float  # m/s
+    rocking: float  # rad/s rms of roll rate per rad of sideslip
+    sweep: float  # rad rms of the damper's roll-rate term's sweep per rad of sideslip
+    n_beta: float  # N m/rad, the bird's beat-mean N_beta
+    stiffness: float  # N m/rad, the damper's beat-mean N_s k_beta (scheduled to the beat)
+    own: float  # N m/rad, mean(N_p(t) p(t)): the rocking's own adverse yaw (< 0: restoring)
+    term: float  # N m/rad, mean(N_s(t) s(t)) of the roll-rate term's sweep (> 0: diverging)
+
+    @property
+    def net(self) -> float:
+        """The sideslip's beat-mean yaw stiffness, rectified parts in (N m/rad; > 0: it
+        diverges)."""
+        return self.n_beta - self.stiffness + self.own + self.term
+
+
+#: Samples a wingbeat of ``beat_rocking``'s periodic solution.
+ROCKING_SAMPLES = 100
+
+
+def beat_rocking(scn: Scenario, speed: float, k_pr_share: float = 1.0) -> BeatRocking:
+    """The beat's roll rocking in a sideslip and the yaw it rectifies, for ``scn``'s bird held
+    in the 3-D tunnel at ``speed``, its body angle and first phase (the beating wing), with
+    the yaw damper's gains as designed (``design``), scheduled to the full beat, its
+    roll-rate term times ``k_pr_share`` (docs/model.md, "Why the full beat lets the sideslip
+    stand").
+
+    Over a wingbeat the sideslip's roll moment L_beta(t) swings far about its mean, so in a
+    sideslip beta the bird rocks in roll: the periodic solution of I_xx p' = L_p p +
+    (L_beta(t) - mean) beta (Fourier series; L_p and I_xx beat means).  The rocking's adverse
+    yaw averages to mean(N_p(t) p(t)); the damper's sweep s(t) = -k_pr p(t), in step with the
+    beat, to mean(N_s(t) s(t)), the sweep's yaw N_s(t) swinging with the beat too.  A
+    quasi-linear estimate: the sweep's own periodic roll and the authority's clamp are left
+    out."""
+    from .kernel_sixdof import initial_state6
+    from .tunnel import _held3
+
+    d = design(scn)
+    sc = 1.0 / (1.0 + d.beat_ratio)
+    n = ROCKING_SAMPLES
+    body = scn.initial.body_angle
+    period = 1.0 / scn.beat.frequency
+    times = np.arange(n) * period / n
+
+    def loads(asym: dict[str, float], slip: float = 0.0, p: float = 0.0) -> np.ndarray:
+        km = K.pack_given(_held3(scn, asym))
+        st = initial_state6(
+            1, (scn.initial.position[0], scn.initial.position[1], 0.0), speed, 0.0, body,
+            0.0, 0.0, slip, scn.beat.sweep_secondaries_init, n,
+        )  # fmt: skip
+        st[:, K.S3_P] = p
+        out = np.zeros((n, K.N_F3))
+        K.evaluate6(*km, st, times, np.full(n, body), out)
+        return out
+
+    b, sw, rate = 2.0 * DEG, 1.0 * DEG, 0.2
+    d_b = (loads({}, slip=b) - loads({}, slip=-b)) / (2.0 * b)
+    n_s = (
+        loads({"sweep_left": sw, "sweep_right": -sw})
+        - loads({"sweep_left": -sw, "sweep_right": sw})
+    )[:, K.F3_MY] / (2.0 * sw)
+    d_p = (loads({}, p=rate) - loads({}, p=-rate)) / (2.0 * rate)
+    km0 = K.pack_given(_held3(scn, {}))
+    _, pose, wv = K.wing_table(
+        km0.p, km0.beat, km0.stations, km0.phases, km0.shoulder, 0, period / n, n - 1
+    )
+    i_xx = float(
+        np.mean([K.inertia_tensor(km0.p, km0.stations, pose[i], wv[i])[0] for i in range(n)])
+    )
+    l_b = d_b[:, K.F3_MX]
+    spec = np.fft.rfft(l_b - l_b.mean())
+    omega = 2.0 * math.pi * scn.beat.frequency * np.arange(spec.size)
+    resp = np.zeros_like(spec)
+    resp[1:] = spec[1:] / (1j * omega[1:] * i_xx - d_p[:, K.F3_MX].mean())
+    p_t = np.fft.irfft(resp, n=n)  # the roll rate's swing per rad of sideslip
+    s_t = -k_pr_share * sc * d.k_pr * p_t
+    return BeatRocking(
+        speed,
+        float(np.sqrt(np.mean(p_t**2))),
+        float(np.sqrt(np.mean(s_t**2))),
+        float(d_b[:, K.F3_MY].mean()),
+        float(n_s.mean()) * sc * d.k_beta,
+        float(np.mean(d_p[:, K.F3_MY] * p_t)),
+        float(np.mean(n_s * s_t)),
+    )
