@@ -321,3 +321,17 @@ def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> 
     assert r["blew_up"] is None, r["blew_up"]
     hold = math.degrees(turning.yaw_authority(turner([(-40.0, 23.0, 0.0)], 1.0), 14.6, 0.0).hold)
     assert abs(r["lateral"]["sideslip_max_deg"]) < 0.8 * hold, r["lateral"]
+
+
+def test_a_climbing_course_at_the_full_beat_no_longer_runs_wide() -> None:
+    """Course 1 of the benchmark's +-45 deg / +-10 deg row (seed 1): energy control beats
+    fully for the climb ahead, the bird speeds up to 22 m/s and, with the yaw damper's
+    roll-rate term reading the beat's rocking, the sideslip stood at 15 deg and the turns ran
+    wide: 21.2, 74.6 and 168.7 m off (docs/model.md, "Why a climb makes the turns miss").
+    With the share of the rocking that the damper does not read above the design speed
+    ("The rocking taken out from the wing's own phase") it passes 7.8, 3.9 and 1.5 m off."""
+    targets = [[-65.85, 24.81, 17.29], [-111.55, 25.47, 64.4], [-136.59, 38.74, 155.18]]
+    f = fly(eagle3d(targets, duration=24.5, speed=14.586, lateral="course"))
+    misses = [t.closest_distance for t in f.targets]
+    assert max(misses) < 10.0, misses
+    assert misses[-1] <= 2.0, misses

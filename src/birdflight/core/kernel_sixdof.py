@@ -38,6 +38,7 @@ from .kernel_wing import (
     PO_DEY,
     PO_KAPPA,
     PO_STW,
+    W_BEAT,
     W_CD0,
     W_FLAP,
     W_INERTIA,
@@ -48,7 +49,6 @@ from .kernel_wing import (
     W_YCG,
     held_wing,
     own_wing,
-    wing,
     wing_scratch,
 )
 from .layout import (
@@ -125,6 +125,18 @@ from .layout import (
     P_POLY,
     P_RGAS,
     P_RHO0,
+    P_ROCK_A1,
+    P_ROCK_A2,
+    P_ROCK_A3,
+    P_ROCK_B1,
+    P_ROCK_B2,
+    P_ROCK_B3,
+    P_ROCK_E2,
+    P_ROCK_E4,
+    P_ROCK_E7,
+    P_ROCK_S1,
+    P_ROCK_S2,
+    P_ROCK_V,
     P_ROLL0,
     P_ROLL_LOOP,
     P_SATT,
@@ -407,6 +419,49 @@ def yaw_damper(beta, r_rate, p_rate, k_beta, k_r, k_pr, dz_max):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def beat_rocking_rate(km_p, wv, airspeed, beta):
+    """The part of the beat's roll rocking in the sideslip ``beta`` that the yaw damper's
+    roll-rate term is not to read, at this instant of the beat (``wv[W_BEAT]``), rad/s: the
+    design speed's rocking per rad of sideslip (``roll_control.rocking``, three harmonics)
+    times beta, times its amplitude at the flap weight over the full beat's (measured at
+    efforts 0.2, 0.4 and 0.7, linear between), times (airspeed / design speed)^2 (the
+    sideslip's roll moment grows with the dynamic pressure), times the share taken out at
+    this airspeed (``roll_control.rocking_schedule``: 0 at the design speed, linear through
+    1.25 and 1.5 times it and on, within 0 and 1); 0 where none was measured (a held first
+    phase) (docs/model.md, "The rocking taken out from the wing's own phase")."""
+    p = km_p
+    v0 = p[P_ROCK_V]
+    if v0 <= 0.0 or airspeed <= v0:
+        return 0.0
+    x = (airspeed / v0 - 1.0) / 0.25  # 0 at the design speed, 1 at 1.25 times, 2 at 1.5
+    share = (
+        p[P_ROCK_S1] * x if x <= 1.0 else p[P_ROCK_S1] + (p[P_ROCK_S2] - p[P_ROCK_S1]) * (x - 1.0)
+    )
+    share = min(max(share, 0.0), 1.0)
+    if share == 0.0:
+        return 0.0
+    w = min(max(wv[W_FLAP], 0.0), 1.0)
+    if w <= 0.2:
+        amp = p[P_ROCK_E2] * w / 0.2
+    elif w <= 0.4:
+        amp = p[P_ROCK_E2] + (p[P_ROCK_E4] - p[P_ROCK_E2]) * (w - 0.2) / 0.2
+    elif w <= 0.7:
+        amp = p[P_ROCK_E4] + (p[P_ROCK_E7] - p[P_ROCK_E4]) * (w - 0.4) / 0.3
+    else:
+        amp = p[P_ROCK_E7] + (1.0 - p[P_ROCK_E7]) * (w - 0.7) / 0.3
+    ph = 2.0 * math.pi * wv[W_BEAT]
+    c1, s1 = math.cos(ph), math.sin(ph)
+    c2, s2 = c1 * c1 - s1 * s1, 2.0 * s1 * c1
+    c3, s3 = c2 * c1 - s2 * s1, s2 * c1 + c2 * s1
+    per_slip = (
+        p[P_ROCK_A1] * c1 + p[P_ROCK_B1] * s1 + p[P_ROCK_A2] * c2 + p[P_ROCK_B2] * s2
+        + p[P_ROCK_A3] * c3 + p[P_ROCK_B3] * s3
+    )  # fmt: skip
+    vr = airspeed / v0
+    return share * amp * vr * vr * beta * per_slip
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def asym_wings(km_p, stations, shoulder, ang, pose_in, wv, pose_r, pose_l, ang_s, dtw_c, dac):
     """Left and right wings that differ (``P_ASYM``): each side's pose from the shared angles
     ``ang`` with its own offsets of dihedral, sweep (both segments) and twist (every section)
@@ -549,10 +604,14 @@ def rates6(
         if p[P_ROLL_LOOP] > 1.5:
             cos_pitch = math.sqrt(r00 * r00 + r20 * r20)
             r_turn = -p[P_G] * math.sin(roll) * cos_pitch / max(airspeed, 1.0)
+        # Its roll-rate term reads the roll rate less a share of the beat's rocking in this
+        # sideslip: in step with the beat, that rocking's sweep yaws the bird on average away
+        # from the wind, more than the damper holds above the design speed (docs/model.md,
+        # "The rocking taken out from the wing's own phase").
         dac = yaw_damper(
             beta,
             wy - r_turn,
-            wx,
+            wx - beat_rocking_rate(km_p, wv, airspeed, beta),
             sc * p[P_K_BETA],
             sc * p[P_K_YAWRATE],
             sc * p[P_K_ROLLYAW],
@@ -955,10 +1014,10 @@ def evaluate6(km_p, beat, stations, phases, keys, turb, shoulder, states, times,
         aw = asym_scratch(n_st)
         for b in range(c, n, n_chunks):
             s = states[b]
-            wing(
-                km_p, beat, stations, phases, shoulder, times[b], s[S_ZC], s[S_DZC], 1.0, 0.0,
-                ang, work, twist, pose, wv,
-            )  # fmt: skip
+            # (under energy control, P_EFFORT, the state's own effort; else the full beat)
+            held_wing(
+                km_p, beat, stations, phases, shoulder, s, times[b], ang, work, twist, pose, wv
+            )
             pose_into(km_p, keys, s, times[b], kp)
             rates6(
                 km_p, stations, shoulder, keys, turb, s, setpoints[b], 1.0, times[b], ang, pose,
@@ -1049,4 +1108,5 @@ __all__ = [
     "simulate6_serial",
     "simulate_bird6",
     "yaw_damper",
+    "beat_rocking_rate",
 ]

@@ -17,7 +17,7 @@ from numba import njit
 from .control import MODEL_SWEEP
 from .geometry import ST_MASS, ST_R, ST_SEG, wing_pose_of
 from .jit import FASTMATH, borrow, keep
-from .kinematics import PH_CD0, blended, phase_index, wing_motion
+from .kinematics import PH_CD0, beat_clock, blended, phase_index, wing_motion
 from .layout import (
     P_EFFORT,
     P_IBH,
@@ -35,11 +35,13 @@ from .layout import (
 # Per-instant wing quantities shared by all birds of a batch (unless the sweep model makes them
 # depend on each bird's state): flap weight, stroke, Cd0, phase, cg, inertia, segment cosines,
 # and the sines and cosines of the two dihedrals (sin beta_s, cos beta_s, sin beta_p, cos beta_p
-# from W_TRIG on), which the sweep model's birds share.
+# from W_TRIG on), which the sweep model's birds share; then where the beat is, T / P from 0 at
+# the downstroke's start to 1 (the yaw damper's rocking, ``kernel_sixdof.beat_rocking_rate``).
 W_FLAP, W_STROKE, W_CD0, W_PHASE, W_XCG, W_YCG, W_INERTIA, W_CBS, W_CBP, W_CZS, W_CZP = range(11)
 W_TRIG = 11
+W_BEAT = 15
 
-N_WING = 15
+N_WING = 16
 
 #: wing_pose's 17 columns, then the mid-chord point (x, y, z) of each station, then the
 #: feathering's inputs (``section_heave``): its share kappa, the heave velocity h, its rate h',
@@ -149,12 +151,22 @@ def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, eff, deff, ang, wor
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
+def beat_fraction(beat, phases, t):
+    """Where the beat is at time t: T / P, the beat clock within its period (0 at the
+    downstroke's start, ``kinematics.wing_motion``)."""
+    clock = beat_clock(phases, t)
+    period = 1.0 / beat[0]
+    return (clock - period * math.floor(clock / period)) / period
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def wing_angles(beat, phases, t, sweep_model, feather, zc, dzc, eff, deff, ang, work, wv):
     """wing()'s first half: the angles (with the feathering their accelerations, from one
     preamble) into ``ang``, and the beat's weight, stroke, profile drag and phase into ``wv``."""
     flap, stroke = wing_motion(t, beat, phases, sweep_model, zc, dzc, eff, deff, ang, work, feather)
     cd0, _ = blended(phases, t, PH_CD0)
     wv[W_FLAP], wv[W_STROKE], wv[W_CD0], wv[W_PHASE] = flap, stroke, cd0, phase_index(phases, t)
+    wv[W_BEAT] = beat_fraction(beat, phases, t)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -307,7 +319,7 @@ def wing_table(km_p, beat, stations, phases, shoulder, i0, dt, n_steps):
             for j in range(n_st):
                 for q in range(N_POSE):
                     pose_i[j, q] = pose_prev[j, q]
-            for q in range(W_XCG, N_WING):
+            for q in range(W_XCG, W_BEAT):  # (the beat's place is wing_angles')
                 wv_i[q] = wv_prev[q]
         else:
             wing_from_angles(km_p, beat, stations, shoulder, ang_i, twist, pose_i, wv_i)
@@ -320,9 +332,10 @@ def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
     """The sweep model's shared part of wing() at steps i0, i0 + 1, ...: the wing angles and rates
     with the sweep control at 0; the cos and sin of each station's twist (J, 2); and the flap
     weight, stroke, Cd0 and phase (``wv`` columns W_FLAP to W_PHASE), then the sines and
-    cosines of the two dihedrals (from W_TRIG on).  The angles are affine in the control: a
-    bird's zeta_s and zeta_p are the table's plus zc, their rates the table's plus dzc
-    (``kinematics.wing_motion``); the dihedrals and the twist do not depend on it."""
+    cosines of the two dihedrals (from W_TRIG on) and the beat's place (W_BEAT).  The angles
+    are affine in the control: a bird's zeta_s and zeta_p are the table's plus zc, their rates
+    the table's plus dzc (``kinematics.wing_motion``); the dihedrals and the twist do not
+    depend on it."""
     n_t = n_steps + 1
     n_st = stations.shape[0]
     ang_tab = np.zeros((n_t, N_ANG))
@@ -355,6 +368,7 @@ def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
         wv_b[i, W_CD0], wv_b[i, W_PHASE] = cd0, phase_index(phases, t)
         wv_b[i, W_TRIG], wv_b[i, W_TRIG + 1] = sbs, cbs
         wv_b[i, W_TRIG + 2], wv_b[i, W_TRIG + 3] = sbp, cbp
+        wv_b[i, W_BEAT] = beat_fraction(beat, phases, t)
     keep(scratch)
     return ang_tab, tw_tab, wv_tab
 
@@ -371,7 +385,7 @@ def sweep_wing(km_p, stations, shoulder, ang_row, tw_row, wv_row, zc, dzc, ang, 
     ang[9] += dzc
     for q in range(W_XCG):
         wv[q] = wv_row[q]
-    for q in range(W_TRIG, W_TRIG + 4):  # the dihedrals' sines and cosines
+    for q in range(W_TRIG, N_WING):  # the dihedrals' sines and cosines, the beat's place
         wv[q] = wv_row[q]
     wing_body(km_p, stations, shoulder, ang, pose, wv, tw_row, False)
 

@@ -248,6 +248,38 @@ PARAMS: tuple[Slot, ...] = (
     Slot(
         "P_DZ_MAX", "sweep authority", "rad", "Greatest differential sweep the yaw damper commands"
     ),
+    Slot(
+        "P_ROCK_V",
+        "rocking's speed",
+        "m/s",
+        "Yaw damper: the airspeed the beat's roll rocking in a sideslip was measured at (0: none, a held wing)",
+    ),
+    Slot(
+        "P_ROCK_A1",
+        "rocking, cos 1",
+        "1/s",
+        "The beat's roll rocking per rad of sideslip over the beat clock (roll_control.rocking): its first harmonic's cosine part",
+    ),
+    Slot("P_ROCK_B1", "rocking, sin 1", "1/s", "The rocking's first harmonic, sine part"),
+    Slot("P_ROCK_A2", "rocking, cos 2", "1/s", "The rocking's second harmonic, cosine part"),
+    Slot("P_ROCK_B2", "rocking, sin 2", "1/s", "The rocking's second harmonic, sine part"),
+    Slot("P_ROCK_A3", "rocking, cos 3", "1/s", "The rocking's third harmonic, cosine part"),
+    Slot("P_ROCK_B3", "rocking, sin 3", "1/s", "The rocking's third harmonic, sine part"),
+    Slot(
+        "P_ROCK_E2",
+        "rocking at effort 0.2",
+        "1",
+        "The rocking's amplitude at effort 0.2 over the full beat's",
+    ),
+    Slot("P_ROCK_E4", "rocking at effort 0.4", "1", "The same at effort 0.4"),
+    Slot("P_ROCK_E7", "rocking at effort 0.7", "1", "The same at effort 0.7"),
+    Slot(
+        "P_ROCK_S1",
+        "rocking taken out, 1.25 V",
+        "1",
+        "The share of the rocking the yaw damper's roll-rate term does not read at 1.25 times the design speed (0 at it; roll_control.rocking_schedule)",
+    ),
+    Slot("P_ROCK_S2", "rocking taken out, 1.5 V", "1", "The same at 1.5 times the design speed"),
 )
 
 #: The rigid body's further state in 3-D (``P_SIXDOF``), kept after the planar ``N_STATE``
@@ -424,6 +456,18 @@ P_K_YAWRATE = 83
 P_K_ROLLYAW = 84
 P_YAW_SCHED = 85
 P_DZ_MAX = 86
+P_ROCK_V = 87
+P_ROCK_A1 = 88
+P_ROCK_B1 = 89
+P_ROCK_A2 = 90
+P_ROCK_B2 = 91
+P_ROCK_A3 = 92
+P_ROCK_B3 = 93
+P_ROCK_E2 = 94
+P_ROCK_E4 = 95
+P_ROCK_E7 = 96
+P_ROCK_S1 = 97
+P_ROCK_S2 = 98
 
 S3_Z = 10
 S3_VZ = 11

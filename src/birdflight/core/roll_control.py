@@ -30,6 +30,7 @@ putting the sweep authority at a reference sideslip.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,6 +83,12 @@ class RollDesign:
     omega_yaw: float  # rad/s, the yaw damper's closed loop
     damping_yaw: float  # 1
     beat_ratio: float  # 1, the beating wing's N_s over the held wing's, less 1
+    # The beat's roll rocking per rad of sideslip at the design speed, its first three
+    # harmonics over the beat clock (a1, b1, a2, b2, a3, b3 in 1/s; ``rocking``); all 0 for
+    # a held first phase, which does not rock.
+    rocking: tuple[float, ...]
+    rocking_amplitudes: tuple[float, ...]  # 1, at ROCKING_EFFORTS, over the full beat's
+    rocking_shares: tuple[float, ...]  # 1, taken out at ROCKING_SPEEDS times the speed
 
     def step(self, n: int = 4001, t_end: float = 4.0) -> tuple[float, float]:
         """Rise time (10 % to 90 %, s) and overshoot (fraction) of the designed linear loop's
@@ -149,10 +156,16 @@ def _design(scn: Scenario) -> RollDesign:
     k_r = max(0.0, (2.0 * DAMPING * omega_y * dy.i_yy + dy.n_r) / dy.n_sweep)
     zeta_y = (dy.n_sweep * k_r - dy.n_r) / (2.0 * omega_y * dy.i_yy)
     k_pr = dy.n_p / dy.n_sweep  # the roll rate's adverse yaw, cancelled
+    rock: tuple[float, ...] = (0.0,) * (2 * ROCKING_HARMONICS)
+    amps: tuple[float, ...] = (0.0,) * len(ROCKING_EFFORTS)
+    shares: tuple[float, ...] = (0.0,) * len(ROCKING_SPEEDS)
+    if ph.mode != "glide":  # a beating first phase rocks (``rocking``)
+        rock = rocking(scn, v)
+        amps, shares = rocking_schedule(scn, v, k_beta, k_pr, beat_ratio)
     return RollDesign(
         v, d.i_xx, d.l_twist, d.l_p, d.n_twist, k_phi, k_p, TWIST_AUTHORITY, omega, zeta,
         dy.i_yy, dy.n_sweep, dy.n_beta, dy.n_r, dy.n_p, k_beta, k_r, k_pr, SWEEP_AUTHORITY,
-        omega_y, zeta_y, beat_ratio,
+        omega_y, zeta_y, beat_ratio, rock, amps, shares,
     )  # fmt: skip
 
 
@@ -167,6 +180,10 @@ def complete(scn: Scenario, km: K.KernelModel) -> None:
     km.p[K.P_K_PHI], km.p[K.P_K_ROLLRATE], km.p[K.P_DT_MAX] = d.k_phi, d.k_p, d.twist_max
     km.p[K.P_K_BETA], km.p[K.P_K_YAWRATE], km.p[K.P_DZ_MAX] = d.k_beta, d.k_r, d.sweep_max
     km.p[K.P_K_ROLLYAW], km.p[K.P_YAW_SCHED] = d.k_pr, d.beat_ratio
+    km.p[K.P_ROCK_V] = d.speed if any(d.rocking) else 0.0
+    km.p[K.P_ROCK_A1 : K.P_ROCK_B3 + 1] = d.rocking
+    km.p[K.P_ROCK_E2], km.p[K.P_ROCK_E4], km.p[K.P_ROCK_E7] = d.rocking_amplitudes
+    km.p[K.P_ROCK_S1], km.p[K.P_ROCK_S2] = d.rocking_shares
 
 
 @dataclass(frozen=True)
@@ -207,27 +224,16 @@ def beat_rocking(scn: Scenario, speed: float, k_pr_share: float = 1.0) -> BeatRo
     beat, to mean(N_s(t) s(t)), the sweep's yaw N_s(t) swinging with the beat too.  A
     quasi-linear estimate: the sweep's own periodic roll and the authority's clamp are left
     out."""
-    from .kernel_sixdof import initial_state6
-    from .tunnel import _held3
-
     d = design(scn)
-    sc = 1.0 / (1.0 + d.beat_ratio)
-    n = ROCKING_SAMPLES
-    body = scn.initial.body_angle
-    period = 1.0 / scn.beat.frequency
-    times = np.arange(n) * period / n
+    return _beat_rocking(scn, speed, d.k_beta, d.k_pr, d.beat_ratio, k_pr_share)
 
-    def loads(asym: dict[str, float], slip: float = 0.0, p: float = 0.0) -> np.ndarray:
-        km = K.pack_given(_held3(scn, asym))
-        st = initial_state6(
-            1, (scn.initial.position[0], scn.initial.position[1], 0.0), speed, 0.0, body,
-            0.0, 0.0, slip, scn.beat.sweep_secondaries_init, n,
-        )  # fmt: skip
-        st[:, K.S3_P] = p
-        out = np.zeros((n, K.N_F3))
-        K.evaluate6(*km, st, times, np.full(n, body), out)
-        return out
 
+def _beat_rocking(
+    scn: Scenario, speed: float, k_beta: float, k_pr: float, beat_ratio: float, share: float
+) -> BeatRocking:
+    """``beat_rocking`` with the damper's gains given (the design's own, while it is made)."""
+    sc = 1.0 / (1.0 + beat_ratio)
+    loads = _beat_loads(scn, speed)
     b, sw, rate = 2.0 * DEG, 1.0 * DEG, 0.2
     d_b = (loads({}, slip=b) - loads({}, slip=-b)) / (2.0 * b)
     n_s = (
@@ -235,26 +241,132 @@ def beat_rocking(scn: Scenario, speed: float, k_pr_share: float = 1.0) -> BeatRo
         - loads({"sweep_left": -sw, "sweep_right": sw})
     )[:, K.F3_MY] / (2.0 * sw)
     d_p = (loads({}, p=rate) - loads({}, p=-rate)) / (2.0 * rate)
-    km0 = K.pack_given(_held3(scn, {}))
-    _, pose, wv = K.wing_table(
-        km0.p, km0.beat, km0.stations, km0.phases, km0.shoulder, 0, period / n, n - 1
-    )
-    i_xx = float(
-        np.mean([K.inertia_tensor(km0.p, km0.stations, pose[i], wv[i])[0] for i in range(n)])
-    )
-    l_b = d_b[:, K.F3_MX]
-    spec = np.fft.rfft(l_b - l_b.mean())
-    omega = 2.0 * math.pi * scn.beat.frequency * np.arange(spec.size)
-    resp = np.zeros_like(spec)
-    resp[1:] = spec[1:] / (1j * omega[1:] * i_xx - d_p[:, K.F3_MX].mean())
-    p_t = np.fft.irfft(resp, n=n)  # the roll rate's swing per rad of sideslip
-    s_t = -k_pr_share * sc * d.k_pr * p_t
+    p_t = _rocking_rate(scn, d_b[:, K.F3_MX], float(d_p[:, K.F3_MX].mean()))
+    s_t = -share * sc * k_pr * p_t
     return BeatRocking(
         speed,
         float(np.sqrt(np.mean(p_t**2))),
         float(np.sqrt(np.mean(s_t**2))),
         float(d_b[:, K.F3_MY].mean()),
-        float(n_s.mean()) * sc * d.k_beta,
+        float(n_s.mean()) * sc * k_beta,
         float(np.mean(d_p[:, K.F3_MY] * p_t)),
         float(np.mean(n_s * s_t)),
     )
+
+
+#: Harmonics of the beat kept in the rocking the yaw damper takes off (``rocking``).
+ROCKING_HARMONICS = 3
+
+
+def _beat_loads(scn: Scenario, speed: float, effort: float = 1.0) -> Callable[..., np.ndarray]:
+    """The body-frame loads (``kernel.N_F3``) of ``scn``'s bird held in the 3-D tunnel at
+    ``speed``, its body angle and first phase, at ROCKING_SAMPLES instants over one wingbeat,
+    beating at ``effort`` (energy control's share of the full beat): a function of the wing
+    offsets ``asym``, the sideslip and the roll rate."""
+    from .kernel_sixdof import initial_state6
+    from .tunnel import _held3
+
+    n = ROCKING_SAMPLES
+    body = scn.initial.body_angle
+    times = np.arange(n) / (n * scn.beat.frequency)
+
+    def loads(asym: dict[str, float], slip: float = 0.0, p: float = 0.0) -> np.ndarray:
+        km = K.pack_given(_held3(scn, asym))
+        if effort != 1.0:
+            km.p[K.P_EFFORT] = 1.0  # the held wing beats at the state's effort
+        st = initial_state6(
+            1, (scn.initial.position[0], scn.initial.position[1], 0.0), speed, 0.0, body,
+            0.0, 0.0, slip, scn.beat.sweep_secondaries_init, n,
+        )  # fmt: skip
+        st[:, K.S3_P] = p
+        st[:, K.S_EFF] = effort
+        out = np.zeros((n, K.N_F3))
+        K.evaluate6(*km, st, times, np.full(n, body), out)
+        return out
+
+    return loads
+
+
+def _rocking_rate(scn: Scenario, l_beta: np.ndarray, l_p: float) -> np.ndarray:
+    """The periodic roll rate (rad/s per rad of sideslip) of I_xx p' = L_p p + (L_beta(t) -
+    its mean) beta over one wingbeat (Fourier series), ``l_beta`` sampled at ROCKING_SAMPLES
+    instants of it, I_xx the beat mean of the bird's roll inertia."""
+    from .tunnel import _held3
+
+    n = l_beta.size
+    km = K.pack_given(_held3(scn, {}))
+    _, pose, wv = K.wing_table(
+        km.p, km.beat, km.stations, km.phases, km.shoulder, 0, 1.0 / (n * scn.beat.frequency),
+        n - 1,
+    )  # fmt: skip
+    i_xx = float(
+        np.mean([K.inertia_tensor(km.p, km.stations, pose[i], wv[i])[0] for i in range(n)])
+    )
+    spec = np.fft.rfft(l_beta - l_beta.mean())
+    omega = 2.0 * math.pi * scn.beat.frequency * np.arange(spec.size)
+    resp = np.zeros_like(spec)
+    resp[1:] = spec[1:] / (1j * omega[1:] * i_xx - l_p)
+    return np.fft.irfft(resp, n=n)
+
+
+def rocking(scn: Scenario, speed: float) -> tuple[float, ...]:
+    """The beat's roll rocking in a sideslip, per rad of it, at ``speed`` (``beat_rocking``'s
+    periodic roll rate): its first ROCKING_HARMONICS harmonics over the beat clock, (a1, b1,
+    a2, b2, ...) with p(T) = sum a_k cos(2 pi k T / P) + b_k sin(2 pi k T / P), T from the
+    downstroke's start (docs/model.md, "The rocking taken out from the wing's own phase").
+
+    The yaw damper's roll-rate term is there to cancel the adverse yaw of the roll rate the
+    bank servo commands; the beat's rocking is not that, and its sweep in step with the beat
+    rectifies into a yaw away from the wind.  The kernel takes a share of this rocking
+    (``rocking_schedule``), scaled to the sideslip, the flap weight and (airspeed / speed)^2,
+    off the roll rate the term reads (``kernel_sixdof.beat_rocking_rate``)."""
+    p_t = _rocking_at(scn, speed, 1.0)
+    phase = 2.0 * math.pi * np.arange(p_t.size) / p_t.size
+    out: list[float] = []
+    for k in range(1, ROCKING_HARMONICS + 1):
+        out += [2.0 * float(np.mean(p_t * np.cos(k * phase)))]
+        out += [2.0 * float(np.mean(p_t * np.sin(k * phase)))]
+    return tuple(out)
+
+
+def _rocking_at(scn: Scenario, speed: float, effort: float) -> np.ndarray:
+    """The beat's periodic roll rate per rad of sideslip at ``speed`` and ``effort``
+    (``_rocking_rate`` over ROCKING_SAMPLES instants of a wingbeat)."""
+    loads = _beat_loads(scn, speed, effort)
+    b, rate = 2.0 * DEG, 0.2
+    l_b = ((loads({}, slip=b) - loads({}, slip=-b)) / (2.0 * b))[:, K.F3_MX]
+    l_p = float(((loads({}, p=rate) - loads({}, p=-rate)) / (2.0 * rate))[:, K.F3_MX].mean())
+    return _rocking_rate(scn, l_b, l_p)
+
+
+#: The efforts at which the rocking's amplitude is measured against the full beat's
+#: (``rocking_schedule``), and the speeds, as multiples of the design speed, at which the
+#: share of it taken out is set.
+ROCKING_EFFORTS = (0.2, 0.4, 0.7)
+ROCKING_SPEEDS = (1.25, 1.5)
+
+
+def rocking_schedule(
+    scn: Scenario, speed: float, k_beta: float, k_pr: float, beat_ratio: float
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """How much of the rocking the yaw damper's roll-rate term is not to read: the rocking's
+    rms amplitude at each of ROCKING_EFFORTS over the full beat's (the damper scales the
+    design speed's waveform by it, interpolated in the flap weight), and at each of
+    ROCKING_SPEEDS times the design ``speed`` the share taken out.
+
+    The share holds the sideslip's net beat-mean yaw stiffness (``BeatRocking.net``) at the
+    design speed's value: with the share sigma taken out, the rectified term is (1 - sigma)
+    of its whole, so sigma = (net(V) - net(V_design)) / term(V), within 0 and 1.  At the
+    design speed none is taken out, and the damper is the one designed (there the rocking's
+    reply helps the turns: docs/model.md, "The rocking taken out from the wing's own
+    phase"); above it, as much as the rectified yaw has grown."""
+    full = float(np.sqrt(np.mean(_rocking_at(scn, speed, 1.0) ** 2)))
+    amps = tuple(
+        float(np.sqrt(np.mean(_rocking_at(scn, speed, e) ** 2))) / full for e in ROCKING_EFFORTS
+    )
+    net0 = _beat_rocking(scn, speed, k_beta, k_pr, beat_ratio, 1.0).net
+    shares = []
+    for f in ROCKING_SPEEDS:
+        r = _beat_rocking(scn, f * speed, k_beta, k_pr, beat_ratio, 1.0)
+        shares.append(min(max((r.net - net0) / r.term, 0.0), 1.0) if r.term > 0.0 else 0.0)
+    return amps, tuple(shares)
