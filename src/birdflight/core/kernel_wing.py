@@ -17,7 +17,7 @@ from numba import njit
 from .control import MODEL_SWEEP
 from .geometry import ST_MASS, ST_R, ST_SEG, wing_pose_of
 from .jit import FASTMATH, borrow, keep
-from .kinematics import PH_CD0, beat_clock, blended, phase_index, wing_motion
+from .kinematics import PH_CD0, blended, phase_index, wing_motion
 from .layout import (
     P_EFFORT,
     P_IBH,
@@ -36,7 +36,8 @@ from .layout import (
 # depend on each bird's state): flap weight, stroke, Cd0, phase, cg, inertia, segment cosines,
 # and the sines and cosines of the two dihedrals (sin beta_s, cos beta_s, sin beta_p, cos beta_p
 # from W_TRIG on), which the sweep model's birds share; then where the beat is, T / P from 0 at
-# the downstroke's start to 1 (the yaw damper's rocking, ``kernel_sixdof.beat_rocking_rate``).
+# the downstroke's start to 1 (``kinematics.wing_motion``; the yaw damper's rocking,
+# ``kernel_sixdof.beat_rocking_rate``).
 W_FLAP, W_STROKE, W_CD0, W_PHASE, W_XCG, W_YCG, W_INERTIA, W_CBS, W_CBP, W_CZS, W_CZP = range(11)
 W_TRIG = 11
 W_BEAT = 15
@@ -151,22 +152,15 @@ def wing(km_p, beat, stations, phases, shoulder, t, zc, dzc, eff, deff, ang, wor
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def beat_fraction(beat, phases, t):
-    """Where the beat is at time t: T / P, the beat clock within its period (0 at the
-    downstroke's start, ``kinematics.wing_motion``)."""
-    clock = beat_clock(phases, t)
-    period = 1.0 / beat[0]
-    return (clock - period * math.floor(clock / period)) / period
-
-
-@njit(cache=True, fastmath=FASTMATH, inline="always")
 def wing_angles(beat, phases, t, sweep_model, feather, zc, dzc, eff, deff, ang, work, wv):
     """wing()'s first half: the angles (with the feathering their accelerations, from one
     preamble) into ``ang``, and the beat's weight, stroke, profile drag and phase into ``wv``."""
-    flap, stroke = wing_motion(t, beat, phases, sweep_model, zc, dzc, eff, deff, ang, work, feather)
+    flap, stroke, place = wing_motion(
+        t, beat, phases, sweep_model, zc, dzc, eff, deff, ang, work, feather
+    )
     cd0, _ = blended(phases, t, PH_CD0)
     wv[W_FLAP], wv[W_STROKE], wv[W_CD0], wv[W_PHASE] = flap, stroke, cd0, phase_index(phases, t)
-    wv[W_BEAT] = beat_fraction(beat, phases, t)
+    wv[W_BEAT] = place
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -358,7 +352,9 @@ def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
         ang_i = ang_b[i]
         # (with the feathering the accelerations too, with zc = 0: a bird's w' zc' term is
         # left out)
-        flap, stroke = wing_motion(t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_i, work, feather)
+        flap, stroke, place = wing_motion(
+            t, beat, phases, True, 0.0, 0.0, 1.0, 0.0, ang_i, work, feather
+        )
         sbs, cbs = math.sin(ang_i[0]), math.cos(ang_i[0])
         sbp, cbp = math.sin(ang_i[1]), math.cos(ang_i[1])
         wing_pose_of(ang_i, sbs, cbs, sbp, cbp, stations, shoulder, pose)
@@ -368,7 +364,7 @@ def angle_table(beat, phases, stations, shoulder, i0, dt, n_steps):
         wv_b[i, W_CD0], wv_b[i, W_PHASE] = cd0, phase_index(phases, t)
         wv_b[i, W_TRIG], wv_b[i, W_TRIG + 1] = sbs, cbs
         wv_b[i, W_TRIG + 2], wv_b[i, W_TRIG + 3] = sbp, cbp
-        wv_b[i, W_BEAT] = beat_fraction(beat, phases, t)
+        wv_b[i, W_BEAT] = place
     keep(scratch)
     return ang_tab, tw_tab, wv_tab
 

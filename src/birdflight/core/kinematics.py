@@ -226,7 +226,7 @@ def wing_motion(
     out: np.ndarray,
     work: np.ndarray,
     accel: bool,
-) -> tuple[float, int]:
+) -> tuple[float, int, float]:
     """Wing angles and their time rates at time ``t``, with flight phases blended in, and
     (``accel``: the feathering, whose rate is their only user) the dihedrals' and sweeps'
     second time derivatives.
@@ -246,7 +246,8 @@ def wing_motion(
 
     Fills ``out`` with the angles and their rates (order of ``beat_angles``) and, with
     ``accel``, the accelerations in ``out[12:16]``; ``out`` and the scratch ``work`` are (16,)
-    with ``accel``, else (12,).  Returns the flap weight w and the stroke (0 none, 1 down, 2 up).
+    with ``accel``, else (12,).  Returns the flap weight w, the stroke (0 none, 1 down, 2 up)
+    and where the beat is, T / P (0 at the downstroke's start, below 1).
     """
     P = 1.0 / beat[0]
     k = phase_index(phases, t)
@@ -294,4 +295,4 @@ def wing_motion(
     stroke = 0
     if w > 0.5:
         stroke = 1 if T <= beat[1] * P else 2
-    return w, stroke
+    return w, stroke, T / P
