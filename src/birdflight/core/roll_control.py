@@ -160,8 +160,9 @@ def _design(scn: Scenario) -> RollDesign:
     amps: tuple[float, ...] = (0.0,) * len(ROCKING_EFFORTS)
     shares: tuple[float, ...] = (0.0,) * len(ROCKING_SPEEDS)
     if ph.mode != "glide":  # a beating first phase rocks (``rocking``)
-        rock = rocking(scn, v)
-        amps, shares = rocking_schedule(scn, v, k_beta, k_pr, beat_ratio)
+        full = _rocking_at(scn, v, 1.0)
+        rock = rocking(full)
+        amps, shares = rocking_schedule(scn, v, k_beta, k_pr, beat_ratio, full)
     return RollDesign(
         v, d.i_xx, d.l_twist, d.l_p, d.n_twist, k_phi, k_p, TWIST_AUTHORITY, omega, zeta,
         dy.i_yy, dy.n_sweep, dy.n_beta, dy.n_r, dy.n_p, k_beta, k_r, k_pr, SWEEP_AUTHORITY,
@@ -234,13 +235,12 @@ def _beat_rocking(
     """``beat_rocking`` with the damper's gains given (the design's own, while it is made)."""
     sc = 1.0 / (1.0 + beat_ratio)
     loads = _beat_loads(scn, speed)
-    b, sw, rate = 2.0 * DEG, 1.0 * DEG, 0.2
-    d_b = (loads({}, slip=b) - loads({}, slip=-b)) / (2.0 * b)
+    sw = 1.0 * DEG
+    d_b, d_p = _slip_and_rate(loads)
     n_s = (
         loads({"sweep_left": sw, "sweep_right": -sw})
         - loads({"sweep_left": -sw, "sweep_right": sw})
     )[:, K.F3_MY] / (2.0 * sw)
-    d_p = (loads({}, p=rate) - loads({}, p=-rate)) / (2.0 * rate)
     p_t = _rocking_rate(scn, d_b[:, K.F3_MX], float(d_p[:, K.F3_MX].mean()))
     s_t = -share * sc * k_pr * p_t
     return BeatRocking(
@@ -287,6 +287,15 @@ def _beat_loads(scn: Scenario, speed: float, effort: float = 1.0) -> Callable[..
     return loads
 
 
+def _slip_and_rate(loads: Callable[..., np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The loads' derivatives over the beat (``_beat_loads``) per rad of sideslip and per
+    rad/s of roll rate, by central differences of 2 deg and 0.2 rad/s."""
+    b, rate = 2.0 * DEG, 0.2
+    d_b = (loads({}, slip=b) - loads({}, slip=-b)) / (2.0 * b)
+    d_p = (loads({}, p=rate) - loads({}, p=-rate)) / (2.0 * rate)
+    return d_b, d_p
+
+
 def _rocking_rate(scn: Scenario, l_beta: np.ndarray, l_p: float) -> np.ndarray:
     """The periodic roll rate (rad/s per rad of sideslip) of I_xx p' = L_p p + (L_beta(t) -
     its mean) beta over one wingbeat (Fourier series), ``l_beta`` sampled at ROCKING_SAMPLES
@@ -309,18 +318,18 @@ def _rocking_rate(scn: Scenario, l_beta: np.ndarray, l_p: float) -> np.ndarray:
     return np.fft.irfft(resp, n=n)
 
 
-def rocking(scn: Scenario, speed: float) -> tuple[float, ...]:
-    """The beat's roll rocking in a sideslip, per rad of it, at ``speed`` (``beat_rocking``'s
-    periodic roll rate): its first ROCKING_HARMONICS harmonics over the beat clock, (a1, b1,
-    a2, b2, ...) with p(T) = sum a_k cos(2 pi k T / P) + b_k sin(2 pi k T / P), T from the
-    downstroke's start (docs/model.md, "The rocking taken out from the wing's own phase").
+def rocking(p_t: np.ndarray) -> tuple[float, ...]:
+    """The beat's roll rocking in a sideslip, per rad of it (``_rocking_at``, the periodic roll
+    rate of ``beat_rocking`` sampled over one beat from the downstroke's start): its first
+    ROCKING_HARMONICS harmonics over the beat clock, (a1, b1, a2, b2, ...) with
+    p(T) = sum a_k cos(2 pi k T / P) + b_k sin(2 pi k T / P) (docs/model.md, "The rocking
+    taken out from the wing's own phase").
 
     The yaw damper's roll-rate term is there to cancel the adverse yaw of the roll rate the
     bank servo commands; the beat's rocking is not that, and its sweep in step with the beat
     rectifies into a yaw away from the wind.  The kernel takes a share of this rocking
     (``rocking_schedule``), scaled to the sideslip, the flap weight and (airspeed / speed)^2,
     off the roll rate the term reads (``kernel_sixdof.beat_rocking_rate``)."""
-    p_t = _rocking_at(scn, speed, 1.0)
     phase = 2.0 * math.pi * np.arange(p_t.size) / p_t.size
     out: list[float] = []
     for k in range(1, ROCKING_HARMONICS + 1):
@@ -332,11 +341,8 @@ def rocking(scn: Scenario, speed: float) -> tuple[float, ...]:
 def _rocking_at(scn: Scenario, speed: float, effort: float) -> np.ndarray:
     """The beat's periodic roll rate per rad of sideslip at ``speed`` and ``effort``
     (``_rocking_rate`` over ROCKING_SAMPLES instants of a wingbeat)."""
-    loads = _beat_loads(scn, speed, effort)
-    b, rate = 2.0 * DEG, 0.2
-    l_b = ((loads({}, slip=b) - loads({}, slip=-b)) / (2.0 * b))[:, K.F3_MX]
-    l_p = float(((loads({}, p=rate) - loads({}, p=-rate)) / (2.0 * rate))[:, K.F3_MX].mean())
-    return _rocking_rate(scn, l_b, l_p)
+    d_b, d_p = _slip_and_rate(_beat_loads(scn, speed, effort))
+    return _rocking_rate(scn, d_b[:, K.F3_MX], float(d_p[:, K.F3_MX].mean()))
 
 
 #: The efforts at which the rocking's amplitude is measured against the full beat's
@@ -347,12 +353,18 @@ ROCKING_SPEEDS = (1.25, 1.5)
 
 
 def rocking_schedule(
-    scn: Scenario, speed: float, k_beta: float, k_pr: float, beat_ratio: float
+    scn: Scenario,
+    speed: float,
+    k_beta: float,
+    k_pr: float,
+    beat_ratio: float,
+    full: np.ndarray,
 ) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """How much of the rocking the yaw damper's roll-rate term is not to read: the rocking's
-    rms amplitude at each of ROCKING_EFFORTS over the full beat's (the damper scales the
-    design speed's waveform by it, interpolated in the flap weight), and at each of
-    ROCKING_SPEEDS times the design ``speed`` the share taken out.
+    rms amplitude at each of ROCKING_EFFORTS over the full beat's (``full``: ``_rocking_at``
+    the design speed and the full beat; the damper scales that waveform by it, interpolated
+    in the flap weight), and at each of ROCKING_SPEEDS times the design ``speed`` the share
+    taken out.
 
     The share holds the sideslip's net beat-mean yaw stiffness (``BeatRocking.net``) at the
     design speed's value: with the share sigma taken out, the rectified term is (1 - sigma)
@@ -360,9 +372,9 @@ def rocking_schedule(
     design speed none is taken out, and the damper is the one designed (there the rocking's
     reply helps the turns: docs/model.md, "The rocking taken out from the wing's own
     phase"); above it, as much as the rectified yaw has grown."""
-    full = float(np.sqrt(np.mean(_rocking_at(scn, speed, 1.0) ** 2)))
+    rms = float(np.sqrt(np.mean(full**2)))
     amps = tuple(
-        float(np.sqrt(np.mean(_rocking_at(scn, speed, e) ** 2))) / full for e in ROCKING_EFFORTS
+        float(np.sqrt(np.mean(_rocking_at(scn, speed, e) ** 2))) / rms for e in ROCKING_EFFORTS
     )
     net0 = _beat_rocking(scn, speed, k_beta, k_pr, beat_ratio, 1.0).net
     shares = []
