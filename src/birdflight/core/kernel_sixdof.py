@@ -418,6 +418,13 @@ def yaw_damper(beta, r_rate, p_rate, k_beta, k_r, k_pr, dz_max):
     return min(max(-k_beta * beta - k_r * r_rate - k_pr * p_rate, -dz_max), dz_max)
 
 
+#: The flap weights at which the design measures the rocking's amplitude (P_ROCK_E2, E4, E7;
+#: ``roll_control.rocking_schedule``), and the speeds, as multiples of the design speed, at
+#: which it sets the share taken out (P_ROCK_S1, S2).
+ROCKING_EFFORTS = (0.2, 0.4, 0.7)
+ROCKING_SPEEDS = (1.25, 1.5)
+
+
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def beat_rocking_rate(km_p, wv, airspeed, beta):
     """The part of the beat's roll rocking in the sideslip ``beta`` that the yaw damper's
@@ -433,22 +440,24 @@ def beat_rocking_rate(km_p, wv, airspeed, beta):
     v0 = p[P_ROCK_V]
     if v0 <= 0.0 or airspeed <= v0:
         return 0.0
-    x = (airspeed / v0 - 1.0) / 0.25  # 0 at the design speed, 1 at 1.25 times, 2 at 1.5
-    share = (
-        p[P_ROCK_S1] * x if x <= 1.0 else p[P_ROCK_S1] + (p[P_ROCK_S2] - p[P_ROCK_S1]) * (x - 1.0)
-    )
+    v1, v2 = ROCKING_SPEEDS
+    x = (airspeed / v0 - 1.0) / (v1 - 1.0)  # 0 at the design speed, 1 at v1 times it
+    s1, s2 = p[P_ROCK_S1], p[P_ROCK_S2]
+    share = s1 * x if x <= 1.0 else s1 + (s2 - s1) * (x - 1.0) * (v1 - 1.0) / (v2 - v1)
     share = min(max(share, 0.0), 1.0)
     if share == 0.0:
         return 0.0
+    # The amplitude at the flap weight, linear between the measured knots (0 held, 1 full).
+    e1, e2, e3 = ROCKING_EFFORTS
     w = min(max(wv[W_FLAP], 0.0), 1.0)
-    if w <= 0.2:
-        amp = p[P_ROCK_E2] * w / 0.2
-    elif w <= 0.4:
-        amp = p[P_ROCK_E2] + (p[P_ROCK_E4] - p[P_ROCK_E2]) * (w - 0.2) / 0.2
-    elif w <= 0.7:
-        amp = p[P_ROCK_E4] + (p[P_ROCK_E7] - p[P_ROCK_E4]) * (w - 0.4) / 0.3
+    if w <= e1:
+        amp = p[P_ROCK_E2] * w / e1
+    elif w <= e2:
+        amp = p[P_ROCK_E2] + (p[P_ROCK_E4] - p[P_ROCK_E2]) * (w - e1) / (e2 - e1)
+    elif w <= e3:
+        amp = p[P_ROCK_E4] + (p[P_ROCK_E7] - p[P_ROCK_E4]) * (w - e2) / (e3 - e2)
     else:
-        amp = p[P_ROCK_E7] + (1.0 - p[P_ROCK_E7]) * (w - 0.7) / 0.3
+        amp = p[P_ROCK_E7] + (1.0 - p[P_ROCK_E7]) * (w - e3) / (1.0 - e3)
     ph = 2.0 * math.pi * wv[W_BEAT]
     c1, s1 = math.cos(ph), math.sin(ph)
     c2, s2 = c1 * c1 - s1 * s1, 2.0 * s1 * c1
@@ -1109,4 +1118,6 @@ __all__ = [
     "simulate_bird6",
     "yaw_damper",
     "beat_rocking_rate",
+    "ROCKING_EFFORTS",
+    "ROCKING_SPEEDS",
 ]

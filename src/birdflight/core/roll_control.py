@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernel as K
+from . import kernel_sixdof
 from .memo import Recent
 from .params import DEG, Phase, Scenario
 
@@ -347,9 +348,9 @@ def _rocking_at(scn: Scenario, speed: float, effort: float) -> np.ndarray:
 
 #: The efforts at which the rocking's amplitude is measured against the full beat's
 #: (``rocking_schedule``), and the speeds, as multiples of the design speed, at which the
-#: share of it taken out is set.
-ROCKING_EFFORTS = (0.2, 0.4, 0.7)
-ROCKING_SPEEDS = (1.25, 1.5)
+#: share of it taken out is set: the kernel's knots, which interpolate them.
+ROCKING_EFFORTS = kernel_sixdof.ROCKING_EFFORTS
+ROCKING_SPEEDS = kernel_sixdof.ROCKING_SPEEDS
 
 
 def rocking_schedule(
