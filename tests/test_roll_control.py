@@ -19,8 +19,9 @@ from birdflight.scenario import load
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 #: A rolled start is wings level (|roll| < 1 deg, and stays so) within this time (s): five of
-#: the design's roll time constants 1 / (zeta omega_n) = 0.25 s.  Measured: 0.46, 0.50, 0.96
-#: and 0.50 s from 6, 10, 15 and -10 deg.
+#: the design's roll time constants 1 / (zeta omega_n) = 0.25 s.  Measured: 0.22, 0.38, 0.94
+#: and 0.38 s from 6, 10, 15 and -10 deg (0.44, 0.48, 0.94, 0.48 s before the twist's gain
+#: schedule).
 LEVEL_TIME = 1.25
 #: ... and stays within this distance (m) of its starting vertical plane over 6 s (about
 #: 100 m): the roll turns the bird before it levels, a heading of 0.6-1.6 deg that no loop
@@ -86,8 +87,9 @@ def test_without_the_servo_the_rolled_start_does_not_level() -> None:
 def test_bank_step_response_meets_the_design() -> None:
     """A 10 deg bank commanded from wings level: rise time (10 % to 90 %) and overshoot
     against the designed linear loop's (roll_control.RollDesign.step: 0.37 s, 4.6 %).  The
-    flown loop is slower and overshoots more (measured: 0.56 s, 8.8 %, then a slow swing of
-    0.84-1.09 times the command as the turn builds): the design leaves out the sideslip's
+    flown loop is slower and overshoots more (measured: 0.44 s, 7.2 %, then a slow swing of
+    0.85-1.07 times the command as the turn builds; 0.56 s, 8.8 % and 0.84-1.09 before the
+    twist's gain schedule): the design leaves out the sideslip's
     dihedral roll and the yaw damper's sweep, which rolls the bird too."""
     scn = eagle(bank=10 * DEG, duration=3.0)
     rise_d, over_d = roll_control.design(scn).step()
@@ -99,6 +101,40 @@ def test_bank_step_response_meets_the_design() -> None:
     assert rise_d < rise < 2.0 * rise_d
     assert over < over_d + 0.1
     assert abs(phi[t >= 1.0] - 1.0).max() < 0.2  # held within 2 deg of the command
+
+
+def test_the_servo_banks_a_full_beat_climb_as_fast_as_the_cruise(monkeypatch) -> None:
+    """The twist rolls the beating wing less than the held one (tunnel, eagle at 20 m/s:
+    L_delta 0.43 times the held wing's at the full beat), so the design schedules the gains
+    up above the beat weight of cruise (roll_control._twist_schedule).  A 15 deg bank
+    commanded in a climb toward a target 37 m up, 130 m ahead (effort at the full beat):
+    with the schedule the roll reaches 90 % of the command within twice the design's rise
+    time (measured: 0.32 s; first beat's mean roll 9.1 deg); without it, never in 3 s
+    (measured: at most 69 %; first beat's mean 6.0 deg).  Neither holds the bank past the
+    first second of this climb (beat-mean roll -6 and -14 deg by 3 s: docs/model.md)."""
+    d = eagle(bank=15 * DEG, duration=3.0).model_dump()
+    d["targets"] = [(-130.0, 60.0)]
+    scn = Scenario.model_validate(d)
+    des = roll_control.design(scn)
+    assert -0.8 < des.twist_ratio < -0.3  # the beat halves the twist's roll, about
+    assert 0.2 < des.twist_weight < 0.6  # the cruise beats at part effort
+    rise_d, _ = des.step()
+
+    def reached(scn: Scenario) -> tuple[float, float]:
+        """The time roll first reaches 90 % of the command, and the first beat's mean roll
+        over the command."""
+        rec = fly(scn).rec
+        t, phi = rec[:, 0], rolls(rec) / (15 * DEG)
+        first = phi[t <= 1.0 / scn.beat.frequency].mean()
+        return (float(t[np.argmax(phi >= 0.9)]) if phi.max() >= 0.9 else math.inf), first
+
+    t90, first = reached(scn)
+    assert t90 < 2.0 * rise_d, t90
+    monkeypatch.setattr(roll_control, "_twist_schedule", lambda scn, beat, held: (0.0, 1.0))
+    monkeypatch.setattr(roll_control, "_DESIGNS", type(roll_control._DESIGNS)(32))
+    t90_off, first_off = reached(scn)
+    assert t90_off == math.inf
+    assert first_off < first - 0.1, (first_off, first)
 
 
 def test_a_shipped_course_flown_in_3d_with_a_roll_upset_still_passes_its_targets() -> None:

@@ -323,6 +323,32 @@ def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> 
     assert abs(r["lateral"]["sideslip_max_deg"]) < 0.8 * hold, r["lateral"]
 
 
+def test_the_sideslip_sets_a_floor_under_the_effort(monkeypatch) -> None:
+    """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 84: energy control
+    brakes on the last leg and the held wing's sweep lets the sideslip build from 3 to 41 deg
+    in 4.5 s, wings level; the beat then comes on and the bird rolls over (measured: 81 deg
+    of sideslip, 141 deg of roll, a blow-up).  With the effort's floor
+    (``TurnControl.yaw_floor``) the beat's stronger sweep holds it within 9.6 deg (measured),
+    and the flight goes on to its last target (1.59 m against 24.8 m)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "user_courses.py"
+    spec = importlib.util.spec_from_file_location("user_courses", path)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    job = ("moment", 10.0, 84, "energy", [], [], 3, 45.0)
+    r = bench.fly_course(job)
+    hold = math.degrees(turning.yaw_authority(turner([(-40.0, 23.0, 0.0)], 1.0), 14.6, 0.0).hold)
+    assert r["blew_up"] is None, r["blew_up"]
+    assert abs(r["lateral"]["sideslip_max_deg"]) < 0.8 * hold, r["lateral"]
+    assert r["misses_m"][-1] < 2.0
+    monkeypatch.setattr(turning, "YAW_PRIORITY", False)
+    off = bench.fly_course(job)
+    assert abs(off["lateral"]["sideslip_max_deg"]) > hold
+    assert off["blew_up"] is not None
+
+
 def test_a_climbing_course_at_the_full_beat_no_longer_runs_wide() -> None:
     """Course 1 of the benchmark's +-45 deg / +-10 deg row (seed 1): energy control beats
     fully for the climb ahead, the bird speeds up to 22 m/s and, with the yaw damper's

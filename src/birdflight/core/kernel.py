@@ -264,6 +264,8 @@ from .layout import (
     P_ROCK_V,
     P_ROLL0,
     P_ROLL_LOOP,
+    P_ROLL_SCHED,
+    P_ROLL_WREF,
     P_SATT,
     P_SIGMA,
     P_SIXDOF,
@@ -582,6 +584,8 @@ __all__ = [
     "P_ROCK_E7",
     "P_ROCK_S1",
     "P_ROCK_S2",
+    "P_ROLL_SCHED",
+    "P_ROLL_WREF",
     "P_YAW_SCHED",
     "P_K_ROLLYAW",
 ]

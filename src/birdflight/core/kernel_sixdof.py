@@ -139,6 +139,8 @@ from .layout import (
     P_ROCK_V,
     P_ROLL0,
     P_ROLL_LOOP,
+    P_ROLL_SCHED,
+    P_ROLL_WREF,
     P_SATT,
     P_SIGMA,
     P_STALL,
@@ -597,7 +599,12 @@ def rates6(
     dac = 0.0
     if roll_loop:  # the bank servo twists the wings apart (its roll: euler_angles's)
         roll = math.atan2(-r12, r11)
-        dtw_c = bank_servo(roll, wx, p[P_BANK], p[P_K_PHI], p[P_K_ROLLRATE], p[P_DT_MAX])
+        # The twist rolls a beating wing less than a held one (L_delta in proportion to
+        # 1 + x w): above the beat weight of cruise the gains grow as its roll falls, so a
+        # climb banks as fast as the cruise (roll_control._twist_schedule).
+        xs = p[P_ROLL_SCHED]
+        fs = max(1.0, (1.0 + p[P_ROLL_WREF] * xs) / (1.0 + wv[W_FLAP] * xs))
+        dtw_c = bank_servo(roll, wx, p[P_BANK], fs * p[P_K_PHI], fs * p[P_K_ROLLRATE], p[P_DT_MAX])
         # The yaw damper sweeps one wing back and the other forward: the sideslip (air from
         # the right positive, atan2(-u_z, |u_plane|)) and the yaw rate taken off.
         beta = math.atan2(-ubz, u_pl)

@@ -280,6 +280,18 @@ PARAMS: tuple[Slot, ...] = (
         "The share of the rocking the yaw damper's roll-rate term does not read at 1.25 times the design speed (0 at it; roll_control.rocking_schedule)",
     ),
     Slot("P_ROCK_S2", "rocking taken out, 1.5 V", "1", "The same at 1.5 times the design speed"),
+    Slot(
+        "P_ROLL_SCHED",
+        "twist's beat ratio",
+        "1",
+        "The beating wing's roll per differential twist over the held wing's, less 1: the bank servo's gains are scheduled by it (roll_control._twist_schedule; 0 for none)",
+    ),
+    Slot(
+        "P_ROLL_WREF",
+        "bank servo's cruise weight",
+        "1",
+        "The beat weight of level flight at the design speed: above it the bank servo's gains grow as the twist's roll falls",
+    ),
 )
 
 #: The rigid body's further state in 3-D (``P_SIXDOF``), kept after the planar ``N_STATE``
@@ -468,6 +480,8 @@ P_ROCK_E4 = 95
 P_ROCK_E7 = 96
 P_ROCK_S1 = 97
 P_ROCK_S2 = 98
+P_ROLL_SCHED = 99
+P_ROLL_WREF = 100
 
 S3_Z = 10
 S3_VZ = 11

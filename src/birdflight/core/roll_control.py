@@ -84,6 +84,8 @@ class RollDesign:
     omega_yaw: float  # rad/s, the yaw damper's closed loop
     damping_yaw: float  # 1
     beat_ratio: float  # 1, the beating wing's N_s over the held wing's, less 1
+    twist_ratio: float  # 1, the beating wing's L_delta over the held wing's, less 1
+    twist_weight: float  # 1, the beat weight of level flight at the design speed
     # The beat's roll rocking per rad of sideslip at the design speed, its first three
     # harmonics over the beat clock (a1, b1, a2, b2, a3, b3 in 1/s; ``rocking``); all 0 for
     # a held first phase, which does not rock.
@@ -137,6 +139,7 @@ def _design(scn: Scenario) -> RollDesign:
     dh = d if ph.mode == "glide" else lateral_derivatives(held, v, scn.initial.body_angle)
     dy = dh if dh.n_sweep < d.n_sweep else d
     beat_ratio = d.n_sweep / dh.n_sweep - 1.0 if dy is dh and ph.mode != "glide" else 0.0
+    twist_ratio, twist_weight = _twist_schedule(scn, d.l_twist, dh.l_twist)
     if d.l_twist <= 0.0:
         raise ValueError(
             f"the bank servo needs differential twist to roll the bird: the tunnel measured "
@@ -167,8 +170,28 @@ def _design(scn: Scenario) -> RollDesign:
     return RollDesign(
         v, d.i_xx, d.l_twist, d.l_p, d.n_twist, k_phi, k_p, TWIST_AUTHORITY, omega, zeta,
         dy.i_yy, dy.n_sweep, dy.n_beta, dy.n_r, dy.n_p, k_beta, k_r, k_pr, SWEEP_AUTHORITY,
-        omega_y, zeta_y, beat_ratio, rock, amps, shares,
+        omega_y, zeta_y, beat_ratio, twist_ratio, twist_weight, rock, amps, shares,
     )  # fmt: skip
+
+
+def _twist_schedule(scn: Scenario, l_beat: float, l_held: float) -> tuple[float, float]:
+    """The bank servo's gain schedule (docs/model.md, "Roll control"): the twist's roll
+    L_delta(w) = L_held (1 + x w) at beat weight w, with x = L_beat / L_held - 1 from the
+    tunnel, and the weight w_ref of level flight at the design speed, where energy control
+    cruises.  Above w_ref the kernel scales the gains by L_delta(w_ref) / L_delta(w), so a
+    climb at the full beat banks as fast as the cruise does.  (0, 1) when nothing moves the
+    weight (a held first phase, or no energy control: the bird beats at 1 throughout), and
+    for the sweep model, whose 3-D flights the faster bank made worse (docs/model.md)."""
+    ph = scn.phases[0]
+    c = scn.control
+    if ph.mode == "glide" or c.search != "energy" or c.model != "moment" or l_held <= 0.0:
+        return 0.0, 1.0
+    from .energy import trim_table
+
+    level = trim_table(scn).level(scn.initial.speed)
+    if level is None:  # no level flight at the design speed: no cruise weight to hold
+        return 0.0, 1.0
+    return l_beat / l_held - 1.0, level[1]
 
 
 def complete(scn: Scenario, km: K.KernelModel) -> None:
@@ -186,6 +209,7 @@ def complete(scn: Scenario, km: K.KernelModel) -> None:
     km.p[K.P_ROCK_A1 : K.P_ROCK_B3 + 1] = d.rocking
     km.p[K.P_ROCK_E2], km.p[K.P_ROCK_E4], km.p[K.P_ROCK_E7] = d.rocking_amplitudes
     km.p[K.P_ROCK_S1], km.p[K.P_ROCK_S2] = d.rocking_shares
+    km.p[K.P_ROLL_SCHED], km.p[K.P_ROLL_WREF] = d.twist_ratio, d.twist_weight
 
 
 @dataclass(frozen=True)

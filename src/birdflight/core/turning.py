@@ -234,6 +234,10 @@ def yaw_authority(
     return YawAuthority(moment, hold, 0.5 * moment / cost, saturates)
 
 
+#: Whether the sideslip sets a floor under the effort (``TurnControl.yaw_floor``).
+YAW_PRIORITY = True
+
+
 class TurnControl:
     """Energy control of a 3-D flight along a ground track, with bank-to-turn (module text).
 
@@ -278,6 +282,20 @@ class TurnControl:
         #: Per cycle: (X, arc length s, bank limit, bank command, eta, L1, sideslip, the bank
         #: L1 asked), SI and radians.
         self.log: list[tuple[float, ...]] = []
+
+    def yaw_floor(self, beta: float) -> float:
+        """The least effort at sideslip ``beta`` (docs/model.md, "Turns"): the held wing's
+        sweep yaws the finless bird 1 + (beat ratio) times less than the full beat's, and a
+        braked wing let a sideslip past the damper's authority build to a roll-over.  Past the
+        held wing's saturating sideslip the beat weight rises to the one whose damper
+        saturates at ``beta``, up to the full beat; -1 (no floor) below it or while the
+        phase holds the wing."""
+        ratio = self.servo.beat_ratio
+        if not YAW_PRIORITY or ratio <= 0.0 or self.scn.phases[0].mode != "flap":
+            return -1.0
+        # yaw_authority's saturating sideslip, REFERENCE_SIDESLIP (1 + w ratio), at beta
+        w = (abs(beta) / REFERENCE_SIDESLIP - 1.0) / ratio
+        return min(w, 1.0) if w > 0.0 else -1.0
 
     def airspeed(self, state: np.ndarray) -> float:
         wx, wy = self.scn.wind.velocity
@@ -349,8 +367,9 @@ class TurnControl:
         # with it, to wings level at half the sideslip the sweep holds: the path then turns no
         # faster than the nose follows.  And the bank changes no faster than the damper covers
         # the roll rate's adverse yaw and the turn's yaw rate with half its authority.
-        auth = yaw_authority(self.scn, v, effort, self.servo)
         beta = sideslip(state, self.scn.wind.velocity)
+        effort = max(effort, self.yaw_floor(beta))
+        auth = yaw_authority(self.scn, v, effort, self.servo)
         lag = beta if asked >= 0.0 else -beta
         if lag > auth.saturates:
             span = max(0.5 * auth.hold - auth.saturates, 1e-6)
