@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -265,11 +266,8 @@ def test_eagle_turns_flies_its_square() -> None:
     assert np.abs(sideslip(f)).max() < SIDESLIP
 
 
-def test_level_3d_courses_with_45_deg_turns_work() -> None:
-    """A small version of ``benchmarks/user_courses.py --dims 3 --angles 0 --turn 45`` (100
-    courses measured 96 % working): its first 12 courses, measured 11 of 12 (12 of 12 before the
-    yaw-authority limits of TurnControl; course 2 now passes its first target 2.2 m off), at least
-    11."""
+def user_courses() -> Any:
+    """``benchmarks/user_courses.py`` as a module: its ``fly_course`` flies one course."""
     import importlib.util
 
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "user_courses.py"
@@ -277,6 +275,15 @@ def test_level_3d_courses_with_45_deg_turns_work() -> None:
     assert spec is not None and spec.loader is not None
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
+    return bench
+
+
+def test_level_3d_courses_with_45_deg_turns_work() -> None:
+    """A small version of ``benchmarks/user_courses.py --dims 3 --angles 0 --turn 45`` (100
+    courses measured 96 % working): its first 12 courses, measured 11 of 12 (12 of 12 before the
+    yaw-authority limits of TurnControl; course 2 now passes its first target 2.2 m off), at least
+    11."""
+    bench = user_courses()
     rows = [bench.fly_course(("moment", 0.0, s, "energy", [], [], 3, 45.0)) for s in range(12)]
     assert all(len(r["targets"][0]) == 3 for r in rows)
     assert sum(r["works"] for r in rows) >= 11, [r["misses_m"] for r in rows]
@@ -310,13 +317,7 @@ def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> 
     into its first turn energy control brakes and the wing is held, where the sweep holds
     16 deg of sideslip.  Without the authority limits it built 40 deg of sideslip and tumbled
     at 12.4 s; with them the sideslip stayed within 11.8 deg (measured), no blow-up."""
-    import importlib.util
-
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "user_courses.py"
-    spec = importlib.util.spec_from_file_location("user_courses", path)
-    assert spec is not None and spec.loader is not None
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = user_courses()
     r = bench.fly_course(("moment", 10.0, 4, "energy", [], [], 3, 45.0))
     assert r["blew_up"] is None, r["blew_up"]
     hold = math.degrees(turning.yaw_authority(turner([(-40.0, 23.0, 0.0)], 1.0), 14.6, 0.0).hold)
@@ -330,13 +331,7 @@ def test_the_sideslip_sets_a_floor_under_the_effort(monkeypatch) -> None:
     of sideslip, 141 deg of roll, a blow-up).  With the effort's floor
     (``TurnControl.yaw_floor``) the beat's stronger sweep holds it within 9.6 deg (measured),
     and the flight goes on to its last target (1.59 m against 24.8 m)."""
-    import importlib.util
-
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "user_courses.py"
-    spec = importlib.util.spec_from_file_location("user_courses", path)
-    assert spec is not None and spec.loader is not None
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = user_courses()
     job = ("moment", 10.0, 84, "energy", [], [], 3, 45.0)
     r = bench.fly_course(job)
     hold = math.degrees(turning.yaw_authority(turner([(-40.0, 23.0, 0.0)], 1.0), 14.6, 0.0).hold)
