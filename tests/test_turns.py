@@ -338,7 +338,7 @@ def test_the_sideslip_sets_a_floor_under_the_effort(monkeypatch) -> None:
     assert r["blew_up"] is None, r["blew_up"]
     assert abs(r["lateral"]["sideslip_max_deg"]) < 0.8 * hold, r["lateral"]
     assert r["misses_m"][-1] < 2.0
-    monkeypatch.setattr(turning, "YAW_PRIORITY", False)
+    monkeypatch.setattr(turning.TurnControl, "yaw_floor", lambda self, beta: -1.0)
     off = bench.fly_course(job)
     assert abs(off["lateral"]["sideslip_max_deg"]) > hold
     assert off["blew_up"] is not None

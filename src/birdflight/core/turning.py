@@ -234,10 +234,6 @@ def yaw_authority(
     return YawAuthority(moment, hold, 0.5 * moment / cost, saturates)
 
 
-#: Whether the sideslip sets a floor under the effort (``TurnControl.yaw_floor``).
-YAW_PRIORITY = True
-
-
 class TurnControl:
     """Energy control of a 3-D flight along a ground track, with bank-to-turn (module text).
 
@@ -291,7 +287,7 @@ class TurnControl:
         saturates at ``beta``, up to the full beat; -1 (no floor) below it or while the
         phase holds the wing."""
         ratio = self.servo.beat_ratio
-        if not YAW_PRIORITY or ratio <= 0.0 or self.scn.phases[0].mode != "flap":
+        if ratio <= 0.0 or self.scn.phases[0].mode != "flap":
             return -1.0
         # yaw_authority's saturating sideslip, REFERENCE_SIDESLIP (1 + w ratio), at beta
         w = (abs(beta) / REFERENCE_SIDESLIP - 1.0) / ratio
