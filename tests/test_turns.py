@@ -137,7 +137,8 @@ def test_two_and_three_element_targets_on_the_plane_fly_the_same() -> None:
 # --- Course control by bank-to-turn (control.lateral = "course") ---------------------------
 
 #: Largest sideslip (rad) in the turn toward a target 60 m ahead and 40 m aside: measured
-#: 6.39 deg (in the roll-in; 4.88 deg on the course with a 90 deg turn).
+#: 6.87 deg (in the roll-in; 4.83 deg on the course with a 90 deg turn; 7.06 and 4.89 deg
+#: without the twist's gain schedule and the effort's floor).
 SIDESLIP = math.radians(8.0)
 
 
@@ -177,7 +178,7 @@ def test_a_target_to_the_side_is_passed_within_2_m(side_flights, side: int) -> N
     assert t.reached and t.closest_distance <= 2.0, t
     phi = side * rolls(f)
     # It banked into the turn (right wing down, positive, for a target on the right) up to
-    # about the limit: measured 28.1 deg, the servo's overshoot within 5 deg of it.
+    # about the limit: measured 30.4 deg, the servo's overshoot within 5 deg of it.
     assert phi.max() > math.radians(20.0)
     assert phi.max() <= turning.BANK_CAP + math.radians(5.0)
     # ... and went where it was told: to the side of the target, not straight on.
@@ -199,7 +200,8 @@ def test_the_turn_is_coordinated(side_flights) -> None:
 
 def test_a_course_with_a_90_deg_turn_passes_both_targets() -> None:
     """100 m straight on, then 100 m to the right: the track turns 45 deg before the corner
-    and 45 deg after it.  Measured: 0.80 and 0.67 m."""
+    and 45 deg after it.  Measured: 0.81 and 0.63 m (0.80 and 0.65 m without the twist's gain
+    schedule and the effort's floor)."""
     f = fly(turner([(-80.0, 23.0, 0.0), (-80.0, 23.0, -100.0)], duration=15.0))
     assert [t.reached for t in f.targets] == [True, True], f.targets
     assert max(t.closest_distance for t in f.targets) <= 2.0
@@ -254,7 +256,7 @@ def test_the_bank_limit_comes_from_the_wing() -> None:
 
 def test_eagle_turns_flies_its_square() -> None:
     """scenarios/eagle_turns.toml: four right turns of 90 deg on a 140 m square, every corner
-    passed within 2 m (measured 1.07, 0.53, 0.79 and 0.11 m), banked right into each turn,
+    passed within 2 m (measured 1.09, 0.57, 0.79 and 0.11 m), banked right into each turn,
     at its height and speed."""
     f = fly(load(SCENARIOS / "eagle_turns.toml"))
     assert [t.reached for t in f.targets] == [True] * 4, f.targets
@@ -316,7 +318,8 @@ def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> 
     """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 4: descending
     into its first turn energy control brakes and the wing is held, where the sweep holds
     16 deg of sideslip.  Without the authority limits it built 40 deg of sideslip and tumbled
-    at 12.4 s; with them the sideslip stayed within 11.8 deg (measured), no blow-up."""
+    at 12.4 s; with them the sideslip stayed within 11.8 deg (measured; 9.3 deg on
+    2026-12-24), no blow-up."""
     bench = user_courses()
     r = bench.fly_course(("moment", 10.0, 4, "energy", [], [], 3, 45.0))
     assert r["blew_up"] is None, r["blew_up"]
@@ -350,7 +353,8 @@ def test_a_climbing_course_at_the_full_beat_no_longer_runs_wide() -> None:
     roll-rate term reading the beat's rocking, the sideslip stood at 15 deg and the turns ran
     wide: 21.2, 74.6 and 168.7 m off (docs/model.md, "Why a climb makes the turns miss").
     With the share of the rocking that the damper does not read above the design speed
-    ("The rocking taken out from the wing's own phase") it passes 7.8, 3.9 and 1.5 m off."""
+    ("The rocking taken out from the wing's own phase") it passes 7.8, 3.9 and 1.5 m off
+    (7.45, 4.17 and 1.54 m with the twist's gain schedule and the effort's floor)."""
     targets = [[-65.85, 24.81, 17.29], [-111.55, 25.47, 64.4], [-136.59, 38.74, 155.18]]
     f = fly(eagle3d(targets, duration=24.5, speed=14.586, lateral="course"))
     misses = [t.closest_distance for t in f.targets]
