@@ -13,6 +13,7 @@ import pytest
 from birdflight.core import kernel as K
 from birdflight.core import roll_control
 from birdflight.core.flight import fly
+from birdflight.core.memo import Recent
 from birdflight.core.params import DEG, Scenario
 from birdflight.scenario import load
 
@@ -131,7 +132,7 @@ def test_the_servo_banks_a_full_beat_climb_as_fast_as_the_cruise(monkeypatch) ->
     t90, first = reached(scn)
     assert t90 < 2.0 * rise_d, t90
     monkeypatch.setattr(roll_control, "_twist_schedule", lambda scn, beat, held: (0.0, 1.0))
-    monkeypatch.setattr(roll_control, "_DESIGNS", type(roll_control._DESIGNS)(32))
+    monkeypatch.setattr(roll_control, "_DESIGNS", Recent(32))  # no cached design
     t90_off, first_off = reached(scn)
     assert t90_off == math.inf
     assert first_off < first - 0.1, (first_off, first)

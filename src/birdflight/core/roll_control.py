@@ -139,7 +139,6 @@ def _design(scn: Scenario) -> RollDesign:
     dh = d if ph.mode == "glide" else lateral_derivatives(held, v, scn.initial.body_angle)
     dy = dh if dh.n_sweep < d.n_sweep else d
     beat_ratio = d.n_sweep / dh.n_sweep - 1.0 if dy is dh and ph.mode != "glide" else 0.0
-    twist_ratio, twist_weight = _twist_schedule(scn, d.l_twist, dh.l_twist)
     if d.l_twist <= 0.0:
         raise ValueError(
             f"the bank servo needs differential twist to roll the bird: the tunnel measured "
@@ -160,6 +159,7 @@ def _design(scn: Scenario) -> RollDesign:
     k_r = max(0.0, (2.0 * DAMPING * omega_y * dy.i_yy + dy.n_r) / dy.n_sweep)
     zeta_y = (dy.n_sweep * k_r - dy.n_r) / (2.0 * omega_y * dy.i_yy)
     k_pr = dy.n_p / dy.n_sweep  # the roll rate's adverse yaw, cancelled
+    twist_ratio, twist_weight = _twist_schedule(scn, d.l_twist, dh.l_twist)
     rock: tuple[float, ...] = (0.0,) * (2 * ROCKING_HARMONICS)
     amps: tuple[float, ...] = (0.0,) * len(ROCKING_EFFORTS)
     shares: tuple[float, ...] = (0.0,) * len(ROCKING_SPEEDS)
