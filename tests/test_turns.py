@@ -17,6 +17,7 @@ from birdflight.core import targeting, turning
 from birdflight.core.energy import EnergyControl
 from birdflight.core.flight import fly
 from birdflight.core.params import Scenario
+from birdflight.core.roll_control import design
 from birdflight.export import flightdir
 from birdflight.scenario import ScenarioError, load, loads
 
@@ -328,23 +329,47 @@ def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> 
 
 
 def test_the_sideslip_sets_a_floor_under_the_effort(monkeypatch) -> None:
-    """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 84: energy control
-    brakes on the last leg and the held wing's sweep lets the sideslip build from 3 to 41 deg
-    in 4.5 s, wings level; the beat then comes on and the bird rolls over (measured: 81 deg
-    of sideslip, 141 deg of roll, a blow-up).  With the effort's floor
-    (``TurnControl.yaw_floor``) the beat's stronger sweep holds it within 9.6 deg (measured),
-    and the flight goes on to its last target (1.59 m against 24.8 m)."""
+    """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 17: without the
+    effort's floor (``TurnControl.yaw_floor``) the held wing's sweep lets the sideslip build
+    on a braked leg until the bird rolls over (measured: 60 deg of sideslip, 150 deg of
+    roll, the last target missed by 10.1 m).  With it the beat's stronger sweep holds the
+    sideslip within 7.0 deg and the roll within 26 deg (measured), and the last target is
+    passed 0.39 m off.  (Course 84 showed this before the effort's cap in a turn; with the
+    cap it no longer rolls over without the floor.)"""
     bench = user_courses()
-    job = ("moment", 10.0, 84, "energy", [], [], 3, 45.0)
+    job = ("moment", 10.0, 17, "energy", [], [], 3, 45.0)
     r = bench.fly_course(job)
     hold = math.degrees(turning.yaw_authority(turner([(-40.0, 23.0, 0.0)], 1.0), 14.6, 0.0).hold)
     assert r["blew_up"] is None, r["blew_up"]
     assert abs(r["lateral"]["sideslip_max_deg"]) < 0.8 * hold, r["lateral"]
+    assert abs(r["lateral"]["roll_max_deg"]) < 60.0, r["lateral"]
     assert r["misses_m"][-1] < 2.0
     monkeypatch.setattr(turning.TurnControl, "yaw_floor", lambda self, beta: -1.0)
     off = bench.fly_course(job)
     assert abs(off["lateral"]["sideslip_max_deg"]) > hold
-    assert off["blew_up"] is not None
+    assert abs(off["lateral"]["roll_max_deg"]) > 90.0, off["lateral"]
+
+
+def test_the_effort_is_capped_where_the_beat_weakens_the_roll(monkeypatch) -> None:
+    """Course 24 of the +-45 deg / +-10 deg row climbs at the full beat through a gentle left
+    turn.  Uncapped, the bank servo lost the bank it was asked for and the path stopped
+    following it: the heading turned 1.8-3.9 deg/s where g tan(phi) / V of its beat-mean
+    roll gave 10-12 (measured), and the bird passed P1 and P2 11.8 and 28.8 m wide.  With the
+    effort capped where the twist's roll authority falls to half the held wing's
+    (``TurnControl.effort_cap``: 0.81 for the eagle) all four targets are passed within 1 m
+    (measured 0.96, 0.99, 0.62, 0.10 m)."""
+    bench = user_courses()
+    job = ("moment", 10.0, 24, "energy", [], [], 3, 45.0)
+    scn = turner([(-40.0, 23.0, 0.0)], 1.0)
+    cap = turning.TurnControl(scn, EnergyControl(scn)).effort_cap
+    x = design(scn).twist_ratio
+    assert 1.0 + x * cap == pytest.approx(turning.TWIST_SHARE)
+    assert 0.5 < cap < 1.0
+    r = bench.fly_course(job)
+    assert r["works"], r["misses_m"]
+    monkeypatch.setattr(turning, "TWIST_SHARE", 0.0)  # no cap: (0 - 1) / x > 1
+    off = bench.fly_course(job)
+    assert max(off["misses_m"]) > 5.0, off["misses_m"]
 
 
 def test_a_climbing_course_at_the_full_beat_no_longer_runs_wide() -> None:
@@ -354,7 +379,8 @@ def test_a_climbing_course_at_the_full_beat_no_longer_runs_wide() -> None:
     wide: 21.2, 74.6 and 168.7 m off (docs/model.md, "Why a climb makes the turns miss").
     With the share of the rocking that the damper does not read above the design speed
     ("The rocking taken out from the wing's own phase") it passes 7.8, 3.9 and 1.5 m off
-    (7.45, 4.17 and 1.54 m with the twist's gain schedule and the effort's floor)."""
+    (7.45, 4.17 and 1.54 m with the twist's gain schedule and the effort's floor; 2.50, 1.07
+    and 0.98 m with the effort's cap in a turn)."""
     targets = [[-65.85, 24.81, 17.29], [-111.55, 25.47, 64.4], [-136.59, 38.74, 155.18]]
     f = fly(eagle3d(targets, duration=24.5, speed=14.586, lateral="course"))
     misses = [t.closest_distance for t in f.targets]

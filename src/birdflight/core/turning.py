@@ -49,6 +49,9 @@ BANK_CAP = REFERENCE_ROLL
 
 #: L1 of the lateral guidance in units of V tau_path (``TurnControl``).
 L1_PATH_TIMES = 3.0
+#: The least share of the held wing's roll authority (its differential twist's L_delta) the
+#: beat may leave the bank servo while the bird steers (``TurnControl.effort_cap``).
+TWIST_SHARE = 0.5
 
 
 def _unit(x: float, z: float) -> tuple[float, float]:
@@ -275,6 +278,13 @@ class TurnControl:
         self.bank = 0.0
         self.limit = 0.0
         self.servo = design(scn)  # the bank servo's and yaw damper's derivatives and gains
+        # The most effort while steering: the twist rolls the beating wing 1 + x w times as
+        # hard as the held one (x = L_beat / L_held - 1, w the beat weight: the servo's gain
+        # schedule, roll_control._twist_schedule).  Past the weight where that falls to
+        # TWIST_SHARE, a full-beat climb lost the bank and the path stopped following it
+        # (docs/model.md, "Turns", "The effort in a turn").  No cap where the schedule is off.
+        x = self.servo.twist_ratio
+        self.effort_cap = min(1.0, (TWIST_SHARE - 1.0) / x) if x < TWIST_SHARE - 1.0 else 1.0
         #: Per cycle: (X, arc length s, bank limit, bank command, eta, L1, sideslip, the bank
         #: L1 asked), SI and radians.
         self.log: list[tuple[float, ...]] = []
@@ -364,7 +374,7 @@ class TurnControl:
         # faster than the nose follows.  And the bank changes no faster than the damper covers
         # the roll rate's adverse yaw and the turn's yaw rate with half its authority.
         beta = sideslip(state, self.scn.wind.velocity)
-        effort = max(effort, self.yaw_floor(beta))
+        effort = max(min(effort, self.effort_cap), self.yaw_floor(beta))
         auth = yaw_authority(self.scn, v, effort, self.servo)
         lag = beta if asked >= 0.0 else -beta
         if lag > auth.saturates:
