@@ -352,8 +352,8 @@ def test_the_sideslip_sets_a_floor_under_the_effort(monkeypatch) -> None:
 
 def test_the_effort_is_capped_where_the_beat_weakens_the_roll(monkeypatch) -> None:
     """Course 24 of the +-45 deg / +-10 deg row climbs at the full beat through a gentle left
-    turn.  Uncapped, the bank servo lost the bank it was asked for and the path stopped
-    following it: the heading turned 1.8-3.9 deg/s where g tan(phi) / V of its beat-mean
+    turn.  Uncapped, the bird banked to -22 deg (the command at its 30 deg limit) but the path
+    did not follow the bank: the heading turned 1.8-3.9 deg/s where g tan(phi) / V of its beat-mean
     roll gave 10-12 (measured), and the bird passed P1 and P2 11.8 and 28.8 m wide.  With the
     effort capped where the twist's roll authority falls to half the held wing's
     (``TurnControl.effort_cap``: 0.81 for the eagle) all four targets are passed within 1 m

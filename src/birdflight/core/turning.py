@@ -280,9 +280,12 @@ class TurnControl:
         self.servo = design(scn)  # the bank servo's and yaw damper's derivatives and gains
         # The most effort while steering: the twist rolls the beating wing 1 + x w times as
         # hard as the held one (x = L_beat / L_held - 1, w the beat weight: the servo's gain
-        # schedule, roll_control._twist_schedule).  Past the weight where that falls to
-        # TWIST_SHARE, a full-beat climb lost the bank and the path stopped following it
-        # (docs/model.md, "Turns", "The effort in a turn").  No cap where the schedule is off.
+        # schedule, roll_control._twist_schedule); the cap is the weight where that falls to
+        # TWIST_SHARE.  At the full beat the path stopped following the bank: the beating
+        # wing's side force per sideslip is many times the held wing's, and the damper leaves
+        # the climb 7-10 deg of it (docs/model.md, "Turns", "A cap on the effort in a turn").
+        # A weight chosen from the twist's share, not a cure of that.  No cap where the
+        # schedule is off.
         x = self.servo.twist_ratio
         self.effort_cap = min(1.0, (TWIST_SHARE - 1.0) / x) if x < TWIST_SHARE - 1.0 else 1.0
         #: Per cycle: (X, arc length s, bank limit, bank command, eta, L1, sideslip, the bank
