@@ -320,7 +320,7 @@ def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> 
     into its first turn energy control brakes and the wing is held, where the sweep holds
     16 deg of sideslip.  Without the authority limits it built 40 deg of sideslip and tumbled
     at 12.4 s; with them the sideslip stayed within 11.8 deg (measured; 9.3 deg on
-    2026-12-24), no blow-up."""
+    2026-12-24, 8.9 deg with the effort's cap in a turn), no blow-up."""
     bench = user_courses()
     r = bench.fly_course(("moment", 10.0, 4, "energy", [], [], 3, 45.0))
     assert r["blew_up"] is None, r["blew_up"]

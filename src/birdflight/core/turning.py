@@ -287,7 +287,7 @@ class TurnControl:
         # A weight chosen from the twist's share, not a cure of that.  No cap where the
         # schedule is off.
         x = self.servo.twist_ratio
-        self.effort_cap = min(1.0, (TWIST_SHARE - 1.0) / x) if x < TWIST_SHARE - 1.0 else 1.0
+        self.effort_cap = (TWIST_SHARE - 1.0) / x if x < TWIST_SHARE - 1.0 else 1.0
         #: Per cycle: (X, arc length s, bank limit, bank command, eta, L1, sideslip, the bank
         #: L1 asked), SI and radians.
         self.log: list[tuple[float, ...]] = []
