@@ -590,6 +590,46 @@ def bench(
     run_bench(birds=birds, repeats=repeats, console=Console())
 
 
+@app.command("compile")
+def compile_cmd(
+    jobs: Annotated[
+        int | None,
+        typer.Option(min=1, help="Processes compiling side by side [default: the cores]"),
+    ] = None,
+) -> None:
+    """Compile the kernel into Numba's on-disk cache ahead of the first flight.
+
+    On a fresh install the first flight of each kind (planar, 3-D, the held wind-tunnel
+    bird) compiles its kernel, one to two minutes each; this compiles all of them, several at
+    once.  A part already in the cache takes a second."""
+    import concurrent.futures
+    import multiprocessing
+    import os
+
+    from .core.record import COMPILE_PARTS, compile_part
+
+    n = jobs or os.cpu_count() or 1
+    t0 = time.perf_counter()
+    ctx = multiprocessing.get_context("spawn")  # a fresh interpreter: no forked compiler state
+    with concurrent.futures.ProcessPoolExecutor(n, mp_context=ctx) as pool:
+        futures = {pool.submit(compile_part, name): name for name in COMPILE_PARTS}
+        failed = []
+        for f in concurrent.futures.as_completed(futures):
+            name = futures[f]
+            try:
+                console.print(f"{name}: {f.result():.1f} s", highlight=False)
+            except Exception as err:  # a compiler error: name the part and go on with the rest
+                failed.append(name)
+                console.print(f"[bold red]error:[/] {name}: {escape(repr(err))}", highlight=False)
+    if failed:
+        _fail(f"the kernel parts {', '.join(failed)} did not compile", code=1)
+    console.print(
+        f"kernel compiled: {len(COMPILE_PARTS)} parts, {n} at a time, "
+        f"{time.perf_counter() - t0:.1f} s",
+        highlight=False,
+    )
+
+
 FlightDirArg = Annotated[Path, typer.Argument(help="Flight folder written by `birdflight fly`")]
 
 

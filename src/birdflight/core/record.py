@@ -363,3 +363,49 @@ def warm_up(km: K.KernelModel) -> float:
     c0 = time.perf_counter()
     run_segment(km, K.initial_state_from(km), np.zeros(1), 0, 1e-3, 1)
     return time.perf_counter() - c0
+
+
+def _compile_flight(dynamics: str) -> None:
+    """One bird and a parallel batch through ``run_segment``, the unsteady model's lag states
+    settled (``initial_state``), the per-station diagnostics of a record (``stations_of``)."""
+    unsteady = {"model": "unsteady", "added_mass": dynamics == "planar"}
+    scn = Scenario(simulation={"dynamics": dynamics}, aero=unsteady)
+    km = K.pack_given(scn)
+    for n in (1, K.PARALLEL_MIN_BIRDS):
+        rec, _, _ = run_segment(km, K.initial_state(scn, n), np.zeros(n), 0, 1e-3, 1)
+    if dynamics == "planar":
+        K.stations_of(km, rec[0])
+
+
+def _compile_held(dynamics: str) -> None:
+    """The held bird: ``march_held_kept`` (tunnel, trim tables) in the plane, ``evaluate``
+    and ``evaluate6`` (the 3-D tunnel's loads, the roll servo's design)."""
+    scn = Scenario(simulation={"dynamics": dynamics})
+    km = K.pack_given(scn)
+    states = K.initial_state(scn, 1)
+    times, setpoints = np.zeros(1), np.zeros(1)
+    if dynamics == "planar":
+        K.march_held(*km, states, setpoints, 1e-3, 1, np.zeros((1, 1, K.N_DIAG)))
+        K.evaluate(*km, states, times, setpoints, np.zeros((1, K.N_DIAG)))
+    else:
+        K.evaluate6(*km, states, times, setpoints, np.zeros((1, K.N_F3)))
+
+
+#: The parts of the kernel that ``compile_part`` compiles, each one to two minutes of Numba's
+#: work on a cold cache, so that separate processes can compile them side by side (the
+#: costliest first: ``birdflight compile`` hands them out in this order).
+COMPILE_PARTS = {
+    "held": lambda: _compile_held("planar"),
+    "flight": lambda: _compile_flight("planar"),
+    "flight-3d": lambda: _compile_flight("6dof"),
+    "held-3d": lambda: _compile_held("6dof"),
+}
+
+
+def compile_part(name: str) -> float:
+    """Compile (or load from Numba's on-disk cache) the kernel functions of ``COMPILE_PARTS
+    [name]`` by running each once on a tiny input of the types every flight passes; returns
+    the seconds it took.  Later processes then load them from the cache."""
+    c0 = time.perf_counter()
+    COMPILE_PARTS[name]()
+    return time.perf_counter() - c0
