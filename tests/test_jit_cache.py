@@ -105,3 +105,15 @@ def test_compile_parts_leave_nothing_for_a_flight_to_compile() -> None:
         lines["compiled"]
     )
     assert lines["grew"] == [], lines["grew"]
+
+
+def test_a_flight_knows_whether_its_kernel_is_in_the_cache(tmp_path: Path, monkeypatch) -> None:
+    from birdflight.core.params import Scenario
+    from birdflight.core.record import compile_part, compiled_for
+
+    planar, three_d = Scenario(), Scenario(simulation={"dynamics": "6dof"})
+    compile_part("flight")
+    compile_part("flight-3d")
+    assert compiled_for(planar) and compiled_for(three_d)
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # an empty cache
+    assert not compiled_for(planar) and not compiled_for(three_d)

@@ -79,6 +79,15 @@ def fly(
         _need_gltf("--glb")
     t_wall = time.perf_counter()
     ahead = _preflight(scenario, scn)
+    from .core.record import compiled_for
+
+    if not compiled_for(scn):
+        console.print(
+            "[green]note:[/] the kernel is compiled before its first flight after an install or "
+            "an update, once (1-2 minutes; `birdflight compile` compiles all of it ahead)",
+            highlight=False,
+            soft_wrap=True,
+        )
     failed: FlightError | None = None
     with _progress(TextColumn("{task.completed:.1f}/{task.total:.1f} s")) as bar:
         task = bar.add_task(f"simulating {escape(scn.name)}", total=scn.simulation.duration)

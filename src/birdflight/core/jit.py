@@ -66,6 +66,15 @@ def use_keyed_cache() -> Path:
     return path
 
 
+def in_cache(function: str) -> bool:
+    """Whether the cache holds a compiled copy of the core's ``function`` ("module.name", as
+    Numba names its index files; a copy for other argument types still compiles anew)."""
+    import numba
+
+    cache = Path(numba.config.CACHE_DIR)  # type: ignore[attr-defined]
+    return any(cache.glob(f"*/{function}-*.nbi"))
+
+
 #: LLVM fast-math flags: reciprocals, contraction into FMA, approximate functions,
 #: reassociation.  Never "no NaN" or "no infinity" (see above), and not "no signed zeros"
 #: either: measured with Numba 0.6x/LLVM, nsz together with reassoc also folds the isfinite

@@ -402,6 +402,15 @@ COMPILE_PARTS = {
 }
 
 
+def compiled_for(scn: Scenario) -> bool:
+    """Whether Numba's on-disk cache holds the batch runner a flight of ``scn`` steps with
+    (its index file), so that the flight starts without compiling its kernel first."""
+    from .jit import in_cache
+
+    three_d = scn.simulation.dynamics == "6dof"
+    return in_cache("kernel_sixdof.simulate6_serial" if three_d else "kernel_run.simulate_serial")
+
+
 def compile_part(name: str) -> float:
     """Compile (or load from Numba's on-disk cache) the kernel functions of ``COMPILE_PARTS
     [name]`` by running each once on a tiny input of the types every flight passes; returns
