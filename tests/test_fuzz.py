@@ -15,6 +15,17 @@ from hypothesis import strategies as st
 from .fuzzing import KINDS, make_case, run_case
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _kernel_compiled() -> None:
+    """Every part of the kernel compiled (or loaded from the cache) before the cases: their
+    time limit catches a flight that hangs, and on an empty cache the first case would spend
+    it compiling (1-2 minutes a part; `make test` compiles them before pytest)."""
+    from birdflight.core.record import COMPILE_PARTS, compile_part
+
+    for part in COMPILE_PARTS:
+        compile_part(part)
+
+
 @settings(
     max_examples=40,
     deadline=None,
