@@ -16,8 +16,8 @@ step() {
 step ruff-check  .venv/bin/ruff check src tests
 step ruff-format .venv/bin/ruff format --check src tests
 step mypy        .venv/bin/mypy
-# The kernel compiled first, its parts side by side (a fresh clone's cache is empty: compiled
-# one after another by the tests that first need them they took about 9 of pytest's 18 minutes).
+# The kernel compiled first, its parts side by side: a fresh clone's cache is empty, and the
+# tests that first needed each part compiled it, one after another (about 9 of 18 minutes).
 step compile     .venv/bin/birdflight compile
 step pytest      .venv/bin/pytest -q "$@"   # exit 5 (no tests collected) counts as failure
 

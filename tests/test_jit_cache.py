@@ -117,3 +117,17 @@ def test_a_flight_knows_whether_its_kernel_is_in_the_cache(tmp_path: Path, monke
     assert compiled_for(planar) and compiled_for(three_d)
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # an empty cache
     assert not compiled_for(planar) and not compiled_for(three_d)
+
+
+def test_the_compile_command_reports_each_part() -> None:
+    from typer.testing import CliRunner
+
+    from birdflight.cli import app
+    from birdflight.core.record import COMPILE_PARTS
+
+    res = CliRunner().invoke(app, ["compile", "--jobs", "1"])
+    assert res.exit_code == 0, res.output
+    for part in COMPILE_PARTS:
+        assert f"{part}: " in res.output
+    assert f"{len(COMPILE_PARTS)} parts, 1 at a time" in res.output
+    assert CliRunner().invoke(app, ["compile", "--jobs", "0"]).exit_code == 2

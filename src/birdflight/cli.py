@@ -617,7 +617,7 @@ def compile_cmd(
 
     from .core.record import COMPILE_PARTS, compile_part
 
-    n = jobs or os.cpu_count() or 1
+    n = min(jobs or os.cpu_count() or 1, len(COMPILE_PARTS))
     t0 = time.perf_counter()
     ctx = multiprocessing.get_context("spawn")  # a fresh interpreter: no forked compiler state
     with concurrent.futures.ProcessPoolExecutor(n, mp_context=ctx) as pool:
