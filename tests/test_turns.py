@@ -257,7 +257,8 @@ def test_the_bank_limit_comes_from_the_wing() -> None:
 
 def test_eagle_turns_flies_its_square() -> None:
     """scenarios/eagle_turns.toml: four right turns of 90 deg on a 140 m square, every corner
-    passed within 2 m (measured 1.09, 0.57, 0.79 and 0.11 m), banked right into each turn,
+    passed within 2 m (measured 1.94, 0.39, 0.50 and 0.16 m; 1.09, 0.57, 0.79 and 0.11 m with
+    L1 = 3 V tau_path), banked right into each turn,
     at its height and speed."""
     f = fly(load(SCENARIOS / "eagle_turns.toml"))
     assert [t.reached for t in f.targets] == [True] * 4, f.targets
@@ -329,15 +330,15 @@ def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> 
 
 
 def test_the_sideslip_sets_a_floor_under_the_effort(monkeypatch) -> None:
-    """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 17: without the
+    """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 18: without the
     effort's floor (``TurnControl.yaw_floor``) the held wing's sweep lets the sideslip build
-    on a braked leg until the bird rolls over (measured: 60 deg of sideslip, 150 deg of
-    roll, the last target missed by 10.1 m).  With it the beat's stronger sweep holds the
-    sideslip within 7.0 deg and the roll within 26 deg (measured), and the last target is
-    passed 0.39 m off.  (Course 84 showed this before the effort's cap in a turn; with the
-    cap it no longer rolls over without the floor.)"""
+    on a braked leg until the bird rolls over (measured: 42 deg of sideslip, 180 deg of
+    roll, the last targets missed by 20 and 117 m).  With it the beat's stronger sweep holds
+    the sideslip within 10.3 deg and the roll within 27 deg (measured), and the last target is
+    passed 0.17 m off.  (Courses 84 and 17 showed this before the effort's cap in a turn and
+    the shorter L1 (2026-12-25); with them they no longer roll over without the floor.)"""
     bench = user_courses()
-    job = ("moment", 10.0, 17, "energy", [], [], 3, 45.0)
+    job = ("moment", 10.0, 18, "energy", [], [], 3, 45.0)
     r = bench.fly_course(job)
     hold = math.degrees(turning.yaw_authority(turner([(-40.0, 23.0, 0.0)], 1.0), 14.6, 0.0).hold)
     assert r["blew_up"] is None, r["blew_up"]
@@ -380,7 +381,8 @@ def test_a_climbing_course_at_the_full_beat_no_longer_runs_wide() -> None:
     With the share of the rocking that the damper does not read above the design speed
     ("The rocking taken out from the wing's own phase") it passes 7.8, 3.9 and 1.5 m off
     (7.45, 4.17 and 1.54 m with the twist's gain schedule and the effort's floor; 2.50, 1.07
-    and 0.98 m with the effort's cap in a turn)."""
+    and 0.98 m with the effort's cap in a turn; 2.04, 0.16 and 0.52 m with L1 = 2.5 V
+    tau_path)."""
     targets = [[-65.85, 24.81, 17.29], [-111.55, 25.47, 64.4], [-136.59, 38.74, 155.18]]
     f = fly(eagle3d(targets, duration=24.5, speed=14.586, lateral="course"))
     misses = [t.closest_distance for t in f.targets]

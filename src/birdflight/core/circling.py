@@ -56,7 +56,7 @@ from .kernel_wind import WH_WZ, allen_updraft, wind_samples
 from .params import Scenario, Thermal
 from .performance import GLIDE_SAMPLES, _glide_phase, _Held, _held, _means
 from .roll_control import design as roll_design
-from .turning import BANK_CAP, L1_PATH_TIMES, attitude
+from .turning import BANK_CAP, attitude
 
 #: Banks of the circling polar (rad): wings level to the servo's 30 deg in 1 deg steps.
 POLAR_BANKS = np.radians(np.arange(0.0, 30.01, 1.0))
@@ -72,6 +72,9 @@ ALPHA_GRID = np.radians(np.linspace(-10.0, 35.0, 181))
 SPEED_MARGIN = 1.1
 #: The share of the yaw damper's sweep authority the roll rate's adverse yaw may take.
 ROLL_RATE_SHARE = 0.5
+#: L1 of the circle's guidance in units of V tau_path: the 3 course control had when the
+#: circling was measured with it (course control's own is ``turning.L1_PATH_TIMES``).
+CIRCLE_L1_PATH_TIMES = 3.0
 #: The highest angle of attack (rad) a circle is planned at: the bank servo and yaw damper
 #: (roll_control) hold the held wing's turn at 25 deg up to about it and not far beyond.
 #: Measured on the eagle started in the turn (docs/model.md, "Circling"): circles at 14 and
@@ -333,11 +336,11 @@ class CircleControl:
             self.polar, self.thermal, float(scn.initial.position[1]) - self.ground, self.g
         )
         # The path loop: the moment servo's lag and a quarter-beat cycle, as energy control's
-        # tau_path; L1 = 3 V tau_path, as course control's.
+        # tau_path; L1 = 3 V tau_path (CIRCLE_L1_PATH_TIMES).
         period = 1.0 / scn.beat.frequency
         lag = 2.0 * K.SERVO_DAMPING / K.energy_servo_omega(scn.beat.frequency)
         self.tau_path = 2.0 * (lag + 0.125 * period)
-        self.l1_time = L1_PATH_TIMES * self.tau_path
+        self.l1_time = CIRCLE_L1_PATH_TIMES * self.tau_path
         # The bank command's rate: the roll rate p whose adverse yaw N_p p takes half of the
         # yaw damper's sweep authority on the held wing (roll_control's tunnel derivatives at
         # the initial speed).  A faster roll saturated the damper: the sideslip's yaw outgrew

@@ -47,8 +47,9 @@ TRACK_RUN_OUT = 5000.0
 BANK_CAP = REFERENCE_ROLL
 
 
-#: L1 of the lateral guidance in units of V tau_path (``TurnControl``).
-L1_PATH_TIMES = 3.0
+#: L1 of the lateral guidance in units of V tau_path (``TurnControl``): the best of 2.0-3.5
+#: on the random 3-D courses with the effort's cap (docs/model.md, "Lateral guidance").
+L1_PATH_TIMES = 2.5
 #: The least share of the held wing's roll authority (its differential twist's L_delta) the
 #: beat may leave the bank servo while the bird steers (``TurnControl.effort_cap``).
 TWIST_SHARE = 0.5
