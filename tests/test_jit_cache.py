@@ -48,6 +48,7 @@ from birdflight.core.flight import fly
 from birdflight.core.record import COMPILE_PARTS, compile_part
 from birdflight.core.tunnel import tunnel
 from birdflight.scenario import load
+from tests.conftest import with_
 
 def versions():
     return {
@@ -66,10 +67,7 @@ print("compiled:", json.dumps(sorted(n for (_, n), s in warm.items() if s)))
 
 def short(name, seconds, **sections):
     scn = load(f"scenarios/{name}.toml")
-    update = {"simulation": scn.simulation.model_copy(update={"duration": seconds})}
-    for key, fields in sections.items():
-        update[key] = getattr(scn, key).model_copy(update=fields)
-    return scn.model_validate({**scn.model_dump(), **{k: v.model_dump() for k, v in update.items()}})
+    return with_(scn, simulation={"duration": seconds}, **sections)
 
 for scn in (
     short("eagle_handcrafted", 0.5),
