@@ -257,8 +257,9 @@ def test_the_bank_limit_comes_from_the_wing() -> None:
 
 def test_eagle_turns_flies_its_square() -> None:
     """scenarios/eagle_turns.toml: four right turns of 90 deg on a 140 m square, every corner
-    passed within 2 m (measured 1.94, 0.39, 0.50 and 0.16 m; 1.09, 0.57, 0.79 and 0.11 m with
-    L1 = 3 V tau_path), banked right into each turn,
+    passed within 2 m (measured 0.88, 0.52, 0.54 and 0.18 m with the command's lead; 1.94,
+    0.39, 0.50 and 0.16 m before it; 1.09, 0.57, 0.79 and 0.11 m with L1 = 3 V tau_path),
+    banked right into each turn,
     at its height and speed."""
     f = fly(load(SCENARIOS / "eagle_turns.toml"))
     assert [t.reached for t in f.targets] == [True] * 4, f.targets
@@ -321,7 +322,8 @@ def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> 
     into its first turn energy control brakes and the wing is held, where the sweep holds
     16 deg of sideslip.  Without the authority limits it built 40 deg of sideslip and tumbled
     at 12.4 s; with them the sideslip stayed within 11.8 deg (measured; 9.3 deg on
-    2026-12-24, 8.9 deg with the effort's cap in a turn), no blow-up."""
+    2026-12-24, 8.9 deg with the effort's cap in a turn, 9.6 deg with the command's lead), no
+    blow-up."""
     bench = user_courses()
     r = bench.fly_course(("moment", 10.0, 4, "energy", [], [], 3, 45.0))
     assert r["blew_up"] is None, r["blew_up"]
@@ -335,7 +337,8 @@ def test_the_sideslip_sets_a_floor_under_the_effort(monkeypatch) -> None:
     on a braked leg until the bird rolls over (measured: 42 deg of sideslip, 180 deg of
     roll, the last targets missed by 20 and 117 m).  With it the beat's stronger sweep holds
     the sideslip within 10.3 deg and the roll within 27 deg (measured), and the last target is
-    passed 0.17 m off.  (Courses 84 and 17 showed this before the effort's cap in a turn and
+    passed 0.17 m off (with the command's lead: 84.8 and 148 deg without the floor, 12.5 and
+    29.0 deg with it, the last target 0.09 m off).  (Courses 84 and 17 showed this before the effort's cap in a turn and
     the shorter L1 (2026-12-25); with them they no longer roll over without the floor.)"""
     bench = user_courses()
     job = ("moment", 10.0, 18, "energy", [], [], 3, 45.0)
@@ -358,7 +361,7 @@ def test_the_effort_is_capped_where_the_beat_weakens_the_roll(monkeypatch) -> No
     roll gave 10-12 (measured), and the bird passed P1 and P2 11.8 and 28.8 m wide.  With the
     effort capped where the twist's roll authority falls to half the held wing's
     (``TurnControl.effort_cap``: 0.81 for the eagle) all four targets are passed within 1 m
-    (measured 0.96, 0.99, 0.62, 0.10 m)."""
+    (measured 0.96, 0.99, 0.62, 0.10 m; 0.25, 0.34, 0.52, 0.05 m with the command's lead)."""
     bench = user_courses()
     job = ("moment", 10.0, 24, "energy", [], [], 3, 45.0)
     scn = turner([(-40.0, 23.0, 0.0)], 1.0)
@@ -382,9 +385,46 @@ def test_a_climbing_course_at_the_full_beat_no_longer_runs_wide() -> None:
     ("The rocking taken out from the wing's own phase") it passes 7.8, 3.9 and 1.5 m off
     (7.45, 4.17 and 1.54 m with the twist's gain schedule and the effort's floor; 2.50, 1.07
     and 0.98 m with the effort's cap in a turn; 2.04, 0.16 and 0.52 m with L1 = 2.5 V
-    tau_path)."""
+    tau_path; 1.01, 0.17 and 0.25 m with the command's lead)."""
     targets = [[-65.85, 24.81, 17.29], [-111.55, 25.47, 64.4], [-136.59, 38.74, 155.18]]
     f = fly(eagle3d(targets, duration=24.5, speed=14.586, lateral="course"))
     misses = [t.closest_distance for t in f.targets]
     assert max(misses) < 10.0, misses
     assert misses[-1] <= 2.0, misses
+
+
+def test_the_lead_is_the_servos_ramp_lag_and_half_a_beat_on_the_asks_rate_over_a_beat() -> None:
+    """``TurnControl.led``: tau_lead = 2 zeta / omega_n of the bank servo + 1 / (2 f), times
+    the change of L1's ask over the last beat's cycles; the ask itself until a beat has
+    passed, and a steady ask is not changed."""
+    scn = turner([(-40.0, 23.0, -40.0)], duration=1.0)
+    tc = turning.TurnControl(scn, EnergyControl(scn))
+    d = tc.servo
+    f = scn.beat.frequency
+    assert tc.lead == pytest.approx(2.0 * d.damping / d.omega + 0.5 / f)
+    assert 0.3 < tc.lead < 1.0  # s: 0.35 s of servo and 0.21 s of beat for the eagle
+    dt = 0.25 / f  # energy control's cycle, a quarter beat
+    asks = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+    led = [tc.led(a, dt) for a in asks]
+    assert led[:4] == asks[:4]  # less than a beat of asks
+    rate = 4.0 / (4 * dt)  # 1 m/s^2 a cycle, over the beat's four cycles
+    assert led[4] == pytest.approx(4.0 + tc.lead * rate)
+    assert led[5] == pytest.approx(5.0 + tc.lead * rate)
+    assert led[6] == pytest.approx(5.0 + tc.lead * 3.0 / (4 * dt))
+    assert led[-1] == pytest.approx(5.0)  # a beat of the same ask: no lead
+
+
+def test_the_lead_passes_the_s_bend_into_the_first_corner(monkeypatch) -> None:
+    """Course 23 of the +-45 deg / +-10 deg row: the track bends right off the start and left
+    into P1, which needs 28 deg of bank.  Without the lead the path's turn lagged the bank
+    through the reversal and P1 was passed 2.2 m outside the turn (2.8 m with L1 = 2.5 V
+    tau_path); with it every target within 1 m (measured 0.72, 0.88, 0.29, 0.16 m;
+    docs/model.md, "Lateral guidance")."""
+    bench = user_courses()
+    job = ("moment", 10.0, 23, "energy", [], [], 3, 45.0)
+    r = bench.fly_course(job)
+    assert r["works"], r["misses_m"]
+    assert max(r["misses_m"]) < 1.5, r["misses_m"]
+    monkeypatch.setattr(turning.TurnControl, "led", lambda self, a, dt: a)
+    off = bench.fly_course(job)
+    assert off["misses_m"][0] > 2.0 * r["misses_m"][0], (off["misses_m"], r["misses_m"])

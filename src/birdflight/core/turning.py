@@ -10,8 +10,9 @@ unrolled track (``unrolled``), so speed, path angle and effort are those of the 
 
 Each control cycle the lateral guidance is L1 (Park, Deyst & How 2004) in the horizontal
 plane: the carrot is the point of the ground track L1 m from the bird, eta the angle from the
-ground velocity to it, the lateral acceleration a = 2 V^2 sin(eta) / L1 and the bank that
-gives it in a level turn phi = atan(a / g), held within the bank limit the wing carries
+ground velocity to it, the lateral acceleration a = 2 V^2 sin(eta) / L1, led by the time the
+bank servo and the beat take to turn a bank command into that acceleration (``led``), and the
+bank that gives it in a level turn phi = atan(a / g), held within the bank limit the wing carries
 (``bank_limit``).  The wing's normal force then has to carry the weight at that bank: the
 pitch and effort loops are asked for the vertical part of the lift, which is N cos(phi) (their
 trim table's normal force times cos phi), so they give 1 / cos(phi) more.  The yaw damper's
@@ -47,9 +48,9 @@ TRACK_RUN_OUT = 5000.0
 BANK_CAP = REFERENCE_ROLL
 
 
-#: L1 of the lateral guidance in units of V tau_path (``TurnControl``): the best of 2.0-3.5
-#: on the random 3-D courses with the effort's cap (docs/model.md, "Lateral guidance").
-L1_PATH_TIMES = 2.5
+#: L1 of the lateral guidance in units of V tau_path (``TurnControl``): the best of 1.75-2.5
+#: on the random 3-D courses with the command's lead (docs/model.md, "Lateral guidance").
+L1_PATH_TIMES = 2.0
 #: The least share of the held wing's roll authority (its differential twist's L_delta) the
 #: beat may leave the bank servo while the bird steers (``TurnControl.effort_cap``).
 TWIST_SHARE = 0.5
@@ -269,16 +270,22 @@ class TurnControl:
         ]
         self.s = 0.0  # arc length of the bird's nearest track point
         self.table = energy.table
-        # L1 of the lateral loop: V times three of the vertical loop's path time constant.
-        # The roll servo sits between the guidance and the path, and the bank it flies lags
-        # the command by about half a second (docs/model.md, "Roll control"); measured on a
-        # target 60 m ahead and 40 m aside, one, 1.5, two and three times tau_path passed it
-        # 6.7, 3.9, 2.2 and 1.05 m off (docs/model.md, "Turns"), before the last target's
-        # tangent was the arc's (then two and three times: 1.2 and 0.16 m).
+        # L1 of the lateral loop: V times L1_PATH_TIMES of the vertical loop's path time
+        # constant, beyond the vertical loop's reach (docs/model.md, "Lateral guidance").
         self.l1_time = L1_PATH_TIMES * energy.tau_path
         self.bank = 0.0
         self.limit = 0.0
         self.servo = design(scn)  # the bank servo's and yaw damper's derivatives and gains
+        # The lead of the lateral acceleration asked (docs/model.md, "Lateral guidance"): the
+        # bank servo follows a ramp 2 zeta / omega_n behind its command, and the beat-mean
+        # force of the banked wing follows the bank about half a beat later (measured from the
+        # bank command to the path's turn: 0.52-0.74 s on six of seven eagle courses, against
+        # the 0.56 s of the two).  L1 asks that much earlier: the lead adds the time times the
+        # rate of its ask, taken over one beat (the beat's rocking of the path cancels over
+        # its own period).
+        self.lead = 2.0 * self.servo.damping / self.servo.omega + 0.5 / scn.beat.frequency
+        #: The lateral accelerations (m/s^2) L1 asked in the cycles of the last beat.
+        self.asked_history: list[float] = []
         # The most effort while steering: the twist rolls the beating wing 1 + x w times as
         # hard as the held one (x = L_beat / L_held - 1, w the beat weight: the servo's gain
         # schedule, roll_control._twist_schedule); the cap is the weight where that falls to
@@ -306,6 +313,18 @@ class TurnControl:
         # yaw_authority's saturating sideslip, REFERENCE_SIDESLIP (1 + w ratio), at beta
         w = (abs(beta) / REFERENCE_SIDESLIP - 1.0) / ratio
         return min(w, 1.0) if w > 0.0 else -1.0
+
+    def led(self, a: float, dt: float) -> float:
+        """The lateral acceleration ``a`` that L1 asks this cycle of ``dt`` s, led by
+        ``lead``: a + lead times its change over the last beat's cycles (``a`` itself until a
+        beat has passed)."""
+        n = max(1, round(1.0 / (self.scn.beat.frequency * dt)))  # cycles a beat
+        hist = self.asked_history
+        hist.append(a)
+        del hist[: -n - 1]
+        if len(hist) <= n:
+            return a
+        return a + self.lead * (a - hist[0]) / (n * dt)
 
     def airspeed(self, state: np.ndarray) -> float:
         wx, wy = self.scn.wind.velocity
@@ -368,7 +387,7 @@ class TurnControl:
         sin_eta = (ex * -dz + ez * dx) / max(math.hypot(ex, ez), 1e-9)  # > 0: carrot right
         cos_eta = (ex * dx + ez * dz) / max(math.hypot(ex, ez), 1e-9)
         eta = math.atan2(sin_eta, cos_eta)
-        a = 2.0 * vh * vh * math.sin(eta) / reach
+        a = self.led(2.0 * vh * vh * math.sin(eta) / reach, dt)
         self.limit = bank_limit(e, v)
         asked = min(max(math.atan(a / g), -self.limit), self.limit)
         # The yaw damper's authority bounds the turn (docs/model.md, "Turns").  While the
