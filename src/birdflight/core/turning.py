@@ -51,6 +51,9 @@ BANK_CAP = REFERENCE_ROLL
 #: L1 of the lateral guidance in units of V tau_path (``TurnControl``): the best of 1.75-2.5
 #: on the random 3-D courses with the command's lead (docs/model.md, "Lateral guidance").
 L1_PATH_TIMES = 2.0
+#: The sweep model's L1 (in V tau_path), flown without the lead: with the lead its random
+#: 3-D courses worked half as often (docs/model.md, "The sweep model in 3-D, measured").
+SWEEP_L1_PATH_TIMES = 2.5
 #: The least share of the held wing's roll authority (its differential twist's L_delta) the
 #: beat may leave the bank servo while the bird steers (``TurnControl.effort_cap``).
 TWIST_SHARE = 0.5
@@ -272,7 +275,8 @@ class TurnControl:
         self.table = energy.table
         # L1 of the lateral loop: V times L1_PATH_TIMES of the vertical loop's path time
         # constant, beyond the vertical loop's reach (docs/model.md, "Lateral guidance").
-        self.l1_time = L1_PATH_TIMES * energy.tau_path
+        sweep = scn.control.model == "sweep"
+        self.l1_time = (SWEEP_L1_PATH_TIMES if sweep else L1_PATH_TIMES) * energy.tau_path
         self.bank = 0.0
         self.limit = 0.0
         self.servo = design(scn)  # the bank servo's and yaw damper's derivatives and gains
@@ -282,8 +286,10 @@ class TurnControl:
         # bank command to the path's turn: 0.52-0.74 s on six of seven eagle courses, against
         # the 0.56 s of the two).  L1 asks that much earlier: the lead adds the time times the
         # rate of its ask, taken over one beat (the beat's rocking of the path cancels over
-        # its own period).
-        self.lead = 2.0 * self.servo.damping / self.servo.omega + 0.5 / scn.beat.frequency
+        # its own period).  Not for the sweep model, whose sweep couples pitch into roll.
+        self.lead = (
+            0.0 if sweep else 2.0 * self.servo.damping / self.servo.omega + 0.5 / scn.beat.frequency
+        )
         #: The lateral accelerations (m/s^2) L1 asked in the cycles of the last beat.
         self.asked_history: list[float] = []
         # The most effort while steering: the twist rolls the beating wing 1 + x w times as
