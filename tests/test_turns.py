@@ -338,8 +338,9 @@ def test_the_sideslip_sets_a_floor_under_the_effort(monkeypatch) -> None:
     roll, the last targets missed by 20 and 117 m).  With it the beat's stronger sweep holds
     the sideslip within 10.3 deg and the roll within 27 deg (measured), and the last target is
     passed 0.17 m off (with the command's lead: 84.8 and 148 deg without the floor, 12.5 and
-    29.0 deg with it, the last target 0.09 m off).  (Courses 84 and 17 showed this before the effort's cap in a turn and
-    the shorter L1 (2026-12-25); with them they no longer roll over without the floor.)"""
+    29.0 deg with it, the last target 0.09 m off).  (Courses 84 and 17 showed this before the
+    effort's cap in a turn and the shorter L1 (2026-12-25); with them they no longer roll over
+    without the floor.)"""
     bench = user_courses()
     job = ("moment", 10.0, 18, "energy", [], [], 3, 45.0)
     r = bench.fly_course(job)

@@ -282,11 +282,11 @@ class TurnControl:
         self.servo = design(scn)  # the bank servo's and yaw damper's derivatives and gains
         # The lead of the lateral acceleration asked (docs/model.md, "Lateral guidance"): the
         # bank servo follows a ramp 2 zeta / omega_n behind its command, and the beat-mean
-        # force of the banked wing follows the bank about half a beat later (measured from the
-        # bank command to the path's turn: 0.52-0.74 s on six of seven eagle courses, against
-        # the 0.56 s of the two).  L1 asks that much earlier: the lead adds the time times the
-        # rate of its ask, taken over one beat (the beat's rocking of the path cancels over
-        # its own period).  Not for the sweep model, whose sweep couples pitch into roll.
+        # force of the banked wing follows the bank about half a beat later: 0.56 s for the
+        # eagle, where the path's turn was measured 0.52-0.74 s behind the bank command on six
+        # of seven courses.  L1 asks that much earlier: the lead adds the time times the rate
+        # of its ask, taken over one beat (the beat's rocking of the path cancels over its own
+        # period).  Not for the sweep model, whose sweep couples pitch into roll.
         self.lead = (
             0.0 if sweep else 2.0 * self.servo.damping / self.servo.omega + 0.5 / scn.beat.frequency
         )
