@@ -316,8 +316,10 @@ def test_a_3d_climb_is_judged_along_the_ground_track(turns) -> None:
     """A climb too steep for the planar envelope over the ground track's length is out of reach
     straight, as in the plane: 40 m up over a 60 m leg that turns 30 deg.  Course control plans
     it by spiral (core/spiral.py, tests/test_spiral.py); the straight leg's verdict is quoted
-    in the cause.  The track into the circle, a node at the chord's midpoint, bends on 15 m
-    after the start, tighter than the bird turns: marginal."""
+    in the cause.  The track into the circle, to a node at the chord's midpoint along the
+    chord, would bend on 15 m after the start as a Hermite curve, under half the bird's 46.5 m
+    turn: it is laid as a Dubins path, which loops there, and the course, 644 m along the
+    track, takes longer than the scenario's 38 s even at the bird's fastest: marginal."""
     x, y = turns.initial.position
     h = turns.initial.heading
     leg_x, leg_z = 60.0 * math.cos(math.radians(30.0)), 60.0 * math.sin(math.radians(30.0))
@@ -325,7 +327,12 @@ def test_a_3d_climb_is_judged_along_the_ground_track(turns) -> None:
     (leg,) = E.course_3d(scn)
     assert "in planar flight out of reach" in leg.cause and "climb" in leg.cause, leg
     assert "by spiral: 1 full turn" in leg.cause, leg
-    assert leg.verdict == "marginal" and "curves on" in leg.cause, leg
+    assert leg.verdict == "marginal" and "past the flight's end" in leg.cause, leg
+    from birdflight.core.spiral import plan
+    from birdflight.core.sweep_attitude import energy_control
+
+    track = plan(scn, energy_control(scn), E.steady_angle).track
+    assert track.dubins == (True,) and 600.0 < track.marks[0] < 700.0
     level = turns.model_copy(update={"targets": [(x + h * leg_x, y, leg_z)]})
     (leg,) = E.course_3d(level)
     assert leg.verdict != "out of reach", leg.cause

@@ -56,7 +56,7 @@ from .kernel_wind import WH_WZ, allen_updraft, wind_samples
 from .params import Scenario, Thermal
 from .performance import GLIDE_SAMPLES, _glide_phase, _Held, _held, _means
 from .roll_control import design as roll_design
-from .turning import BANK_CAP, attitude
+from .turning import BANK_CAP, BANK_ROOM, attitude
 
 #: Banks of the circling polar (rad): wings level to the servo's 30 deg in 1 deg steps.
 POLAR_BANKS = np.radians(np.arange(0.0, 30.01, 1.0))
@@ -89,9 +89,6 @@ ALPHA_LATERAL = math.radians(9.0)
 SPEED_INTEGRAL = 4.0 * 0.7**2
 #: The most path angle (rad) the speed integral may add or take.
 SPEED_TRIM = math.radians(6.0)
-#: The bank planned lies this far (rad) below the bank limit at its speed, room for the L1
-#: correction to tighten the turn (a design choice; the plan at the limit itself left none).
-BANK_ROOM = math.radians(5.0)
 #: Radii (m) at which the updraft profile is sampled for the radius search.
 PROFILE_STEP = 0.5
 #: The circle is re-derived when the bird's height has changed by this much (m): r2 grows as

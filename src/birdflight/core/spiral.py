@@ -12,8 +12,8 @@ ground track before it, so that the height is gained (or lost) along a longer un
   at the cruise speed.  Both are the envelope's own steady path angles
   (``envelope.steady_angle``).
 * **The circle.** Flown at the cruise speed V with the bank BANK_ROOM below course control's
-  bank limit there (``turning.bank_limit``; the room is circling's, for the L1 correction to
-  tighten the turn): R = V^2 / (g tan phi), the radius of the level turn (a climbing or
+  bank limit there (``turning.bank_limit``; the room, as a thermal's circle keeps, for the L1
+  correction to tighten the turn; ``turning.track_radius``): R = V^2 / (g tan phi), the radius of the level turn (a climbing or
   descending turn at that bank is tighter by cos(gamma), less than 1 % here).
 * **How many turns.** In the circle the wing carries the weight at bank phi, so the steady
   climb and glide are those of the banked trim table (``turning.banked``: the normal force
@@ -41,10 +41,17 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .circling import BANK_ROOM
 from .energy import EnergyControl, TrimTable
 from .params import Scenario
-from .turning import TRACK_STEP, GroundTrack, TurnControl, bank_limit, banked
+from .turning import (
+    BANK_ROOM,
+    TRACK_STEP,
+    GroundTrack,
+    TurnControl,
+    bank_limit,
+    banked,
+    track_radius,
+)
 
 #: The share of the banked steady climb (or descent) the spiral's unrolled slope may use: the
 #: rest is the effort loop's headroom for the speed loop and the beat's rocking of the path
@@ -127,7 +134,7 @@ def _limits(energy: EnergyControl, g: float, steady_angle: Steady) -> _Limits | 
     return _Limits(
         speed=v,
         bank=phi,
-        radius=v * v / (g * math.tan(phi)),
+        radius=track_radius(energy, g),
         descent=descent,
         climb_allowed=min(SLOPE_MARGIN * climb_b, energy.sustained_slow),
         descent_allowed=SLOPE_MARGIN * min(glide_b, 0.0),
@@ -181,7 +188,8 @@ def plan(scn: Scenario, energy: EnergyControl, steady: Steady) -> SpiralCourse:
     y0 = float(scn.initial.position[1])
     pts = scn.target_points
     flat = [(float(p[0]), float(p[2])) for p in pts]
-    base = GroundTrack.through(x0, 0.0, (h, 0.0), flat)
+    radius = track_radius(energy, scn.atmosphere.gravity)
+    base = GroundTrack.through(x0, 0.0, (h, 0.0), flat, radius)
     none: tuple[Spiral | None, ...] = (None,) * len(pts)
     if not pts:
         return SpiralCourse(base, none, base)
@@ -213,7 +221,7 @@ def plan(scn: Scenario, energy: EnergyControl, steady: Steady) -> SpiralCourse:
             a = nodes[k]
             ext.append((0.5 * (a[0] + p[0]), 0.5 * (a[1] + p[1])))
         ext.append(p)
-    track = GroundTrack.through(x0, 0.0, (h, 0.0), ext)
+    track = GroundTrack.through(x0, 0.0, (h, 0.0), ext, radius)
     ext_marks = (0.0, *track.marks)
     index = [int(np.searchsorted(track.s, m)) for m in ext_marks]  # the nodes' points
     pieces: list[tuple[int, np.ndarray, np.ndarray]] = []  # (after point i, circle X, Z)
@@ -293,7 +301,13 @@ def plan(scn: Scenario, energy: EnergyControl, steady: Steady) -> SpiralCourse:
             dy = heights[k + 1] - heights[k]
             at = float(s[next(circles)])
             spirals[k] = replace(sp, slope=math.atan2(dy, done[k + 1] - done[k]), start=at)
-    spliced = replace(track, x=x, z=z, s=s, marks=tuple(out_marks))
+    # A target's leg is a Dubins path where either of its pieces on ``ext`` is one.
+    laid, j = [], 0
+    for k in range(len(pts)):
+        step = 2 if k in steep else 1
+        laid.append(any(track.dubins[j : j + step]))
+        j += step
+    spliced = replace(track, x=x, z=z, s=s, marks=tuple(out_marks), dubins=tuple(laid))
     return SpiralCourse(spliced, tuple(spirals), base)
 
 
@@ -306,7 +320,8 @@ def progress(
     radius: float,
     give_up: float,
 ) -> tuple[float, bool]:
-    """How a target with a spiral before it is judged in flight: along the unrolled track, as
+    """How a target with a spiral before it (or a leg laid as a Dubins path, which may loop:
+    ``turning.GroundTrack.through``) is judged in flight: along the unrolled track, as
     the planar flight judges its targets (``targeting``), not by the straight line to it, which
     the circles cross and swing past.  Returns how far (m) the bird lies past target ``k``
     along the track (negative: short of it) and whether it sees the target at ``height`` (m)

@@ -603,8 +603,14 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
     c0 = time.process_time()  # the whole loop: searches, controller and bookkeeping
     while done < n_total:
         n = min(n_cycle, n_total - done)
-        # A target with a spiral before it is judged along the track (core/spiral.py).
-        spiralled = turn is not None and k < len(targets) and turn.spirals[k] is not None
+        # A target with a spiral before it is judged along the track (core/spiral.py), and
+        # so is one whose leg the track lays as a Dubins path, which may loop
+        # (``turning.GroundTrack.through``).
+        spiralled = (
+            turn is not None
+            and k < len(targets)
+            and (turn.spirals[k] is not None or turn.track.dubins[k])
+        )
         if spiralled:
             assert turn is not None
             steep = spiral_progress(

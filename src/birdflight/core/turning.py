@@ -3,7 +3,10 @@
 
 The course is planned twice.  In the horizontal plane, ``GroundTrack``: one smooth curve
 through every target's (X, Z), each passed along the bisector of the leg before it and the
-leg after it, so the turn at a target is shared between the two legs and begins before it.
+leg after it, so the turn at a target is shared between the two legs and begins before it;
+where that curve would bend tighter than the bird turns (``track_radius``), the leg is the
+shortest path of bounded curvature between the same points and directions instead (Dubins:
+core/dubins.py), looping where it must.
 In the vertical, energy control's own ``CoursePlan``, over the distance flown along that
 ground track: the 3-D flight is handed to ``EnergyControl`` as a planar flight along the
 unrolled track (``unrolled``), so speed, path angle and effort are those of the plane.
@@ -30,6 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import dubins
 from . import kernel as K
 from .energy import EnergyControl, TrimTable
 from .params import Scenario
@@ -46,8 +50,20 @@ TRACK_RUN_OUT = 5000.0
 #: The steepest bank commanded (rad): the roll servo is designed for rolls of up to 30 deg
 #: from wings level (its twist saturates at that error: roll_control.REFERENCE_ROLL).
 BANK_CAP = REFERENCE_ROLL
+#: A planned turn's bank lies this far (rad) below the bank limit at its speed, room for the L1
+#: correction to tighten the turn (a design choice; a thermal's circle planned at the limit
+#: itself left none: core/circling.py); spirals and the ground track's radius plan with it.
+BANK_ROOM = math.radians(5.0)
 
 
+#: The share of ``track_radius`` below which a leg's Hermite curve counts as too tight for
+#: the bird, and is laid as a Dubins path instead (``GroundTrack.through``).  Bends down to
+#: about half the radius are flown well: ``eagle_turns``'s first leg bends to 0.57 of it and
+#: passes P1 0.9 m off, where a Dubins path would loop 290 m; measured on the random 3-D
+#: courses (docs/model.md, "Dubins legs"): re-laid where tighter than 1 and 0.5 of it, the
+#: +-120 deg rows work 51.0 / 50.8 % and 49.0 / 42.4 % (seeds 0 / 1), the +-10 deg rows
+#: 76.9 / 68.5 % and 79.1 / 65.2 % (the Hermite's own, unchanged).
+DUBINS_BEND = 0.5
 #: L1 of the lateral guidance in units of V tau_path (``TurnControl``): the best of 1.75-2.5
 #: on the random 3-D courses with the command's lead (docs/model.md, "Lateral guidance").
 L1_PATH_TIMES = 2.0
@@ -64,6 +80,27 @@ def _unit(x: float, z: float) -> tuple[float, float]:
     return (x / n, z / n) if n > 0.0 else (1.0, 0.0)
 
 
+def _hermite_curvature(
+    a: tuple[float, float], ta: tuple[float, float], b: tuple[float, float],
+    tb: tuple[float, float], samples: int = 201,
+) -> float:  # fmt: skip
+    """The largest curvature (1/m) of ``GroundTrack.through``'s cubic Hermite leg from ``a``
+    along ``ta`` to ``b`` along ``tb`` (tangents as long as the chord), |x' z'' - z' x''| /
+    |P'|^3 on ``samples`` points of its parameter."""
+    chord = math.hypot(b[0] - a[0], b[1] - a[1])
+    u = np.linspace(0.0, 1.0, samples)
+    d00, d10, d01, d11 = 6 * u**2 - 6 * u, 3 * u**2 - 4 * u + 1, 6 * u - 6 * u**2, 3 * u**2 - 2 * u
+    e00, e10, e01, e11 = 12 * u - 6, 6 * u - 4, 6 - 12 * u, 6 * u - 2
+    px = [a[0], chord * ta[0], b[0], chord * tb[0]]
+    pz = [a[1], chord * ta[1], b[1], chord * tb[1]]
+    dx = d00 * px[0] + d10 * px[1] + d01 * px[2] + d11 * px[3]
+    dz = d00 * pz[0] + d10 * pz[1] + d01 * pz[2] + d11 * pz[3]
+    ex = e00 * px[0] + e10 * px[1] + e01 * px[2] + e11 * px[3]
+    ez = e00 * pz[0] + e10 * pz[1] + e01 * pz[2] + e11 * pz[3]
+    speed = np.maximum(np.hypot(dx, dz), 1e-12)
+    return float(np.max(np.abs(dx * ez - dz * ex) / speed**3))
+
+
 @dataclass(frozen=True)
 class GroundTrack:
     """The horizontal plan: points (X, Z) every ``TRACK_STEP`` m along the curve, their
@@ -73,6 +110,9 @@ class GroundTrack:
     z: np.ndarray
     s: np.ndarray
     marks: tuple[float, ...]
+    #: Per target: whether its leg was laid as a Dubins path (``through``'s ``radius``), which
+    #: may loop: such a target is judged along the track, as one with a spiral before it.
+    dubins: tuple[bool, ...] = ()
 
     @classmethod
     def through(
@@ -81,12 +121,19 @@ class GroundTrack:
         z0: float,
         track: tuple[float, float],
         points: Sequence[tuple[float, float]],
+        radius: float = 0.0,
     ) -> GroundTrack:
         """From (x0, z0) along the unit direction ``track`` through each of ``points`` (X, Z):
         cubic Hermite curves (Farin, Curves and Surfaces for CAGD, Ch. 7) between consecutive
         points, with the tangent at a target the bisector of the chords to it and from it (at
         the last target, the tangent a circular arc from the one before arrives with: the
-        tangent before mirrored about the chord) and the tangents as long as the chord."""
+        tangent before mirrored about the chord) and the tangents as long as the chord.
+
+        ``radius`` (m, 0: none): the turn the track may ask for.  A leg whose Hermite curve
+        bends tighter than ``DUBINS_BEND`` of it anywhere is the shortest path between the
+        same two points and tangents whose turns are no tighter than ``radius``
+        (``dubins.shortest``: arcs of that radius and a straight line, or three arcs), which
+        may loop to get there."""
         nodes = [(x0, z0), *[(float(a), float(b)) for a, b in points]]
         tangents = [_unit(*track)]
         for k in range(1, len(nodes)):
@@ -99,6 +146,7 @@ class GroundTrack:
                 dot = t[0] * into[0] + t[1] * into[1]
                 tangents.append(_unit(2.0 * dot * into[0] - t[0], 2.0 * dot * into[1] - t[1]))
         xs, zs = [np.array([x0])], [np.array([z0])]
+        laid: list[bool] = []
         for k in range(len(nodes) - 1):
             (ax, az), (bx, bz) = nodes[k], nodes[k + 1]
             chord = math.hypot(bx - ax, bz - az)
@@ -107,6 +155,15 @@ class GroundTrack:
             h00, h10 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u
             h01, h11 = -2 * u**3 + 3 * u**2, u**3 - u**2
             (tax, taz), (tbx, tbz) = tangents[k], tangents[k + 1]
+            ends = nodes[k], tangents[k], nodes[k + 1], tangents[k + 1]
+            if radius > 0.0 and DUBINS_BEND * radius * _hermite_curvature(*ends) > 1.0:
+                px, pz = dubins.sample(dubins.shortest(*ends, radius), TRACK_STEP)
+                px[-1], pz[-1] = bx, bz  # the target itself, not its round-off
+                xs.append(px)
+                zs.append(pz)
+                laid.append(True)
+                continue
+            laid.append(False)
             xs.append(h00 * ax + h10 * chord * tax + h01 * bx + h11 * chord * tbx)
             zs.append(h00 * az + h10 * chord * taz + h01 * bz + h11 * chord * tbz)
         end = tangents[-1]
@@ -118,7 +175,7 @@ class GroundTrack:
         s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(z)))])
         counts = np.cumsum([1] + [len(a) for a in xs[1:-1]])  # index of each node
         marks = tuple(float(s[i - 1]) for i in counts[1:])
-        return cls(x, z, s, marks)
+        return cls(x, z, s, marks, tuple(laid))
 
     def nearest(self, x: float, z: float, lo: float, hi: float) -> float:
         """Arc length of the point of the track nearest to (x, z), among its stretch from
@@ -172,6 +229,16 @@ def bank_limit(energy: EnergyControl, v: float) -> float:
     the bank acos(1 / n); no more than BANK_CAP."""
     n = (v / energy.v_protect) ** 2
     return min(math.acos(1.0 / n), BANK_CAP) if n > 1.0 else 0.0
+
+
+def track_radius(energy: EnergyControl, g: float) -> float:
+    """The tightest turn (m) the ground track asks of the bird (``GroundTrack.through``): the
+    level turn at energy control's cruise speed V with the bank ``BANK_ROOM`` below the bank
+    limit there, V^2 / (g tan phi), as a spiral's circle is planned (core/spiral.py); 0 (no
+    bound) where the bird cannot bank at its cruise."""
+    v = float(energy.cruise)
+    phi = bank_limit(energy, v) - BANK_ROOM
+    return v * v / (g * math.tan(phi)) if phi > 0.0 else 0.0
 
 
 def banked(tab: TrimTable, bank: float) -> TrimTable:
@@ -259,7 +326,13 @@ class TurnControl:
         pts = scn.target_points
         x0 = float(scn.initial.position[0])
         if course is None:
-            track = GroundTrack.through(x0, 0.0, (float(self.h), 0.0), [(p[0], p[2]) for p in pts])
+            track = GroundTrack.through(
+                x0,
+                0.0,
+                (float(self.h), 0.0),
+                [(p[0], p[2]) for p in pts],
+                track_radius(energy, scn.atmosphere.gravity),
+            )
             spirals: tuple[Spiral | None, ...] = (None,) * len(pts)
         else:
             track, spirals = course.track, course.spirals
@@ -418,11 +491,14 @@ class TurnControl:
 
 
 __all__ = [
+    "BANK_ROOM",
+    "DUBINS_BEND",
     "GroundTrack",
     "TurnControl",
     "YawAuthority",
     "bank_limit",
     "banked",
     "sideslip",
+    "track_radius",
     "yaw_authority",
 ]
