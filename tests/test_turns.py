@@ -429,3 +429,22 @@ def test_the_lead_passes_the_s_bend_into_the_first_corner(monkeypatch) -> None:
     monkeypatch.setattr(turning.TurnControl, "led", lambda self, a, dt: a)
     off = bench.fly_course(job)
     assert off["misses_m"][0] > 2.0 * r["misses_m"][0], (off["misses_m"], r["misses_m"])
+
+
+def test_a_circuit_that_closes_on_its_start_reaches_its_last_target_at_the_end() -> None:
+    """``eagle_turns`` shrunk to a square of 60 m sides whose last corner is the start: a
+    target counts from the moment it is current, so P4 is reached after P3 (measured 0.45 m at
+    36.4 s), not at t = 0 where the bird stands on it; the sharp corners are Dubins legs."""
+    d = load(SCENARIOS / "eagle_turns.toml").model_dump()
+    d["targets"] = [
+        [-10.0, 23.0, 0.0],
+        [-10.0, 23.0, -60.0],
+        [50.0, 23.0, -60.0],
+        [50.0, 23.0, 0.0],
+    ]
+    d["simulation"] = {**d["simulation"], "duration": 40.0}
+    f = fly(Scenario.model_validate(d))
+    times = [t.closest_time for t in f.targets]
+    assert all(t.reached for t in f.targets), f.targets
+    assert times == sorted(times) and times[0] > 0.0, times
+    assert max(t.closest_distance for t in f.targets) < 2.0

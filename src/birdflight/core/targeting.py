@@ -590,7 +590,8 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
     legs = leg_directions(scn) if three else []
     k = 0  # current target
     taken_at: np.ndarray | None = None
-    best = [(math.inf, 0.0) for _ in targets]
+    best = [(math.inf, 0.0) for _ in targets]  # from the cycle each target became current on
+    anywhere = [(math.inf, 0.0) for _ in targets]  # over the whole flight
     reports: list[TargetReport | None] = [None] * len(targets)
     stats = SearchStats(method=c.search)
     parts: list[np.ndarray] = []
@@ -723,12 +724,18 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         parts.append(rows)
         tgt_parts.append(np.full(len(rows), k if k < len(targets) else -1))
         sp_parts.append(np.full(len(rows), setpoint))
-        # Distances to every target (closest approach is reported for all of them).
+        # Distances to every target (the closest approach of each is reported): a target
+        # counts from the cycle it becomes current on, not before, so a course that closes on
+        # its start (a circuit) does not find its last target reached at t = 0; one the
+        # flight never steered to is reported with its closest approach over the flight.
         for j, point in enumerate(points):
             d = target_distance(r0, point, three)
             i = int(np.argmin(d))
-            if d[i] < best[j][0]:
-                best[j] = (float(d[i]), float(r0[i, 0]))
+            near = (float(d[i]), float(r0[i, 0]))
+            if j <= k and near[0] < best[j][0]:
+                best[j] = near
+            if near[0] < anywhere[j][0]:
+                anywhere[j] = near
         done += n
         if progress is not None:
             progress(done * dt)
@@ -787,12 +794,14 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
     final: list[TargetReport] = []
     for j, r in enumerate(reports):
         # Reached or missed is decided while the target is current; the closest approach and
-        # its time are those of the whole flight (the bird goes on closing in after the switch).
+        # its time are those of the flight from the moment it became current on (the bird goes
+        # on closing in after the switch); for one never current, of the whole flight.
         reached = r is not None and r.reached
         cause = r.cause if r is not None else "the flight ended before the bird steered to it"
         if r is None and failure is not None:
             cause = f"the simulation blew up at t = {failure.time:.2f} s before the bird got there"
-        final.append(TargetReport(j, scn.targets[j], reached, best[j][0], best[j][1], cause))
+        near = best[j] if math.isfinite(best[j][0]) else anywhere[j]
+        final.append(TargetReport(j, scn.targets[j], reached, near[0], near[1], cause))
     allrec = np.concatenate(parts) if parts else np.zeros((0, K.record_width(km)))
     flight = Flight(
         scn,
