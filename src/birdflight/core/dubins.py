@@ -10,7 +10,7 @@ one of LSL, RSR, LSR, RSL, RLR, LRL.  ``shortest`` tries all six and keeps the s
 ends on the goal pose (each candidate is flown out piece by piece and checked, so a word the
 closed forms admit in error is dropped, not returned); ``sample`` lays points along it.
 
-Course control's ground track uses it where a leg's Hermite curve bends tighter than the
+Course control's ground track uses it where a leg's Hermite curve bends far tighter than the
 bird turns (``turning.GroundTrack.through``).  Pure geometry, SI units, no state.
 """
 
@@ -86,7 +86,9 @@ def _words(d: float, a: float, b: float) -> dict[str, tuple[float, float, float]
 _TURN = {"L": 1.0, "S": 0.0, "R": -1.0}
 
 
-def _piece(x: float, z: float, th: float, kind: str, length: float, radius: float):
+def _piece(
+    x: float, z: float, th: float, kind: str, length: float, radius: float
+) -> tuple[float, float, float]:
     """The pose after flying ``length`` m of piece ``kind`` from (x, z, th)."""
     k = _TURN[kind]
     if k == 0.0:

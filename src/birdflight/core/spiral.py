@@ -13,8 +13,9 @@ ground track before it, so that the height is gained (or lost) along a longer un
   (``envelope.steady_angle``).
 * **The circle.** Flown at the cruise speed V with the bank BANK_ROOM below course control's
   bank limit there (``turning.bank_limit``; the room, as a thermal's circle keeps, for the L1
-  correction to tighten the turn; ``turning.track_radius``): R = V^2 / (g tan phi), the radius of the level turn (a climbing or
-  descending turn at that bank is tighter by cos(gamma), less than 1 % here).
+  correction to tighten the turn): R = V^2 / (g tan phi), the radius of the level turn
+  (``turning.track_radius``; a climbing or descending turn at that bank is tighter by
+  cos(gamma), less than 1 % here).
 * **How many turns.** In the circle the wing carries the weight at bank phi, so the steady
   climb and glide are those of the banked trim table (``turning.banked``: the normal force
   counts with cos phi).  A climb may use SLOPE_MARGIN of the full beat's steady climb there,

@@ -4,9 +4,9 @@
 The course is planned twice.  In the horizontal plane, ``GroundTrack``: one smooth curve
 through every target's (X, Z), each passed along the bisector of the leg before it and the
 leg after it, so the turn at a target is shared between the two legs and begins before it;
-where that curve would bend tighter than the bird turns (``track_radius``), the leg is the
-shortest path of bounded curvature between the same points and directions instead (Dubins:
-core/dubins.py), looping where it must.
+where that curve would bend on less than half the bird's turn (``DUBINS_BEND`` of
+``track_radius``), the leg is the shortest path of bounded curvature between the same points
+and directions instead (Dubins: core/dubins.py), looping where it must.
 In the vertical, energy control's own ``CoursePlan``, over the distance flown along that
 ground track: the 3-D flight is handed to ``EnergyControl`` as a planar flight along the
 unrolled track (``unrolled``), so speed, path angle and effort are those of the plane.
@@ -232,8 +232,8 @@ def bank_limit(energy: EnergyControl, v: float) -> float:
 
 
 def track_radius(energy: EnergyControl, g: float) -> float:
-    """The tightest turn (m) the ground track asks of the bird (``GroundTrack.through``): the
-    level turn at energy control's cruise speed V with the bank ``BANK_ROOM`` below the bank
+    """The turn (m) the ground track plans the bird's sharp legs with (``GroundTrack.through``):
+    the level turn at energy control's cruise speed V with the bank ``BANK_ROOM`` below the bank
     limit there, V^2 / (g tan phi), as a spiral's circle is planned (core/spiral.py); 0 (no
     bound) where the bird cannot bank at its cruise."""
     v = float(energy.cruise)
