@@ -287,10 +287,13 @@ def plan(scn: Scenario, energy: EnergyControl, steady: Steady) -> SpiralCourse:
     x, z = np.concatenate(xs), np.concatenate(zs)
     s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(z)))])
     # Each target's point, shifted by the circles spliced in before it.
-    out_marks = []
+    # A target's leg is a Dubins path where either of its pieces on ``ext`` is one.
+    out_marks, laid = [], []
     j = 0
     for k in range(len(pts)):
-        j += 2 if k in steep else 1
+        step = 2 if k in steep else 1
+        laid.append(any(track.dubins[j : j + step]))
+        j += step
         i = index[j] + sum(len(px) for i_t, px, _ in pieces if i_t < index[j])
         out_marks.append(float(s[i]))
     # The slopes along the track as spliced (its chords are a little shorter than the arcs),
@@ -302,12 +305,6 @@ def plan(scn: Scenario, energy: EnergyControl, steady: Steady) -> SpiralCourse:
             dy = heights[k + 1] - heights[k]
             at = float(s[next(circles)])
             spirals[k] = replace(sp, slope=math.atan2(dy, done[k + 1] - done[k]), start=at)
-    # A target's leg is a Dubins path where either of its pieces on ``ext`` is one.
-    laid, j = [], 0
-    for k in range(len(pts)):
-        step = 2 if k in steep else 1
-        laid.append(any(track.dubins[j : j + step]))
-        j += step
     spliced = replace(track, x=x, z=z, s=s, marks=tuple(out_marks), dubins=tuple(laid))
     return SpiralCourse(spliced, tuple(spirals), base)
 

@@ -607,12 +607,12 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         # A target with a spiral before it is judged along the track (core/spiral.py), and
         # so is one whose leg the track lays as a Dubins path, which may loop
         # (``turning.GroundTrack.through``).
-        spiralled = (
+        along_track = (
             turn is not None
             and k < len(targets)
             and (turn.spirals[k] is not None or turn.track.dubins[k])
         )
-        if spiralled:
+        if along_track:
             assert turn is not None
             steep = spiral_progress(
                 turn, state[0], k, targets[k][1], 0.0, c.target_radius, c.give_up_elevation
@@ -703,7 +703,7 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         end = last if floor is None else floor
         event = None
         if k < len(targets) and three:
-            along = None if spiralled else legs[k]
+            along = None if along_track else legs[k]
             event = _first_event_3d(r0[: end + 1], points[k], along, c.target_radius)
         elif k < len(targets):
             event = _first_event(r0[: end + 1], targets[k], h, c.target_radius)
@@ -743,7 +743,7 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         if k < len(targets):
             tx, ty = targets[k]
             reached = best[k][0] <= c.target_radius
-            if spiralled:
+            if along_track:
                 assert turn is not None
                 beyond, steep = spiral_progress(
                     turn, state[0], k, ty, n * dt, c.target_radius, c.give_up_elevation

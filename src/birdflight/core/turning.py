@@ -149,21 +149,20 @@ class GroundTrack:
         laid: list[bool] = []
         for k in range(len(nodes) - 1):
             (ax, az), (bx, bz) = nodes[k], nodes[k + 1]
+            ends = nodes[k], tangents[k], nodes[k + 1], tangents[k + 1]
+            laid.append(radius > 0.0 and DUBINS_BEND * radius * _hermite_curvature(*ends) > 1.0)
+            if laid[-1]:
+                px, pz = dubins.sample(dubins.shortest(*ends, radius), TRACK_STEP)
+                px[-1], pz[-1] = bx, bz  # the target itself, not its round-off
+                xs.append(px)
+                zs.append(pz)
+                continue
             chord = math.hypot(bx - ax, bz - az)
             n = max(2, int(math.ceil(chord / TRACK_STEP)))
             u = np.linspace(0.0, 1.0, n + 1)[1:]
             h00, h10 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u
             h01, h11 = -2 * u**3 + 3 * u**2, u**3 - u**2
             (tax, taz), (tbx, tbz) = tangents[k], tangents[k + 1]
-            ends = nodes[k], tangents[k], nodes[k + 1], tangents[k + 1]
-            if radius > 0.0 and DUBINS_BEND * radius * _hermite_curvature(*ends) > 1.0:
-                px, pz = dubins.sample(dubins.shortest(*ends, radius), TRACK_STEP)
-                px[-1], pz[-1] = bx, bz  # the target itself, not its round-off
-                xs.append(px)
-                zs.append(pz)
-                laid.append(True)
-                continue
-            laid.append(False)
             xs.append(h00 * ax + h10 * chord * tax + h01 * bx + h11 * chord * tbx)
             zs.append(h00 * az + h10 * chord * taz + h01 * bz + h11 * chord * tbz)
         end = tangents[-1]
