@@ -39,6 +39,14 @@ def test_a_u_turn_onto_a_line_two_radii_over_is_a_half_circle() -> None:
     assert p.word[0] == "L"  # toward +Z: counter-clockwise in (X, Z)
 
 
+def test_a_goal_straight_ahead_at_a_heading_of_round_off_is_no_loop() -> None:
+    """Found by hypothesis on a fresh clone: heading 6.2e-19 rad, the goal 2 m ahead; the arcs'
+    turns came out as -6.2e-19 mod 2 pi, full circles, and the path 33.4 m long."""
+    h = 6.211765927919884e-19
+    p = dubins.shortest((0.0, 0.0), unit(h), (2.0, 0.0), unit(h), 5.0)
+    assert p.length == pytest.approx(2.0, abs=1e-9)
+
+
 def test_a_radius_must_be_positive() -> None:
     with pytest.raises(ValueError, match="positive radius"):
         dubins.shortest((0.0, 0.0), (1.0, 0.0), (5.0, 0.0), (1.0, 0.0), 0.0)

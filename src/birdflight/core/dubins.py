@@ -27,7 +27,10 @@ LANDS = 1e-6
 
 
 def _mod(a: float) -> float:
-    return a % TWO_PI
+    """``a`` in [0, 2 pi), a hair below 2 pi taken as 0: a piece's turn of -1e-19 rad (the
+    round-off of a goal straight ahead) is no turn, not a full circle."""
+    r = a % TWO_PI
+    return 0.0 if TWO_PI - r < LANDS else r
 
 
 @dataclass(frozen=True)
