@@ -319,7 +319,9 @@ def test_a_3d_climb_is_judged_along_the_ground_track(turns) -> None:
     in the cause.  The track into the circle, to a node at the chord's midpoint along the
     chord, would bend on 15 m after the start as a Hermite curve, under half the bird's 46.5 m
     turn: it is laid as a Dubins path, which loops there, and the course, 644 m along the
-    track, takes longer than the scenario's 38 s even at the bird's fastest: marginal."""
+    track, takes longer than the scenario's 38 s even at the fastest speed at which the bird
+    still turns the track's radius (``turning.top_speed``, 16.2 m/s): out of reach.  Given
+    42 s it is marginal: there at that speed, not at the cruise speed the controller flies."""
     x, y = turns.initial.position
     h = turns.initial.heading
     leg_x, leg_z = 60.0 * math.cos(math.radians(30.0)), 60.0 * math.sin(math.radians(30.0))
@@ -327,7 +329,13 @@ def test_a_3d_climb_is_judged_along_the_ground_track(turns) -> None:
     (leg,) = E.course_3d(scn)
     assert "in planar flight out of reach" in leg.cause and "climb" in leg.cause, leg
     assert "by spiral: 1 full turn" in leg.cause, leg
-    assert leg.verdict == "marginal" and "past the flight's end" in leg.cause, leg
+    assert leg.verdict == "out of reach" and "even at its fastest" in leg.cause, leg
+    assert "past the flight's end at 38 s" in leg.cause, leg
+    longer = scn.model_copy(
+        update={"simulation": scn.simulation.model_copy(update={"duration": 42.0})}
+    )
+    (leg,) = E.course_3d(longer)
+    assert leg.verdict == "marginal" and "past the flight's end at 42 s" in leg.cause, leg
     from birdflight.core.spiral import plan
     from birdflight.core.sweep_attitude import energy_control
 

@@ -332,17 +332,17 @@ def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> 
 
 
 def test_the_sideslip_sets_a_floor_under_the_effort(monkeypatch) -> None:
-    """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 18: without the
+    """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 17: without the
     effort's floor (``TurnControl.yaw_floor``) the held wing's sweep lets the sideslip build
-    on a braked leg until the bird rolls over (measured: 42 deg of sideslip, 180 deg of
-    roll, the last targets missed by 20 and 117 m).  With it the beat's stronger sweep holds
-    the sideslip within 10.3 deg and the roll within 27 deg (measured), and the last target is
-    passed 0.17 m off (with the command's lead: 84.8 and 148 deg without the floor, 12.5 and
-    29.0 deg with it, the last target 0.09 m off).  (Courses 84 and 17 showed this before the
-    effort's cap in a turn and the shorter L1 (2026-12-25); with them they no longer roll over
-    without the floor.)"""
+    on a braked leg until the bird rolls over (measured: 54 deg of sideslip, 177 deg of
+    roll).  With it the beat's stronger sweep holds the sideslip within 10.9 deg and the roll
+    within 29 deg (measured), and the last target is passed 1.65 m off.  (Course 18 showed
+    this until the top speed of a steering bird (``turning.top_speed``, 2026-12-25): it still
+    rolls over without the floor, and with it peaks at 13.7 deg of sideslip, 0.84 of the
+    damper's hold, in the roll reversal at P2; courses 84 and 17 showed it before the
+    effort's cap in a turn and the shorter L1.)"""
     bench = user_courses()
-    job = ("moment", 10.0, 18, "energy", [], [], 3, 45.0)
+    job = ("moment", 10.0, 17, "energy", [], [], 3, 45.0)
     r = bench.fly_course(job)
     hold = math.degrees(turning.yaw_authority(turner([(-40.0, 23.0, 0.0)], 1.0), 14.6, 0.0).hold)
     assert r["blew_up"] is None, r["blew_up"]
@@ -356,15 +356,16 @@ def test_the_sideslip_sets_a_floor_under_the_effort(monkeypatch) -> None:
 
 
 def test_the_effort_is_capped_where_the_beat_weakens_the_roll(monkeypatch) -> None:
-    """Course 24 of the +-45 deg / +-10 deg row climbs at the full beat through a gentle left
-    turn.  Uncapped, the bird banked to -22 deg (the command at its 30 deg limit) but the path
-    did not follow the bank: the heading turned 1.8-3.9 deg/s where g tan(phi) / V of its beat-mean
-    roll gave 10-12 (measured), and the bird passed P1 and P2 11.8 and 28.8 m wide.  With the
-    effort capped where the twist's roll authority falls to half the held wing's
-    (``TurnControl.effort_cap``: 0.81 for the eagle) all four targets are passed within 1 m
-    (measured 0.96, 0.99, 0.62, 0.10 m; 0.25, 0.34, 0.52, 0.05 m with the command's lead)."""
+    """Course 57 of the +-45 deg / +-10 deg row climbs at the full beat (6.8 deg over 98 m)
+    through a turn.  Uncapped, the path does not follow the bank: the bird rolls to 44 deg
+    at 27 deg of sideslip and passes P1 11.0 m aside (measured).  With the effort capped where
+    the twist's roll authority falls to half the held wing's (``TurnControl.effort_cap``: 0.81
+    for the eagle) all four targets are passed within 1 m (measured 0.88, 0.40, 0.10 and
+    0.13 m).  (Course 24 showed this until the top speed of a steering bird,
+    ``turning.top_speed``: uncapped it passed P1 and P2 11.8 and 28.8 m wide; it now flies
+    within 0.5 m either way.)"""
     bench = user_courses()
-    job = ("moment", 10.0, 24, "energy", [], [], 3, 45.0)
+    job = ("moment", 10.0, 57, "energy", [], [], 3, 45.0)
     scn = turner([(-40.0, 23.0, 0.0)], 1.0)
     cap = turning.TurnControl(scn, EnergyControl(scn)).effort_cap
     x = design(scn).twist_ratio

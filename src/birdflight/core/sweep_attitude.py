@@ -37,6 +37,7 @@ from . import kernel as K
 from .energy import EnergyControl, TrimTable, UnflyableError
 from .memo import Recent
 from .params import Scenario
+from .turning import top_speed
 
 #: Samples of one wingbeat for each beat mean (as the trim table).
 BEAT_SAMPLES = 24
@@ -592,11 +593,17 @@ _HELD: Recent[TrimTable] = Recent(32)
 def energy_control(scn: Scenario) -> EnergyControl:
     """Energy control of the scenario as targeting and the envelope use it: for the sweep
     model under energy control with ``held_table`` (the sweep's pitch floor), else with the
-    bird's own trim table."""
+    bird's own trim table.  A bird steering along a ground track (``control.lateral =
+    "course"``) keeps below the speed at which it still turns the track's radius
+    (``turning.top_speed``)."""
     c = scn.control
     if c.model == "sweep" and c.search == "energy":
-        return EnergyControl(scn, held_table(scn))
-    return EnergyControl(scn)
+        ctrl = EnergyControl(scn, held_table(scn))
+    else:
+        ctrl = EnergyControl(scn)
+    if c.lateral == "course":
+        ctrl.v_top = top_speed(ctrl, scn.atmosphere.gravity)
+    return ctrl
 
 
 def held_table(scn: Scenario) -> TrimTable:

@@ -240,6 +240,31 @@ def track_radius(energy: EnergyControl, g: float) -> float:
     return v * v / (g * math.tan(phi)) if phi > 0.0 else 0.0
 
 
+def top_speed(energy: EnergyControl, g: float) -> float:
+    """The top of energy control's speed band (m/s) for a bird that steers along a ground track
+    (``control.lateral = "course"``): the fastest airspeed at which it still turns the track's
+    radius R (``track_radius``) within its bank limit, the room BANK_ROOM that R leaves used
+    up, v^2 = g R tan(bank_limit(v)) (the level turn of ``track_radius``); no more than the band's own top, ``v_top``.  Faster, every bend the track was laid
+    with is wider than the bird can fly: the plan's speed for the climbs ahead, which the
+    plane's band allows up to 1.6 times the cruise, is what carried the bird wide of its turns
+    (docs/model.md, "The turn's top speed").  For the eagle, whose limit above 14 m/s is
+    BANK_CAP, that is V sqrt(tan 30 deg / tan 25 deg) = 1.11 times its cruise V."""
+    r = track_radius(energy, g)
+    lo, hi = float(energy.cruise), float(energy.v_top)
+    if r <= 0.0 or hi <= lo:
+        return hi
+
+    def room(v: float) -> float:  # > 0: the turn of radius R is within the limit at v
+        return math.tan(bank_limit(energy, v)) - v * v / (g * r)
+
+    if room(hi) >= 0.0:
+        return hi
+    for _ in range(60):  # room(lo) > 0: at the cruise the turn is BANK_ROOM below the limit
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if room(mid) >= 0.0 else (lo, mid)
+    return lo
+
+
 def banked(tab: TrimTable, bank: float) -> TrimTable:
     """The trim table of the vertical plane at roll ``bank``: the wing's normal force counts
     with its vertical part, N cos(bank); thrust and power are the same."""
@@ -498,6 +523,7 @@ __all__ = [
     "bank_limit",
     "banked",
     "sideslip",
+    "top_speed",
     "track_radius",
     "yaw_authority",
 ]
