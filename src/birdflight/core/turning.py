@@ -62,7 +62,9 @@ BANK_ROOM = math.radians(5.0)
 #: passes P1 0.9 m off, where a Dubins path would loop 290 m; measured on the random 3-D
 #: courses (docs/model.md, "Dubins legs"): re-laid where tighter than 1 and 0.5 of it, the
 #: +-120 deg rows work 51.0 / 50.8 % and 49.0 / 42.4 % (seeds 0 / 1), the +-10 deg rows
-#: 76.9 / 68.5 % and 79.1 / 65.2 % (the Hermite's own, unchanged).
+#: 76.9 / 68.5 % and 79.1 / 65.2 % (the Hermite's own, unchanged).  With ``top_speed``, at
+#: 0.81 (the bird's tightest turn at its cruise) the +-120 deg rows 58.8 / 57.6 % against
+#: 56.9 / 49.2 %, with the same loop in ``eagle_turns`` ("The turn's top speed").
 DUBINS_BEND = 0.5
 #: L1 of the lateral guidance in units of V tau_path (``TurnControl``): the best of 1.75-2.5
 #: on the random 3-D courses with the command's lead (docs/model.md, "Lateral guidance").
