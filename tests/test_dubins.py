@@ -112,15 +112,16 @@ def test_a_corner_too_sharp_for_the_bird_is_laid_no_tighter_than_its_radius() ->
 
 
 def test_a_sharp_random_course_is_flown_on_its_dubins_legs(monkeypatch) -> None:
-    """``benchmarks/user_courses.py --dims 3 --angles 25 --turn 120``, course 6: P1 18 m above
-    the start, 86 m away and 72 deg off its heading.  The Hermite curve of the first leg bends
-    on 15.6 m where the eagle turns on 46.5 m; flown on it, the bird passed its targets 20.4,
-    93.2 and 157.9 m off.  With that leg laid as a Dubins path (judged along the track) 1.15,
-    0.40 and 0.03 m (measured)."""
+    """``benchmarks/user_courses.py --dims 3 --angles 25 --turn 120``, course 59: P1 13.6 m
+    below the start, 74 m away and 40 deg off its heading.  The Hermite curve of the first leg
+    bends on 21.5 m where the eagle turns on 46.5 m; flown on it, the bird passes P1 13.2 m off.
+    Laid as a Dubins path (a loop: 365 m of track to P1, judged along it) 0.16, 0.68 and
+    0.17 m (measured).  (Course 6 showed this until energy control planned within the effort's
+    cap: its 18 m climb to P1 is now a climbing circle, flown within 1.6 m on either track.)"""
     from tests.test_turns import user_courses
 
     bench = user_courses()
-    job = ("moment", 25.0, 6, "energy", [], [], 3, 120.0)
+    job = ("moment", 25.0, 59, "energy", [], [], 3, 120.0)
     r = bench.fly_course(job)
     assert r["blew_up"] is None, r["blew_up"]
     assert max(r["misses_m"]) <= 2.0, r["misses_m"]

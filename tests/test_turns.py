@@ -332,17 +332,17 @@ def test_a_braked_descent_in_a_turn_keeps_its_sideslip_and_does_not_tumble() -> 
 
 
 def test_the_sideslip_sets_a_floor_under_the_effort(monkeypatch) -> None:
-    """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 17: without the
+    """``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45``, course 25: without the
     effort's floor (``TurnControl.yaw_floor``) the held wing's sweep lets the sideslip build
-    on a braked leg until the bird rolls over (measured: 54 deg of sideslip, 177 deg of
-    roll).  With it the beat's stronger sweep holds the sideslip within 10.9 deg and the roll
-    within 29 deg (measured), and the last target is passed 1.65 m off.  (Course 18 showed
-    this until the top speed of a steering bird (``turning.top_speed``, 2026-12-25): it still
-    rolls over without the floor, and with it peaks at 13.7 deg of sideslip, 0.84 of the
-    damper's hold, in the roll reversal at P2; courses 84 and 17 showed it before the
-    effort's cap in a turn and the shorter L1.)"""
+    on a braked leg until the bird rolls over (measured: 81 deg of sideslip, 161 deg of
+    roll, a blow-up).  With it the beat's stronger sweep holds the sideslip within 9.4 deg and
+    the roll within 34 deg (measured), and the last target is passed 0.16 m off.  (Course 17
+    showed this until energy control planned within the effort's cap in a turn, course 18
+    until the top speed of a steering bird (``turning.top_speed``), courses 84 and 17 before
+    the effort's cap and the shorter L1; course 17 now holds 40 deg of roll without the
+    floor, at 27 deg of sideslip.)"""
     bench = user_courses()
-    job = ("moment", 10.0, 17, "energy", [], [], 3, 45.0)
+    job = ("moment", 10.0, 25, "energy", [], [], 3, 45.0)
     r = bench.fly_course(job)
     hold = math.degrees(turning.yaw_authority(turner([(-40.0, 23.0, 0.0)], 1.0), 14.6, 0.0).hold)
     assert r["blew_up"] is None, r["blew_up"]
@@ -360,8 +360,8 @@ def test_the_effort_is_capped_where_the_beat_weakens_the_roll(monkeypatch) -> No
     through a turn.  Uncapped, the path does not follow the bank: the bird rolls to 44 deg
     at 27 deg of sideslip and passes P1 11.0 m aside (measured).  With the effort capped where
     the twist's roll authority falls to half the held wing's (``TurnControl.effort_cap``: 0.81
-    for the eagle) all four targets are passed within 1 m (measured 0.88, 0.40, 0.10 and
-    0.13 m).  (Course 24 showed this until the top speed of a steering bird,
+    for the eagle) all four targets are passed within 1.1 m (measured 0.88, 0.40, 0.10 and
+    0.13 m; 1.10, 0.46, 0.04 and 0.05 m with the plan within the cap).  (Course 24 showed this until the top speed of a steering bird,
     ``turning.top_speed``: uncapped it passed P1 and P2 11.8 and 28.8 m wide; it now flies
     within 0.5 m either way.)"""
     bench = user_courses()

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numba import njit
@@ -237,6 +237,34 @@ class TrimTable:
             mid = 0.5 * (lo + hi)
             lo, hi = (lo, mid) if self.level(mid) is not None else (mid, hi)
         return hi
+
+    def capped(self, top: float) -> TrimTable:
+        """The table of the efforts up to ``top`` (within the table's): the columns above it
+        left out and one at ``top`` itself, linear between the columns on either side, so its
+        full beat is ``top``.  The table itself when ``top`` is its last effort or more."""
+        ef = self.efforts
+        if top >= float(ef[-1]):
+            return self
+        top = max(top, float(ef[0]))
+        k = max(int(np.searchsorted(ef, top)) - 1, 0)  # ef[k] <= top < ef[k + 1]
+        u = (top - float(ef[k])) / (float(ef[k + 1]) - float(ef[k]))
+
+        def cut(a: np.ndarray) -> np.ndarray:
+            if u == 0.0:  # top is a column of the table: end there
+                return a[..., : k + 1].copy()
+            edge = (1.0 - u) * a[..., k] + u * a[..., k + 1]
+            return np.concatenate([a[..., : k + 1], edge[..., None]], axis=-1)
+
+        floor = None if self.alpha_floor is None else cut(self.alpha_floor)
+        return replace(
+            self,
+            efforts=cut(ef),
+            thrust=cut(self.thrust),
+            normal=cut(self.normal),
+            power=cut(self.power),
+            normal_swing=cut(self.normal_swing),
+            alpha_floor=floor,
+        )
 
     def thrust_range(self, v: float, normal: float) -> tuple[float, float]:
         """Beat-mean thrust with the full brake and with the full beat, at ``v`` carrying the

@@ -37,7 +37,7 @@ from . import kernel as K
 from .energy import EnergyControl, TrimTable, UnflyableError
 from .memo import Recent
 from .params import Scenario
-from .turning import top_speed
+from .turning import effort_cap, top_speed
 
 #: Samples of one wingbeat for each beat mean (as the trim table).
 BEAT_SAMPLES = 24
@@ -594,14 +594,18 @@ def energy_control(scn: Scenario) -> EnergyControl:
     """Energy control of the scenario as targeting and the envelope use it: for the sweep
     model under energy control with ``held_table`` (the sweep's pitch floor), else with the
     bird's own trim table.  A bird steering along a ground track (``control.lateral =
-    "course"``) keeps below the speed at which it still turns the track's radius
-    (``turning.top_speed``)."""
+    "course"``) plans with the efforts it is allowed while it steers (the table up to
+    ``turning.effort_cap``; its speeds, the floor and the cruise, stay those of the whole
+    table) and keeps below the speed at which it still turns the track's radius
+    (``turning.top_speed``): docs/model.md, "The turn's top speed" and "The plan within the
+    effort's cap"."""
     c = scn.control
     if c.model == "sweep" and c.search == "energy":
         ctrl = EnergyControl(scn, held_table(scn))
     else:
         ctrl = EnergyControl(scn)
     if c.lateral == "course":
+        ctrl.table = ctrl.table.capped(effort_cap(scn))
         ctrl.v_top = top_speed(ctrl, scn.atmosphere.gravity)
     return ctrl
 

@@ -64,7 +64,8 @@ BANK_ROOM = math.radians(5.0)
 #: +-120 deg rows work 51.0 / 50.8 % and 49.0 / 42.4 % (seeds 0 / 1), the +-10 deg rows
 #: 76.9 / 68.5 % and 79.1 / 65.2 % (the Hermite's own, unchanged).  With ``top_speed``, at
 #: 0.81 (the bird's tightest turn at its cruise) the +-120 deg rows 58.8 / 57.6 % against
-#: 56.9 / 49.2 %, with the same loop in ``eagle_turns`` ("The turn's top speed").
+#: 56.9 / 49.2 %, with the same loop in ``eagle_turns`` ("The turn's top speed"); with the
+#: plan within the effort's cap as well, 62.7 % at either (seed 0).
 DUBINS_BEND = 0.5
 #: L1 of the lateral guidance in units of V tau_path (``TurnControl``): the best of 1.75-2.5
 #: on the random 3-D courses with the command's lead (docs/model.md, "Lateral guidance").
@@ -267,6 +268,19 @@ def top_speed(energy: EnergyControl, g: float) -> float:
     return lo
 
 
+def effort_cap(scn: Scenario) -> float:
+    """The most effort (beat weight) while the bird steers along a course: the twist rolls the
+    beating wing 1 + x w times as hard as the held one (x = L_beat / L_held - 1, w the beat
+    weight: the bank servo's gain schedule, ``roll_control._twist_schedule``); the cap is the
+    weight where that falls to TWIST_SHARE.  At the full beat the path stopped following the
+    bank: the beating wing's side force per sideslip is many times the held wing's, and the
+    damper leaves the climb 7-10 deg of it (docs/model.md, "Turns", "A cap on the effort in a
+    turn").  A weight chosen from the twist's share, not a cure of that.  1 (no cap) where
+    the schedule is off."""
+    x = design(scn).twist_ratio
+    return (TWIST_SHARE - 1.0) / x if x < TWIST_SHARE - 1.0 else 1.0
+
+
 def banked(tab: TrimTable, bank: float) -> TrimTable:
     """The trim table of the vertical plane at roll ``bank``: the wing's normal force counts
     with its vertical part, N cos(bank); thrust and power are the same."""
@@ -391,16 +405,10 @@ class TurnControl:
         )
         #: The lateral accelerations (m/s^2) L1 asked in the cycles of the last beat.
         self.asked_history: list[float] = []
-        # The most effort while steering: the twist rolls the beating wing 1 + x w times as
-        # hard as the held one (x = L_beat / L_held - 1, w the beat weight: the servo's gain
-        # schedule, roll_control._twist_schedule); the cap is the weight where that falls to
-        # TWIST_SHARE.  At the full beat the path stopped following the bank: the beating
-        # wing's side force per sideslip is many times the held wing's, and the damper leaves
-        # the climb 7-10 deg of it (docs/model.md, "Turns", "A cap on the effort in a turn").
-        # A weight chosen from the twist's share, not a cure of that.  No cap where the
-        # schedule is off.
-        x = self.servo.twist_ratio
-        self.effort_cap = (TWIST_SHARE - 1.0) / x if x < TWIST_SHARE - 1.0 else 1.0
+        self.effort_cap = effort_cap(scn)
+        # The vertical loops plan with the beat the cap leaves them (as ``energy_control``'s
+        # plan does already: then this is its table).
+        self.table = energy.table.capped(self.effort_cap)
         #: Per cycle: (X, arc length s, bank limit, bank command, eta, L1, sideslip, the bank
         #: L1 asked), SI and radians.
         self.log: list[tuple[float, ...]] = []
@@ -524,6 +532,7 @@ __all__ = [
     "YawAuthority",
     "bank_limit",
     "banked",
+    "effort_cap",
     "sideslip",
     "top_speed",
     "track_radius",
