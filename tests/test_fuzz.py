@@ -50,3 +50,29 @@ def test_every_kind_of_mutation_is_handled(kind: str) -> None:
     assert case.kind == kind
     outcome, detail = run_case(case, limit=120)
     assert outcome in ("ok", "refused", "blow-up"), f"{case.label()}: {outcome}: {detail}"
+
+
+def test_a_start_the_first_step_cannot_leave_is_refused() -> None:
+    """Found by the fuzz test (seed 2385): the Harris' hawk started 1e-9 m above the ground
+    sinks below it in its first step, so the flight has one row and nothing to write.  That
+    was reported as "None; nothing was flown" with exit 1; it is a refusal of the start, naming
+    the key and what is allowed, and nothing is written."""
+    case = make_case(random.Random(2385))
+    assert case.label() == "harris_hawk.toml:replace:initial.position[1]"
+    outcome, detail = run_case(case, limit=120)
+    assert outcome == "refused", detail
+    import tempfile
+    from pathlib import Path
+
+    from typer.testing import CliRunner
+
+    from birdflight.cli import app
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path, out = Path(tmp) / "case.toml", Path(tmp) / "out"
+        path.write_bytes(case.data)
+        res = CliRunner().invoke(app, ["fly", str(path), "--out", str(out)])
+        text = " ".join(res.output.split())
+        assert res.exit_code == 2 and not out.exists()
+        assert "initial.position[1] = 1e-09 m" in text and "first step" in text, text
+        assert "allowed:" in text and "None" not in text, text
