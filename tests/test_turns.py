@@ -361,9 +361,9 @@ def test_the_effort_is_capped_where_the_beat_weakens_the_roll(monkeypatch) -> No
     at 27 deg of sideslip and passes P1 11.0 m aside (measured).  With the effort capped where
     the twist's roll authority falls to half the held wing's (``TurnControl.effort_cap``: 0.81
     for the eagle) all four targets are passed within 1.1 m (measured 0.88, 0.40, 0.10 and
-    0.13 m; 1.10, 0.46, 0.04 and 0.05 m with the plan within the cap).  (Course 24 showed this until the top speed of a steering bird,
-    ``turning.top_speed``: uncapped it passed P1 and P2 11.8 and 28.8 m wide; it now flies
-    within 0.5 m either way.)"""
+    0.13 m; 1.10, 0.46, 0.04 and 0.05 m with the plan within the cap).  (Course 24 showed this
+    until the top speed of a steering bird, ``turning.top_speed``: uncapped it passed P1 and P2
+    11.8 and 28.8 m wide; it now flies within 0.5 m either way.)"""
     bench = user_courses()
     job = ("moment", 10.0, 57, "energy", [], [], 3, 45.0)
     scn = turner([(-40.0, 23.0, 0.0)], 1.0)

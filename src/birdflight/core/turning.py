@@ -247,10 +247,11 @@ def top_speed(energy: EnergyControl, g: float) -> float:
     """The top of energy control's speed band (m/s) for a bird that steers along a ground track
     (``control.lateral = "course"``): the fastest airspeed at which it still turns the track's
     radius R (``track_radius``) within its bank limit, the room BANK_ROOM that R leaves used
-    up, v^2 = g R tan(bank_limit(v)) (the level turn of ``track_radius``); no more than the band's own top, ``v_top``.  Faster, every bend the track was laid
-    with is wider than the bird can fly: the plan's speed for the climbs ahead, which the
-    plane's band allows up to 1.6 times the cruise, is what carried the bird wide of its turns
-    (docs/model.md, "The turn's top speed").  For the eagle, whose limit above 14 m/s is
+    up, v^2 = g R tan(bank_limit(v)) (the level turn of ``track_radius``); no more than the
+    band's own top, ``v_top``.  Faster, every bend the track was laid with is wider than the
+    bird can fly: the plan's speed for the climbs ahead, which the plane's band allows up to
+    1.6 times the cruise, is what carried the bird wide of its turns (docs/model.md, "The
+    turn's top speed").  For the eagle, whose limit above 14 m/s is
     BANK_CAP, that is V sqrt(tan 30 deg / tan 25 deg) = 1.11 times its cruise V."""
     r = track_radius(energy, g)
     lo, hi = float(energy.cruise), float(energy.v_top)
@@ -385,7 +386,6 @@ class TurnControl:
             (x0 + self.h * s, float(p[1])) for s, p in zip(self.track.marks, pts, strict=True)
         ]
         self.s = 0.0  # arc length of the bird's nearest track point
-        self.table = energy.table
         # L1 of the lateral loop: V times L1_PATH_TIMES of the vertical loop's path time
         # constant, beyond the vertical loop's reach (docs/model.md, "Lateral guidance").
         sweep = scn.control.model == "sweep"
