@@ -294,6 +294,19 @@ def test_level_3d_courses_with_45_deg_turns_work() -> None:
     assert sum(r["works"] for r in rows) >= 11, [r["misses_m"] for r in rows]
 
 
+def test_climbing_3d_courses_with_45_deg_turns_work() -> None:
+    """A small version of ``benchmarks/user_courses.py --dims 3 --angles 10 --turn 45`` (100
+    courses measured 93.4 % working): its first 16 courses, one of them with a target below
+    the ground (not flown), measured 15 of 15 working.  Before energy control planned within
+    the effort's cap and below the turn's top speed 14 of 15 did: course 10 dived to 20.7 m/s
+    for the climbs ahead and passed P1 6.5 m inside (docs/model.md, "The turn's top speed")."""
+    bench = user_courses()
+    rows = [bench.fly_course(("moment", 10.0, s, "energy", [], [], 3, 45.0)) for s in range(16)]
+    flown = [r for r in rows if "works" in r]
+    assert len(flown) == 15
+    assert sum(r["works"] for r in flown) >= 15, [(r["seed"], r["misses_m"]) for r in flown]
+
+
 def test_the_yaw_dampers_authority_grows_with_the_beat_and_the_dynamic_pressure() -> None:
     """``turning.yaw_authority``: the held wing's sweep yaw N_s s_max, times 1 + w (beat ratio)
     at beat weight w, times (V / V_design)^2; the sideslip it holds against N_beta does not
