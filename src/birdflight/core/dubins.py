@@ -103,13 +103,22 @@ def _piece(
     return cx + k * radius * math.sin(th2), cz - k * radius * math.cos(th2), th2
 
 
+def _poses(path: DubinsPath) -> list[tuple[float, float, float]]:
+    """The poses (X, Z, heading) at the start of each of ``path``'s pieces, and at its end."""
+    poses = [(path.start[0], path.start[1], path.heading)]
+    for kind, length in zip(path.word, path.pieces, strict=True):
+        poses.append(_piece(*poses[-1], kind, length, path.radius))
+    return poses
+
+
+def _gap(a: float, b: float) -> float:
+    """The angle (rad, 0 to pi) between headings ``a`` and ``b``."""
+    return abs((a - b + math.pi) % TWO_PI - math.pi)
+
+
 def end_pose(path: DubinsPath) -> tuple[float, float, float]:
     """Where ``path`` ends: (X, Z, heading)."""
-    x, z = path.start
-    th = path.heading
-    for kind, length in zip(path.word, path.pieces, strict=True):
-        x, z, th = _piece(x, z, th, kind, length, path.radius)
-    return x, z, th
+    return _poses(path)[-1]
 
 
 def shortest(
@@ -124,7 +133,7 @@ def shortest(
     chord = math.atan2(dz, dx)
     th0, th1 = math.atan2(ta[1], ta[0]), math.atan2(tb[1], tb[0])
     d = math.hypot(dx, dz) / radius
-    if d == 0.0 and abs((th1 - th0 + math.pi) % TWO_PI - math.pi) <= LANDS:
+    if d == 0.0 and _gap(th1, th0) <= LANDS:
         # Already there (the chord's direction is undefined, and the closed forms give a
         # full circle): the empty path.
         return DubinsPath("LSL", (0.0, 0.0, 0.0), radius, (float(a[0]), float(a[1])), th0)
@@ -135,10 +144,9 @@ def shortest(
         cand = DubinsPath(word, pieces, radius, (float(a[0]), float(a[1])), th0)
         x, z, th = end_pose(cand)
         off = math.hypot(x - b[0], z - b[1]) / radius
-        turn = abs((th - th1 + math.pi) % TWO_PI - math.pi)
         if (
             off <= LANDS * max(1.0, d)
-            and turn <= LANDS
+            and _gap(th, th1) <= LANDS
             and (best is None or cand.length < best.length)
         ):
             best = cand
@@ -153,9 +161,7 @@ def sample(path: DubinsPath, step: float) -> tuple[np.ndarray, np.ndarray]:
     n = max(2, int(math.ceil(path.length / step)))
     s = np.linspace(0.0, path.length, n + 1)[1:]
     cum = np.concatenate([[0.0], np.cumsum(path.pieces)])
-    poses = [(path.start[0], path.start[1], path.heading)]
-    for kind, length in zip(path.word, path.pieces, strict=True):
-        poses.append(_piece(*poses[-1], kind, length, path.radius))
+    poses = _poses(path)
     xs, zs = np.empty(n), np.empty(n)
     for i, si in enumerate(s):
         j = min(int(np.searchsorted(cum, si, side="right")) - 1, 2)

@@ -251,8 +251,8 @@ def top_speed(energy: EnergyControl, g: float) -> float:
     band's own top, ``v_top``.  Faster, every bend the track was laid with is wider than the
     bird can fly: the plan's speed for the climbs ahead, which the plane's band allows up to
     1.6 times the cruise, is what carried the bird wide of its turns (docs/model.md, "The
-    turn's top speed").  For the eagle, whose limit above 14 m/s is
-    BANK_CAP, that is V sqrt(tan 30 deg / tan 25 deg) = 1.11 times its cruise V."""
+    turn's top speed").  For the eagle, whose limit above 14 m/s is BANK_CAP, that is
+    V sqrt(tan 30 deg / tan 25 deg) = 1.11 times its cruise V."""
     r = track_radius(energy, g)
     lo, hi = float(energy.cruise), float(energy.v_top)
     if r <= 0.0 or hi <= lo:
@@ -406,9 +406,9 @@ class TurnControl:
         #: The lateral accelerations (m/s^2) L1 asked in the cycles of the last beat.
         self.asked_history: list[float] = []
         self.effort_cap = effort_cap(scn)
-        # The vertical loops plan with the beat the cap leaves them (as ``energy_control``'s
-        # plan does already: then this is its table).
-        self.table = energy.table.capped(self.effort_cap)
+        # The vertical loops plan with ``energy``'s table, which for a course is already cut at
+        # the cap (``sweep_attitude.energy_control``, as the spiral plan and the envelope are).
+        self.table = energy.table
         #: Per cycle: (X, arc length s, bank limit, bank command, eta, L1, sideslip, the bank
         #: L1 asked), SI and radians.
         self.log: list[tuple[float, ...]] = []
