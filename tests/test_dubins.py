@@ -23,7 +23,7 @@ def radii_of(x: np.ndarray, z: np.ndarray) -> np.ndarray:
     ax, az, bx, bz, cx, cz = x[:-2], z[:-2], x[1:-1], z[1:-1], x[2:], z[2:]
     cross = (bx - ax) * (cz - az) - (bz - az) * (cx - ax)
     abc = np.hypot(bx - ax, bz - az) * np.hypot(cx - bx, cz - bz) * np.hypot(cx - ax, cz - az)
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):  # a line's cross 0, or a denormal
         return abc / (2.0 * np.abs(cross))
 
 
