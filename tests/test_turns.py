@@ -310,7 +310,8 @@ def test_climbing_3d_courses_with_45_deg_turns_work() -> None:
 def test_the_yaw_dampers_authority_grows_with_the_beat_and_the_dynamic_pressure() -> None:
     """``turning.yaw_authority``: the held wing's sweep yaw N_s s_max, times 1 + w (beat ratio)
     at beat weight w, times (V / V_design)^2; the sideslip it holds against N_beta does not
-    depend on the speed; the bank rate is half of it over N_p + I_yy g / V."""
+    depend on the speed; the bank rate is all of it over N_p + I_yy g / V, less the share that
+    holding the sideslip flown takes."""
     scn = turner([(-40.0, 23.0, -40.0)], duration=1.0)
     from birdflight.core.roll_control import design
 
@@ -321,7 +322,11 @@ def test_the_yaw_dampers_authority_grows_with_the_beat_and_the_dynamic_pressure(
     assert held.moment == pytest.approx(d.n_sweep * d.sweep_max)
     assert held.hold == pytest.approx(d.n_sweep * d.sweep_max / d.n_beta)
     g = scn.atmosphere.gravity
-    assert held.bank_rate == pytest.approx(0.5 * held.moment / (d.n_p + d.i_yy * g / v0))
+    assert held.bank_rate == pytest.approx(held.moment / (d.n_p + d.i_yy * g / v0))
+    assert held.roll_rate(0.0) == held.bank_rate
+    assert held.roll_rate(-0.5 * held.hold) == pytest.approx(0.5 * held.bank_rate)
+    assert held.roll_rate(0.25 * held.hold) == pytest.approx(0.75 * held.bank_rate)
+    assert held.roll_rate(held.hold) == 0.0 == held.roll_rate(-2.0 * held.hold)
     full = turning.yaw_authority(scn, v0, 1.0)
     assert full.moment == pytest.approx(held.moment * (1.0 + d.beat_ratio))
     assert full.bank_rate > held.bank_rate

@@ -20,8 +20,8 @@ bank that gives it in a level turn phi = atan(a / g), held within the bank limit
 pitch and effort loops are asked for the vertical part of the lift, which is N cos(phi) (their
 trim table's normal force times cos phi), so they give 1 / cos(phi) more.  The yaw damper's
 authority bounds the turn (``yaw_authority``): while the nose lags the path by more than the
-sideslip that saturates the damper the bank falls, and the bank changes no faster than half
-the authority covers.
+sideslip that saturates the damper the bank falls, and the bank changes no faster than the
+authority left over from holding the sideslip covers.
 """
 
 from __future__ import annotations
@@ -322,8 +322,14 @@ class YawAuthority:
     hold: (
         float  # rad, the sideslip it holds against the weathercock instability, N_s s_max / N_beta
     )
-    bank_rate: float  # rad/s, the steepest roll rate whose adverse yaw and turn it covers by half
+    bank_rate: float  # rad/s, the steepest roll rate whose adverse yaw and turn it covers whole
     saturates: float  # rad, the sideslip at which the damper's sweep reaches its authority
+
+    def roll_rate(self, beta: float) -> float:
+        """The steepest change of the bank command (rad/s) at sideslip ``beta``: the rate the
+        authority left over from holding that sideslip covers, ``bank_rate`` (1 - |beta| /
+        hold): the whole rate at zero sideslip, none at the sideslip the sweep holds."""
+        return self.bank_rate * max(0.0, 1.0 - abs(beta) / self.hold)
 
 
 def yaw_authority(
@@ -334,8 +340,8 @@ def yaw_authority(
     weight w (the effort, 0 while energy control brakes or the phase holds the wing), as the
     kernel schedules its gains.  The roll rate p costs N_p p of it (the adverse yaw the damper
     cancels) and the turn's own yaw rate, g sin(phi) / V, costs I_yy g cos(phi) phi' / V to
-    follow: the bank may change no faster than half the authority covers, the other half kept
-    for the sideslip."""
+    follow: the bank may change no faster than the authority covers (``YawAuthority.roll_rate``:
+    what is left of it after holding the sideslip flown)."""
     d = design(scn) if d is None else d
     flapping = scn.phases[0].mode == "flap"
     w = min(max(effort, 0.0), 1.0) if flapping else 0.0
@@ -347,7 +353,7 @@ def yaw_authority(
     # The damper's sideslip gain puts its authority at REFERENCE_SIDESLIP on the held wing;
     # the kernel divides it by 1 + w (beat ratio), so the beating wing saturates later.
     saturates = REFERENCE_SIDESLIP * (1.0 + w * d.beat_ratio)
-    return YawAuthority(moment, hold, 0.5 * moment / cost, saturates)
+    return YawAuthority(moment, hold, moment / cost, saturates)
 
 
 class TurnControl:
@@ -508,7 +514,8 @@ class TurnControl:
         # turn) by more than the sideslip at which the damper's sweep saturates, the bank falls
         # with it, to wings level at half the sideslip the sweep holds: the path then turns no
         # faster than the nose follows.  And the bank changes no faster than the damper covers
-        # the roll rate's adverse yaw and the turn's yaw rate with half its authority.
+        # the roll rate's adverse yaw and the turn's yaw rate with the authority that holding
+        # the sideslip leaves it (docs/model.md, "Turns": "Bank rate").
         beta = sideslip(state, self.scn.wind.velocity)
         effort = max(min(effort, self.effort_cap), self.yaw_floor(beta))
         auth = yaw_authority(self.scn, v, effort, self.servo)
@@ -516,7 +523,7 @@ class TurnControl:
         if lag > auth.saturates:
             span = max(0.5 * auth.hold - auth.saturates, 1e-6)
             asked *= max(0.0, 1.0 - (lag - auth.saturates) / span)
-        step = auth.bank_rate * dt
+        step = auth.roll_rate(beta) * dt
         self.bank = min(max(asked, self.bank - step), self.bank + step)
         self.log.append(
             (float(state[K.S_X]), self.s, self.limit, self.bank, eta, reach, beta, asked)
