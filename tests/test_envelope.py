@@ -140,6 +140,25 @@ def test_key_speeds_are_ordered_and_level_flight_holds_between(env) -> None:
     assert (env.glide[finite] < env.climb[finite]).all()
 
 
+def test_the_best_climb_is_quoted_within_the_speeds_the_bird_flies(env) -> None:
+    """A bird that steers a course (``eagle_turns``) tops out at its turn's top speed, 16.2 m/s,
+    below the 19.2 m/s where its climb at any speed is steepest (8.8 deg): the envelope quotes
+    the climb at that top, the steepest it flies, and no more; the planar eagle's steepest
+    climb lies inside its band and stays the table's own."""
+    turns = E.envelope(load(SCENARIOS / "eagle_turns.toml"))
+    anywhere = E._best(turns.speeds, turns.climb, 1.0)
+    assert anywhere[1] > turns.top_speed  # the case the band's end is for
+    assert turns.best_climb_speed == pytest.approx(turns.top_speed)
+    assert turns.best_climb == pytest.approx(turns.at("climb", turns.top_speed))
+    assert turns.best_climb < anywhere[0]
+    assert env.floor_speed < env.best_climb_speed < env.top_speed
+    assert (env.best_climb, env.best_climb_speed) == E._best(env.speeds, env.climb, 1.0)
+    for e in (turns, env):
+        band = (e.speeds >= e.floor_speed) & (e.speeds <= e.top_speed)
+        assert e.best_climb >= np.nanmax(e.climb[band]) - 1e-12
+        assert e.best_brake <= np.nanmin(e.braked[band]) + 1e-12
+
+
 def with_course(scn: Scenario, targets: list, **initial: float) -> Scenario:
     return with_(scn, initial=initial).model_copy(update={"targets": targets})
 

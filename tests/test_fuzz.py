@@ -76,3 +76,16 @@ def test_a_start_the_first_step_cannot_leave_is_refused() -> None:
         assert res.exit_code == 2 and not out.exists()
         assert "initial.position[1] = 1e-09 m" in text and "first step" in text, text
         assert "allowed:" in text and "None" not in text, text
+    # The studio refuses it the same way, an answer about the scenario, not a one-row flight.
+    import tomllib
+
+    from birdflight.studio import service
+
+    with pytest.raises(service.StudioError) as refused:
+        service.Service().simulate(tomllib.loads(case.data.decode()))
+    err = refused.value
+    assert (err.status, err.error.kind) == (200, "scenario")
+    assert (
+        "initial.position[1] = 1e-09 m" in err.error.message and "first step" in err.error.message
+    )
+    assert [p.key for p in err.error.problems] == ["initial.position[1]"]

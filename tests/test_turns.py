@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -243,6 +244,19 @@ def test_the_ground_track_passes_every_target_along_the_bisector() -> None:
     # At the corner the track heads 45 deg between the legs.
     a, b = g.at(g.marks[0] - 0.5), g.at(g.marks[0] + 0.5)
     assert math.degrees(math.atan2(b[1] - a[1], b[0] - a[0])) == pytest.approx(45.0, abs=1.0)
+
+
+def test_a_target_straight_above_the_last_leaves_the_track_a_point_it_can_be_near() -> None:
+    """Two targets one above the other are the same point of the ground track: the leg
+    between them has no length, and the bird's nearest track point is found about it without
+    a division by that zero length (which gave NaN and a warning)."""
+    g = turning.GroundTrack.through(0.0, 0.0, (1.0, 0.0), [(50.0, 0.0), (50.0, 0.0), (90.0, 0.0)])
+    assert g.marks[0] == g.marks[1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for x in (10.0, 49.0, 50.0, 51.0, 80.0):
+            s = g.nearest(x, 0.3, 0.0, 200.0)
+            assert s == pytest.approx(x, abs=1e-9)
 
 
 def test_the_bank_limit_comes_from_the_wing() -> None:

@@ -6,7 +6,7 @@ import math
 import sys
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -14,10 +14,7 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from .scenario import ScenarioError, load
-
-if TYPE_CHECKING:
-    from .core.params import Scenario
+from .scenario import ScenarioError, ended_at_once, load
 
 app = typer.Typer(
     add_completion=False, no_args_is_help=True, help="Animate bird flight from physics."
@@ -30,20 +27,6 @@ ScenarioArg = Annotated[Path, typer.Argument(help="Scenario TOML file")]
 def _fail(msg: str, code: int = 2) -> None:
     console.print(f"[bold red]error:[/] {escape(msg)}", highlight=False, soft_wrap=True)
     raise typer.Exit(code)
-
-
-def _ended_at_once(scn: Scenario, end: str) -> str:
-    """Why a flight that did not fail ended at its first step (``Flight.end``), in the user's
-    terms: a start the first step cannot leave, refused as the input it is."""
-    y0, ground = scn.initial.position[1], scn.simulation.ground
-    if end in ("ground", "landed", "perch crash"):
-        return (
-            f"initial.position[1] = {y0:g} m: the flight ended at its first step ({end}), the "
-            f"start {y0 - ground:g} m above simulation.ground = {ground:g} m (or at a perch) "
-            f"being less than the bird sinks in a step of {scn.simulation.dt:g} s; allowed: a "
-            "start higher above it, or a lower ground"
-        )
-    return f"the flight ended at its first step ({end}) from initial.position = {y0:g} m"
 
 
 def _progress(*counts: TextColumn) -> Progress:
@@ -120,7 +103,7 @@ def fly(
     if len(flight.t) < 2:  # nothing flown to write
         if failed is not None:
             _fail(f"{scenario}: {failed}; nothing was flown, so nothing was written", code=1)
-        _fail(f"{scenario}: {_ended_at_once(scn, flight.end)}; nothing was written")
+        _fail(f"{scenario}: {ended_at_once(scn, flight.end)}; nothing was written")
     try:
         with atomic_dir(out) as stage:
             data = flightdir.write(

@@ -347,6 +347,21 @@ class KeyLocator:
         self.i = m.end() if m is not None else len(s)
 
 
+def ended_at_once(scn: Scenario, end: str) -> str:
+    """Why a flight that did not fail ended at its first step (``Flight.end``), in the user's
+    terms: a start the first step cannot leave, refused as the input it is (by ``birdflight
+    fly`` and the studio alike)."""
+    y0, ground = scn.initial.position[1], scn.simulation.ground
+    if end in ("ground", "landed", "perch crash"):
+        return (
+            f"initial.position[1] = {y0:g} m: the flight ended at its first step ({end}), the "
+            f"start {y0 - ground:g} m above simulation.ground = {ground:g} m (or at a perch) "
+            f"being less than the bird sinks in a step of {scn.simulation.dt:g} s; allowed: a "
+            "start higher above it, or a lower ground"
+        )
+    return f"the flight ended at its first step ({end}) from initial.position = {y0:g} m"
+
+
 def locate(text: str, key: str) -> tuple[int, int] | None:
     """1-based (line, column) of the key path ``key`` (``control.bracket_deg``,
     ``phases[1].mode``, ``targets[2]``) in TOML ``text``; None if it is not written there."""
@@ -1093,7 +1108,11 @@ def reference() -> str:
             f"is at most {MAX_STEPS:,} steps as well.",
             "- A flight that would end at its first step is refused: `simulation.duration` "
             "shorter than `simulation.dt`, or `simulation.min_altitude` at or above the "
-            "initial height (`initial.position` Y).",
+            "initial height (`initial.position` Y).  A start so close above "
+            "`simulation.ground` (or a perch) that the bird sinks below it in its first step "
+            "is refused once flown, with the same `initial.position[1]` message by `birdflight "
+            "fly` (exit 2, nothing written) and by the studio (a scenario error on that key, "
+            "no flight).",
             "",
             "## The file",
             "",

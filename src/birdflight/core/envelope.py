@@ -158,9 +158,9 @@ class Envelope:
     max_level_speed: float  # the table's top speed when level flight holds all the way up
     level_open_ended: bool  # level flight still holds at the table's top speed
     min_power_speed: float
-    best_climb: float  # rad, the steepest sustained climb at any speed
+    best_climb: float  # rad, the steepest sustained climb within the band (floor to top speed)
     best_climb_speed: float
-    best_brake: float  # rad, the steepest braked descent at any speed (most negative)
+    best_brake: float  # rad, the steepest braked descent within the band (most negative)
     best_brake_speed: float
     best_glide: float  # rad, the shallowest glide at any speed
     best_glide_speed: float
@@ -197,6 +197,29 @@ def _best(speeds: np.ndarray, angles: np.ndarray, sign: float) -> tuple[float, f
     return float(angles[i]), float(speeds[i])
 
 
+def _within(
+    best: tuple[float, float],
+    speeds: np.ndarray,
+    angles: np.ndarray,
+    sign: float,
+    lo: float,
+    hi: float,
+) -> tuple[float, float]:
+    """``_best(speeds, angles, sign)`` = ``best`` held to the speeds from ``lo`` to ``hi``, the
+    controller's band: itself where its speed lies within, else the best of the table's speeds
+    within and the band's two ends (linear in speed)."""
+    angle, v = best
+    if not math.isfinite(v) or lo <= v <= hi:
+        return best
+    inside = speeds[(speeds > lo) & (speeds < hi)]
+    vs = np.concatenate([[lo], inside, [hi]])
+    vals = sign * np.interp(vs, speeds, angles)
+    if not np.isfinite(vals).any():
+        return math.nan, math.nan
+    i = int(np.nanargmax(vals))
+    return sign * float(vals[i]), float(vs[i])
+
+
 _ENVELOPES: Recent[Envelope] = Recent(32)
 
 
@@ -222,8 +245,11 @@ def envelope(scn: Scenario) -> Envelope:
     level = np.array([x if x is not None else nan3 for x in lev])
     ok = [float(v) for v, x in zip(sp, lev, strict=True) if x is not None]
     v_min = tab.min_level_speed()
-    bc, bcv = _best(sp, climb, 1.0)
-    bb, bbv = _best(sp, braked, -1.0)
+    # The steepest climb and braked descent within the speeds the controller flies: a bird
+    # that steers a course tops out at its turn's top speed (turning.top_speed), 16.2 m/s for
+    # the eagle, below the 19.2 m/s of its steepest climb at any speed.
+    bc, bcv = _within(_best(sp, climb, 1.0), sp, climb, 1.0, floor, top)
+    bb, bbv = _within(_best(sp, braked, -1.0), sp, braked, -1.0, floor, top)
     bg, bgv = _best(sp, glide, 1.0)
     env = Envelope(
         speeds=sp.copy(),

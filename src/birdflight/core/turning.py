@@ -193,8 +193,8 @@ class GroundTrack:
                 continue
             ax, az = self.x[j], self.z[j]
             cx, cz = self.x[j + 1] - ax, self.z[j + 1] - az
-            length2 = cx * cx + cz * cz
-            u = min(max(((x - ax) * cx + (z - az) * cz) / length2, 0.0), 1.0)
+            length2 = cx * cx + cz * cz  # 0 where two targets stand one above the other
+            u = min(max(((x - ax) * cx + (z - az) * cz) / length2, 0.0), 1.0) if length2 else 0.0
             gap = (ax + u * cx - x) ** 2 + (az + u * cz - z) ** 2
             if gap < best:
                 best, at = gap, float(self.s[j] + u * (self.s[j + 1] - self.s[j]))

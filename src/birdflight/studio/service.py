@@ -35,7 +35,7 @@ from ..core.energy import UnflyableError
 from ..core.flight import Flight, FlightError, fly
 from ..core.memo import Recent
 from ..core.params import Scenario
-from ..scenario import ScenarioError, from_dict, to_dict
+from ..scenario import ScenarioError, ended_at_once, from_dict, to_dict
 from .api import (
     ANIMATION_FORMAT,
     ANIMATION_VERSION,
@@ -449,6 +449,9 @@ class Service:
                     Problem(key="simulation.duration", message="simulation stopped: too long")
                 ],
             ) from None
+        if len(flight.t) < 2:  # the start is one the first step cannot leave, as the CLI says
+            msg = ended_at_once(scn, flight.end)
+            raise fail("scenario", msg, problems=[Problem(key="initial.position[1]", message=msg)])
         t2 = time.perf_counter()
         fid = uuid.uuid4().hex[:16]
         self.flights.put(fid, flight)
