@@ -363,3 +363,24 @@ def test_a_3d_climb_is_judged_along_the_ground_track(turns) -> None:
     level = turns.model_copy(update={"targets": [(x + h * leg_x, y, leg_z)]})
     (leg,) = E.course_3d(level)
     assert leg.verdict != "out of reach", leg.cause
+
+
+def test_a_target_off_the_plane_without_course_control_is_warned_of() -> None:
+    """A 3-D flight that does not steer sideways (``lateral`` off or bank) flies its vertical
+    plane: each target off it is named before the flight, with the key that would fly to it."""
+    import tomllib
+
+    from birdflight.scenario import from_dict
+
+    data = tomllib.loads((SCENARIOS / "eagle_turns.toml").read_text())
+    for lateral in ("off", "bank"):
+        data["control"]["lateral"] = lateral
+        warnings = E.check_course(from_dict(data))
+        off = [w for w in warnings if "off the vertical plane" in w]
+        assert [w.split(" m lies")[0] for w in off] == [
+            "target P2 (-30, 23, -140)",
+            "target P3 (110, 23, -140)",
+        ], warnings
+        assert f'control.lateral = "{lateral}"' in off[0] and "140 m off" in off[0]
+    data["control"]["lateral"] = "course"
+    assert not [w for w in E.check_course(from_dict(data)) if "off the vertical plane" in w]

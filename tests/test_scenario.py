@@ -52,8 +52,18 @@ def test_round_trip_through_toml(handcrafted) -> None:
             ["wing.taper_primaries = 1.3:", "above", "allowed: more than 0 and at most 1"],
         ),
         ("[simulation]\ndt = 0.0\n", ["simulation.dt = 0.0 s", "allowed: from 0.0001 to 0.1 s"]),
-        ("targets = [[1.0, 2.0], [3.0]]\n", [":1:24 targets[1] = [3.0] m", "2 are needed"]),
-        ("targets = [1.0, 2.0]\n", [":1:12 targets[0] = 1.0", "not a list"]),
+        (
+            "targets = [[1.0, 2.0], [3.0]]\n",
+            [":1:24 targets[1] = [3.0] m", "has 1 number;", "allowed: [X, Y] or [X, Y, Z] in m"],
+        ),
+        (
+            "targets = [[1.0, 2.0, 3.0, 4.0]]\n",
+            ["targets[0] = [1.0, 2.0, 3.0, 4.0] m: has 4 numbers; allowed: [X, Y] or [X, Y, Z]"],
+        ),
+        (
+            "targets = [1.0, 2.0]\n",
+            [":1:12 targets[0] = 1.0", "not a list", "targets = [[X, Y, Z], ...]"],
+        ),
         (
             "[beat]\ndihedral_secondaries_init_deg = 120\n",
             ["beat.dihedral_secondaries_init_deg = 120 deg", "allowed: from -90 to 90 deg"],

@@ -230,3 +230,24 @@ def test_the_spiral_is_coordinated_and_within_the_bank_limit(flights, case: str)
 #: Sideslip bounds (deg) after the roll-in: measured 3.0 deg climbing, 5.5 descending
 #: (docs/model.md, "Measured (spirals)").
 SIDESLIP = {"climb": 5.0, "descent": 7.0}
+
+
+def test_a_target_passed_along_the_track_is_not_called_too_steep() -> None:
+    """``spiral.progress`` past a target's mark on the track: 10 m past it and 0.5 m above it
+    the bird has passed it, it does not see it 90 deg below (the run was held at 0 and any
+    height gap read as vertical); 29.5 m below it, straight under it, it does."""
+    from types import SimpleNamespace
+
+    g = turning.GroundTrack.through(0.0, 0.0, (1.0, 0.0), [(50.0, 0.0), (90.0, 0.0)])
+    turn = SimpleNamespace(airspeed=lambda state: 14.0, track=g, s=59.0)
+    state = np.zeros(K.N_STATE + 20)
+    state[K.S_X], state[K.S_Y], state[K.S3_Z] = 60.0, 0.5, 0.0
+    give_up = math.radians(60.0)
+    past, steep = spiral.progress(turn, state, 0, 0.0, 0.0, 2.0, give_up)
+    assert past == pytest.approx(10.0) and not steep
+    assert spiral.progress(turn, state, 0, 30.0, 0.0, 2.0, give_up)[1]
+    # Short of the mark, the elevation decides as before: 20 m on and 5 m up is 14 deg.
+    state[K.S_X] = 30.0
+    turn.s = 29.0
+    assert spiral.progress(turn, state, 0, 5.5, 0.0, 2.0, give_up) == (pytest.approx(-20.0), False)
+    assert spiral.progress(turn, state, 0, 60.0, 0.0, 2.0, give_up)[1]

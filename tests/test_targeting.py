@@ -487,3 +487,68 @@ def test_miss_causes_agree_with_the_record(model: str) -> None:
                 _check_cause(f, t)
                 checked += 1
     assert checked >= 4
+
+
+def _turns_planar(targets: list, **sim: object) -> Scenario:
+    """``eagle_turns`` (the moment eagle under energy control, flying toward -X) in the
+    vertical plane, with ``targets`` and the given ``[simulation]`` keys."""
+    import tomllib
+
+    from birdflight.scenario import from_dict
+
+    data = tomllib.loads((SCENARIOS / "eagle_turns.toml").read_text())
+    data["simulation"].update(dynamics="planar", **sim)
+    data["control"]["lateral"] = "off"
+    data["targets"] = targets
+    return from_dict(data)
+
+
+def test_a_target_given_twice_is_passed_once_whichever_way_the_bird_flies() -> None:
+    """Two targets at the same point: the leg between them has no direction.  Flying toward
+    -X its run came out -0.0 and its direction 180 deg, so the plan arrived at the first one
+    diving at 90 deg and the eagle flew into the ground from 23 m in 4 s; now it passes both
+    at once, as it always did flying toward +X."""
+    scn = _turns_planar([[-30.0, 23.0], [-30.0, 23.0], [-100.0, 23.0]], duration=12.0)
+    f = fly(scn)
+    assert f.end == "duration"
+    assert [t.reached for t in f.targets] == [True, True, True], f.targets
+    assert f.y.min() > 20.0
+    from birdflight.core.energy import LegPlan
+
+    for h in (1, -1):  # the plan arrives along the chord, the same flown either way
+        leg = LegPlan.toward(
+            50.0, 23.0, h, 0.0, (50.0 - h * 80.0, 23.0), (50.0 - h * 80.0, 23.0), 30.0
+        )
+        assert leg.end_slope == 0.0
+        up = LegPlan.toward(
+            50.0, 23.0, h, 0.0, (50.0 - h * 80.0, 23.0), (50.0 - h * 80.0, 40.0), 30.0
+        )
+        assert math.degrees(math.atan(up.end_slope)) == pytest.approx(45.0)
+
+
+def test_a_miss_at_the_end_of_the_flight_says_how_it_ended_and_how_far_off() -> None:
+    """A flight too short for its course: the current target's cause and the next one's say
+    that the duration ran out and how far from each the bird was then (its last record row)."""
+    scn = _turns_planar([[-30.0, 23.0], [-100.0, 23.0]], duration=2.0)
+    f = fly(scn)
+    p1, p2 = f.targets
+    assert not p1.reached and not p2.reached
+    last = (f.x[-1], f.y[-1])
+    for t, verb in ((p1, "got there"), (p2, "steered to it")):
+        far = math.hypot(last[0] - t.position[0], last[1] - t.position[1])
+        assert t.cause == (
+            f"the flight ended before the bird {verb}: its 2 s (simulation.duration) ran out, "
+            f"{far:.0f} m from it"
+        )
+    # A floor the course dives through ends the flight with P1 current, not yet judged.
+    low = _turns_planar([[-30.0, 10.0], [-100.0, 10.0]], duration=12.0, min_altitude=15.0)
+    f = fly(low)
+    assert f.end == "floor"
+    p1, p2 = f.targets
+    assert p1.cause is not None and p1.cause.startswith(
+        "the flight ended before the bird got there: the bird sank below "
+        f"simulation.min_altitude at {f.t[-1]:.2f} s, "
+    )
+    assert p2.cause is not None and p2.cause.startswith(
+        "the flight ended before the bird steered to it: the bird sank below"
+    )

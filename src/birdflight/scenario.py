@@ -691,6 +691,10 @@ def _problem(
             )
         else:
             message = "missing"
+    elif kind in ("too_short", "too_long") and _TARGET.fullmatch(key):
+        n = ctx.get("actual_length")
+        message = f"has {n} number{'s' if n != 1 else ''}"
+        allowed = TARGET_FORM
     elif kind in ("too_short", "too_long"):
         n = ctx.get("actual_length")
         lo, hi = ctx.get("min_length"), ctx.get("max_length")
@@ -719,11 +723,18 @@ def _problem(
             allowed = "an angle in deg, or keyframes [[t s, angle deg], ...]"
         elif w.arity:
             allowed = f"a list of {w.arity} numbers"
+        elif _TARGET.fullmatch(key):
+            allowed = TARGET_FORM
     elif kind == "value_error":
         message = message.removeprefix("Value error, ")
     if w.choices and not allowed:
         allowed = _choices_text(w.choices)
     return Problem(key=key, message=message, value=value, allowed=allowed, unit=w.unit)
+
+
+#: A target's key path, and what one is.
+_TARGET = re.compile(r"targets\[\d+\]")
+TARGET_FORM = "[X, Y] or [X, Y, Z] in m, each target a list: targets = [[X, Y, Z], ...]"
 
 
 def _file_keys(model: type[BaseModel]) -> list[str]:

@@ -432,8 +432,11 @@ class LegPlan:
         rise = aim[1] - y0
         chord = math.atan2(rise, span)
         end = chord
-        if after is not None:
-            nxt = math.atan2(after[1] - aim[1], heading * (after[0] - aim[0]))
+        if after is not None and after != aim:  # a next target at the same point: no bend
+            # + 0.0: a next target at the same X lies straight above or below whichever way
+            # the bird flies (flying toward -X the run was -0.0, and its atan2 180 deg)
+            run = heading * (after[0] - aim[0]) + 0.0
+            nxt = math.atan2(after[1] - aim[1], run)
             end = chord + 0.5 * math.atan2(math.sin(nxt - chord), math.cos(nxt - chord))
         return cls(x0, y0, heading, span, rise, math.tan(gamma), math.tan(end), blend)
 

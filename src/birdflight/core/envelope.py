@@ -596,7 +596,7 @@ def _leg(
     starts with."""
     h = scn.initial.heading
     target = (float(scn.targets[index][0]), float(scn.targets[index][1]))
-    rx, ry = h * (target[0] - start[0]), target[1] - start[1]
+    rx, ry = h * (target[0] - start[0]) + 0.0, target[1] - start[1]  # + 0.0: never -0.0
     dist = math.hypot(rx, ry)
     line = math.atan2(ry, rx)
     where = "the start" if index == 0 else f"P{index}"
@@ -610,7 +610,8 @@ def _leg(
         return _run(env, dur, rx, ry, v0, g0, t0, aim, first, floor_height=ground)
 
     fast, slow = fly(v_hi, env.top_speed), fly(v_lo, env.floor_speed)
-    tight = None if first else _corner(env, speeds, g0, line, prev_length, dist)
+    # A target behind is judged so (``_run``), not by the turn onto the line back to it.
+    tight = None if first or rx < 0.0 else _corner(env, speeds, g0, line, prev_length, dist)
     if tight is not None:
         fast = slow = _Run("turn", v_lo, v_lo, t0, line, line - g0, tight, 0.0, 0.0, fast.path)
     radius = scn.control.target_radius
@@ -851,6 +852,16 @@ def check_course(scn: Scenario, notes: list[str] | None = None) -> list[str]:
     there by a spiral (core/spiral.py) is no warning, but is said so in ``notes`` when given."""
     out = []
     three = scn.control.lateral == "course"
+    lateral = scn.control.lateral
+    if scn.simulation.dynamics == "6dof" and lateral in ("off", "bank"):
+        for i, (x, y, z) in enumerate(scn.target_points):
+            if z != 0.0:  # judged in 3-D, but nothing turns the bird toward it
+                out.append(
+                    f"target P{i + 1} ({x:g}, {y:g}, {z:g}) m lies {abs(z):g} m off the "
+                    f'vertical plane the bird flies in, and control.lateral = "{lateral}" '
+                    'does not steer it sideways; allowed: control.lateral = "course" to fly '
+                    "to it"
+                )
     for leg in course_3d(scn) if three else course(scn):
         if leg.reachable and leg.cause and notes is not None:
             at = ", ".join(f"{c:g}" for c in scn.target_points[leg.index])

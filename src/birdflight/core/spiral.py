@@ -334,8 +334,10 @@ def progress(
     )
     run = turn.track.marks[k] - s
     dy = height - float(state[K.S_Y])
-    far = math.hypot(run, dy) > max(4.0 * radius, 4.0)
-    return -run, far and abs(math.atan2(dy, max(run, 0.0))) > give_up
+    near = max(4.0 * radius, 4.0)
+    if run <= 0.0:  # at or past its mark along the track: the target is above or below it
+        return -run, abs(dy) > near
+    return -run, math.hypot(run, dy) > near and abs(math.atan2(dy, run)) > give_up
 
 
 __all__ = ["SLOPE_MARGIN", "Spiral", "SpiralCourse", "plan", "progress"]

@@ -310,6 +310,25 @@ def _steep_cause(
     return None
 
 
+#: A miss cause when the flight ended with the target current, or before it was.
+ENDED_BEFORE = "the flight ended before the bird got there"
+ENDED_UNSTEERED = "the flight ended before the bird steered to it"
+
+
+def _ending(scn: Scenario, end: str, t_end: float) -> str:
+    """How the flight ended (``Flight.end``), as a miss cause quotes it."""
+    at = f"at {t_end:.2f} s"
+    return {
+        "duration": f"its {scn.simulation.duration:g} s (simulation.duration) ran out",
+        "floor": f"the bird sank below simulation.min_altitude {at}",
+        "ground": f"the bird hit the ground {at}",
+        "landed": f"the bird landed {at}",
+        "perch crash": f"the bird hit its perch {at}",
+        "missed target": f'control.on_miss = "stop" ended it {at}',
+        "last target": f'control.after_last_target = "stop" ended it {at}',
+    }.get(end, f"it ended {at} ({end})")
+
+
 def _miss_cause(
     scn: Scenario,
     rec: np.ndarray,
@@ -361,7 +380,7 @@ def _miss_cause(
             f"{path_c:.0f} deg; from where the bird took it, it lay {elevation:.0f} deg above "
             f"the horizon {dist:.0f} m away, with the path at {path_now:.0f} deg"
         )
-    return "the flight ended before the bird got there"
+    return ENDED_BEFORE
 
 
 def _first_event(
@@ -503,7 +522,7 @@ def _miss_cause_3d(
             f"{side}, {abs(off):.1f} m to the {lateral} of it) at {speed:.1f} m/s; from where the bird "
             f"took it, it lay {elevation:.0f} deg above the horizon {dist:.0f} m away"
         )
-    return "the flight ended before the bird got there"
+    return ENDED_BEFORE
 
 
 def _side(
@@ -792,14 +811,28 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
             break
     cpu = time.process_time() - c0
     final: list[TargetReport] = []
+    end_row = parts[-1][-1:] if parts else None
     for j, r in enumerate(reports):
         # Reached or missed is decided while the target is current; the closest approach and
         # its time are those of the flight from the moment it became current on (the bird goes
         # on closing in after the switch); for one never current, of the whole flight.
         reached = r is not None and r.reached
-        cause = r.cause if r is not None else "the flight ended before the bird steered to it"
+        # (The floor ends the flight with target k current and not yet judged.)
+        current = j == k and end_reason in ("floor", "ground", "landed", "perch crash")
+        cause = r.cause if r is not None else (ENDED_BEFORE if current else ENDED_UNSTEERED)
         if r is None and failure is not None:
             cause = f"the simulation blew up at t = {failure.time:.2f} s before the bird got there"
+        elif cause in (ENDED_BEFORE, ENDED_UNSTEERED) and end_row is not None:
+            far = (
+                float(_distance_3d(end_row, points[j])[0])
+                if three
+                else math.hypot(
+                    end_row[0, 1 + K.S_X] - targets[j][0], end_row[0, 1 + K.S_Y] - targets[j][1]
+                )
+            )
+            cause = (
+                f"{cause}: {_ending(scn, end_reason, float(end_row[0, 0]))}, {far:.0f} m from it"
+            )
         near = best[j] if math.isfinite(best[j][0]) else anywhere[j]
         final.append(TargetReport(j, scn.targets[j], reached, near[0], near[1], cause))
     allrec = np.concatenate(parts) if parts else np.zeros((0, K.record_width(km)))
