@@ -111,6 +111,26 @@ def test_a_corner_too_sharp_for_the_bird_is_laid_no_tighter_than_its_radius() ->
     assert g.marks[1] > plain.marks[1]
 
 
+@pytest.mark.parametrize(
+    "pts",
+    [[(-60.0, 0.0)], [(100.0, 0.0), (0.0, 0.0)]],
+    ids=["straight behind", "straight back"],
+)
+def test_a_target_straight_behind_is_laid_as_a_loop(pts: list) -> None:
+    """A target straight behind the bird, or a course that turns straight back: the Hermite
+    leg runs along the line and back on itself (a cusp, curvature unbounded, though its cross
+    product is 0 all along, so it was read as straight and the bird flew on for ever).  It is
+    laid as a Dubins path on the bird's radius instead, and passes the target."""
+    radius = 38.0
+    g = turning.GroundTrack.through(0.0, 0.0, (1.0, 0.0), pts, radius)
+    assert g.dubins[-1]
+    for (px, pz), s in zip(pts, g.marks, strict=True):
+        assert g.at(s) == pytest.approx((px, pz), abs=1e-9)
+    end = int(np.searchsorted(g.s, g.marks[-1]))
+    assert radii_of(g.x[1:end], g.z[1:end]).min() >= radius * (1.0 - 1e-3)
+    assert np.abs(g.z[:end]).max() > radius  # it turns round, not along the line
+
+
 def test_a_sharp_random_course_is_flown_on_its_dubins_legs(monkeypatch) -> None:
     """``benchmarks/user_courses.py --dims 3 --angles 25 --turn 120``, course 59: P1 13.6 m
     below the start, 74 m away and 40 deg off its heading.  The Hermite curve of the first leg

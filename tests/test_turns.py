@@ -481,3 +481,20 @@ def test_a_circuit_that_closes_on_its_start_reaches_its_last_target_at_the_end()
     assert all(t.reached for t in f.targets), f.targets
     assert times == sorted(times) and times[0] > 0.0, times
     assert max(t.closest_distance for t in f.targets) < 2.0
+
+
+def test_a_target_straight_behind_is_flown_to() -> None:
+    """``eagle_spiral``'s bird (the moment eagle under course control, flying toward +X) with
+    its one target 60 m straight behind it: it loops round and passes it (it used to fly
+    straight on for the whole flight, the track a cusp read as straight)."""
+    import tomllib
+
+    from birdflight.scenario import from_dict
+
+    data = tomllib.loads((SCENARIOS / "eagle_spiral.toml").read_text())
+    data["targets"] = [[-60.0, 23.0, 0.0]]
+    data["simulation"]["duration"] = 30.0
+    f = fly(from_dict(data))
+    (p1,) = f.targets
+    assert p1.reached and p1.closest_distance <= 2.0, p1
+    assert f.x.max() < 60.0  # it turned round

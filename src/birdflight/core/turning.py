@@ -100,6 +100,10 @@ def _hermite_curvature(
     dz = d00 * pz[0] + d10 * pz[1] + d01 * pz[2] + d11 * pz[3]
     ex = e00 * px[0] + e10 * px[1] + e01 * px[2] + e11 * px[3]
     ez = e00 * pz[0] + e10 * pz[1] + e01 * pz[2] + e11 * pz[3]
+    if (dx[:-1] * dx[1:] + dz[:-1] * dz[1:] <= 0.0).any():
+        # The curve turns back on itself (a target straight behind, along the tangent): a cusp,
+        # where its curvature has no bound, though along the line the cross product is 0.
+        return math.inf
     speed = np.maximum(np.hypot(dx, dz), 1e-12)
     return float(np.max(np.abs(dx * ez - dz * ex) / speed**3))
 
@@ -143,7 +147,8 @@ class GroundTrack:
             into = _unit(nodes[k][0] - nodes[k - 1][0], nodes[k][1] - nodes[k - 1][1])
             if k + 1 < len(nodes):
                 out = _unit(nodes[k + 1][0] - nodes[k][0], nodes[k + 1][1] - nodes[k][1])
-                tangents.append(_unit(into[0] + out[0], into[1] + out[1]))
+                both = (into[0] + out[0], into[1] + out[1])  # (0, 0) where the course turns back
+                tangents.append(_unit(*both) if math.hypot(*both) > 1e-12 else into)
             else:  # the last: as a circular arc arrives, the tangent before it mirrored
                 t = tangents[-1]  # about the chord (no S-bend to arrive along the chord)
                 dot = t[0] * into[0] + t[1] * into[1]
