@@ -251,3 +251,34 @@ def test_a_target_passed_along_the_track_is_not_called_too_steep() -> None:
     turn.s = 29.0
     assert spiral.progress(turn, state, 0, 5.5, 0.0, 2.0, give_up) == (pytest.approx(-20.0), False)
     assert spiral.progress(turn, state, 0, 60.0, 0.0, 2.0, give_up)[1]
+
+
+@pytest.mark.parametrize(
+    ("targets", "misses"),
+    [([[0.0, 43.0, 0.0]], 1), ([[80.0, 23.0, 30.0], [80.0, 43.0, 30.0]], 2)],
+    ids=["above the start", "above the target before"],
+)
+def test_a_target_straight_above_is_circled_up_to(targets: list, misses: int) -> None:
+    """A target with no run across the ground before it (20 m straight above the start, or
+    above the target before): its leg is all circle, at least one of the 47 m the bird
+    circles on.  Above the start the spiral's circles did it, but the target's mark lay at
+    their start, not their end, so the plan read a 90 deg climb and the bird flew on below it;
+    above a target the leg of no length is a Dubins loop (a cusp, as a target behind)."""
+    import tomllib
+
+    from birdflight.scenario import from_dict
+
+    data = tomllib.loads((SCENARIOS / "eagle_spiral.toml").read_text())
+    data["targets"] = targets
+    scn = from_dict(data)
+    course = spiral.plan(scn, energy_control(scn), E.steady_angle)
+    marks = (0.0, *course.track.marks)
+    assert marks[-1] - marks[-2] > 0.9 * 2.0 * math.pi * 47.0  # a circle at least
+    sp = course.spirals[-1]
+    if sp is not None:
+        assert math.degrees(sp.slope) < 10.0  # along the circles, not straight up
+    else:
+        assert course.track.dubins[-1]
+    f = fly(scn)
+    assert len(f.targets) == misses
+    assert all(t.reached and t.closest_distance <= 2.0 for t in f.targets), f.targets

@@ -294,7 +294,8 @@ def plan(scn: Scenario, energy: EnergyControl, steady: Steady) -> SpiralCourse:
         step = 2 if k in steep else 1
         laid.append(any(track.dubins[j : j + step]))
         j += step
-        i = index[j] + sum(len(px) for i_t, px, _ in pieces if i_t < index[j])
+        # (<=: a target straight above its tangent point lies at the end of its circles)
+        i = index[j] + sum(len(px) for i_t, px, _ in pieces if i_t <= index[j])
         out_marks.append(float(s[i]))
     # The slopes along the track as spliced (its chords are a little shorter than the arcs),
     # and where on it each spiral's circles begin: its tangent point, shifted likewise.
