@@ -147,6 +147,9 @@ def shortest(
         if (
             off <= LANDS * max(1.0, d)
             and _gap(th, th1) <= LANDS
+            # no path is shorter than the chord: a word whose pieces round to nothing lands
+            # within LANDS of a goal a hair ahead, and is not a path to it
+            and cand.length >= (d - 1e-12 * max(1.0, d)) * radius
             and (best is None or cand.length < best.length)
         ):
             best = cand
