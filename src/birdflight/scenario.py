@@ -351,8 +351,10 @@ def ended_at_once(scn: Scenario, end: str) -> str:
     """Why a flight that did not fail ended at its first step (``Flight.end``), in the user's
     terms: a start the first step cannot leave, refused as the input it is (by ``birdflight
     fly`` and the studio alike)."""
+    from .core.landing import TOUCHDOWN_ENDS  # after a flight: its kernel is loaded already
+
     y0, ground = scn.initial.position[1], scn.simulation.ground
-    if end in ("ground", "landed", "perch crash"):
+    if end in TOUCHDOWN_ENDS:
         return (
             f"initial.position[1] = {y0:g} m: the flight ended at its first step ({end}), the "
             f"start {y0 - ground:g} m above simulation.ground = {ground:g} m (or at a perch) "

@@ -197,18 +197,14 @@ def _best(speeds: np.ndarray, angles: np.ndarray, sign: float) -> tuple[float, f
     return float(angles[i]), float(speeds[i])
 
 
-def _within(
-    best: tuple[float, float],
-    speeds: np.ndarray,
-    angles: np.ndarray,
-    sign: float,
-    lo: float,
-    hi: float,
+def _best_within(
+    speeds: np.ndarray, angles: np.ndarray, sign: float, lo: float, hi: float
 ) -> tuple[float, float]:
-    """``_best(speeds, angles, sign)`` = ``best`` held to the speeds from ``lo`` to ``hi``, the
-    controller's band: itself where its speed lies within, else the best of the table's speeds
-    within and the band's two ends (linear in speed)."""
-    angle, v = best
+    """``_best`` held to the speeds from ``lo`` to ``hi``, the controller's band: the table's
+    best where its speed lies within, else the best of the table's speeds within and the
+    band's two ends (linear in speed)."""
+    best = _best(speeds, angles, sign)
+    v = best[1]
     if not math.isfinite(v) or lo <= v <= hi:
         return best
     inside = speeds[(speeds > lo) & (speeds < hi)]
@@ -248,8 +244,8 @@ def envelope(scn: Scenario) -> Envelope:
     # The steepest climb and braked descent within the speeds the controller flies: a bird
     # that steers a course tops out at its turn's top speed (turning.top_speed), 16.2 m/s for
     # the eagle, below the 19.2 m/s of its steepest climb at any speed.
-    bc, bcv = _within(_best(sp, climb, 1.0), sp, climb, 1.0, floor, top)
-    bb, bbv = _within(_best(sp, braked, -1.0), sp, braked, -1.0, floor, top)
+    bc, bcv = _best_within(sp, climb, 1.0, floor, top)
+    bb, bbv = _best_within(sp, braked, -1.0, floor, top)
     bg, bgv = _best(sp, glide, 1.0)
     env = Envelope(
         speeds=sp.copy(),

@@ -185,10 +185,14 @@ def perch_row(scn: Scenario, rows: np.ndarray) -> int | None:
     return int(i[0]) + 1 if len(i) else None
 
 
+#: The ends (``Flight.end``) of a flight that met the ground or its perch.
+TOUCHDOWN_ENDS = ("landed", "ground", "perch crash")
+
+
 def touchdown_of(scn: Scenario, rec: np.ndarray, end: str) -> Touchdown | None:
     """The touchdown of a flight that ended on the ground or its perch (``end``), from its
     last two record rows; None for any other end."""
-    if end not in ("landed", "ground", "perch crash") or len(rec) < 2:
+    if end not in TOUCHDOWN_ENDS or len(rec) < 2:
         return None
     land = scn.landing
     on, surface = "ground", scn.simulation.ground

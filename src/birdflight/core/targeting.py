@@ -29,6 +29,7 @@ import numpy as np
 
 from . import kernel as K
 from . import packing
+from .landing import TOUCHDOWN_ENDS
 from .params import Control, Scenario
 from .record import (
     Failure,
@@ -818,18 +819,12 @@ def fly_targeted(scn: Scenario, progress: Callable[[float], None] | None = None)
         # on closing in after the switch); for one never current, of the whole flight.
         reached = r is not None and r.reached
         # (The floor ends the flight with target k current and not yet judged.)
-        current = j == k and end_reason in ("floor", "ground", "landed", "perch crash")
+        current = j == k and (end_reason == "floor" or end_reason in TOUCHDOWN_ENDS)
         cause = r.cause if r is not None else (ENDED_BEFORE if current else ENDED_UNSTEERED)
         if r is None and failure is not None:
             cause = f"the simulation blew up at t = {failure.time:.2f} s before the bird got there"
         elif cause in (ENDED_BEFORE, ENDED_UNSTEERED) and end_row is not None:
-            far = (
-                float(_distance_3d(end_row, points[j])[0])
-                if three
-                else math.hypot(
-                    end_row[0, 1 + K.S_X] - targets[j][0], end_row[0, 1 + K.S_Y] - targets[j][1]
-                )
-            )
+            far = float(target_distance(end_row, points[j], three)[0])
             cause = (
                 f"{cause}: {_ending(scn, end_reason, float(end_row[0, 0]))}, {far:.0f} m from it"
             )
